@@ -1,0 +1,17 @@
+//! glint — a CPU ray tracer for Whitted and distribution ray tracing.
+//!
+//! The modules follow the path of a ray: [`camera`] makes it from [`sampler`] values, the
+//! [`integrator`] shades what it hits in the [`scene`] (found through [`accel`] among the
+//! [`geometry`]), using [`material`]s and [`light`]s; the [`film`] accumulates the results and
+//! [`image_io`] writes them. [`scene_file`] turns a TOML description into a scene; [`render`] drives
+//! it all over every core.
+#![warn(missing_docs)]
+
+pub mod accel;
+pub mod bench;
+pub mod filter;
+pub mod geometry;
+pub mod math;
+pub mod mesh_io;
+pub mod sampler;
+pub mod sampling;
