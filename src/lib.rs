@@ -2,16 +2,28 @@
 //!
 //! The modules follow the path of a ray: [`camera`] makes it from [`sampler`] values, the
 //! [`integrator`] shades what it hits in the [`scene`] (found through [`accel`] among the
-//! [`geometry`]), using [`material`]s and [`light`]s; the [`film`] accumulates the results and
-//! [`image_io`] writes them. [`scene_file`] turns a TOML description into a scene; [`render`] drives
-//! it all over every core.
+//! [`geometry`]), using [`material`]s, [`optics`] and [`light`]s; the [`film`] accumulates the
+//! results and [`image_io`] writes them. [`scene_file`] turns a TOML description into a scene;
+//! [`render`] drives it all over every core.
 #![warn(missing_docs)]
 
 pub mod accel;
 pub mod bench;
+pub mod camera;
+pub mod color;
+pub mod error;
+pub mod film;
 pub mod filter;
 pub mod geometry;
+pub mod image_io;
+pub mod integrator;
+pub mod light;
+pub mod material;
 pub mod math;
 pub mod mesh_io;
+pub mod optics;
+pub mod render;
 pub mod sampler;
 pub mod sampling;
+pub mod scene;
+pub mod scene_file;

@@ -25,13 +25,21 @@ impl Ray {
     /// A ray at time 0.
     #[inline]
     pub fn new(origin: Vec3, direction: Vec3) -> Self {
-        Ray { origin, direction, time: 0.0 }
+        Ray {
+            origin,
+            direction,
+            time: 0.0,
+        }
     }
 
     /// A ray at a given shutter time.
     #[inline]
     pub fn with_time(origin: Vec3, direction: Vec3, time: f32) -> Self {
-        Ray { origin, direction, time }
+        Ray {
+            origin,
+            direction,
+            time,
+        }
     }
 
     /// The point at parameter `t`.
@@ -58,7 +66,11 @@ const ORIGIN_OFFSET_ABSOLUTE: f32 = 1.0e-30;
 pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: f32, direction: Vec3) -> Vec3 {
     let magnitude = point.abs().max_element();
     let distance = magnitude * ORIGIN_OFFSET_RELATIVE + error + ORIGIN_OFFSET_ABSOLUTE;
-    let n = if normal.dot(direction) < 0.0 { -normal } else { normal };
+    let n = if normal.dot(direction) < 0.0 {
+        -normal
+    } else {
+        normal
+    };
     point + n * distance
 }
 
@@ -112,11 +124,19 @@ mod tests {
 
     #[test]
     fn frame_is_orthonormal_for_awkward_axes() {
-        for z in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.0, -1.0, 1e-7).normalize(), Vec3::new(1.0, 2.0, -3.0).normalize()] {
+        for z in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.0, -1.0, 1e-7).normalize(),
+            Vec3::new(1.0, 2.0, -3.0).normalize(),
+        ] {
             let f = Frame::from_z(z);
             assert!((f.x.length() - 1.0).abs() < 1e-5);
             assert!((f.y.length() - 1.0).abs() < 1e-5);
-            assert!(f.x.dot(f.y).abs() < 1e-5 && f.x.dot(f.z).abs() < 1e-5 && f.y.dot(f.z).abs() < 1e-5);
+            assert!(
+                f.x.dot(f.y).abs() < 1e-5 && f.x.dot(f.z).abs() < 1e-5 && f.y.dot(f.z).abs() < 1e-5
+            );
             assert!((f.x.cross(f.y) - f.z).length() < 1e-4, "right-handed");
             let v = Vec3::new(0.3, -0.2, 0.9);
             assert!((f.to_local(f.to_world(v)) - v).length() < 1e-5);

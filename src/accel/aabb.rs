@@ -19,7 +19,10 @@ impl Default for Aabb {
 
 impl Aabb {
     /// The box that contains nothing; the identity of [`Aabb::union`].
-    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
 
     /// The box with the given corners.
     #[inline]
@@ -41,13 +44,19 @@ impl Aabb {
     /// The box extended to contain `p`.
     #[inline]
     pub fn grow(&self, p: Vec3) -> Self {
-        Aabb { min: self.min.min(p), max: self.max.max(p) }
+        Aabb {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
     }
 
     /// The smallest box containing both.
     #[inline]
     pub fn union(&self, other: &Aabb) -> Self {
-        Aabb { min: self.min.min(other.min), max: self.max.max(other.max) }
+        Aabb {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
     }
 
     /// Edge lengths (zero for the empty box).
@@ -120,11 +129,23 @@ mod tests {
     fn slab_test_hits_and_misses() {
         let b = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let inv = |d: Vec3| d.recip();
-        assert_eq!(b.hit_distance(Vec3::new(0.0, 0.0, -5.0), inv(Vec3::Z), f32::INFINITY), Some(4.0));
-        assert_eq!(b.hit_distance(Vec3::new(0.0, 2.0, -5.0), inv(Vec3::Z), f32::INFINITY), None);
-        assert_eq!(b.hit_distance(Vec3::new(0.0, 0.0, -5.0), inv(Vec3::Z), 3.0), None);
+        assert_eq!(
+            b.hit_distance(Vec3::new(0.0, 0.0, -5.0), inv(Vec3::Z), f32::INFINITY),
+            Some(4.0)
+        );
+        assert_eq!(
+            b.hit_distance(Vec3::new(0.0, 2.0, -5.0), inv(Vec3::Z), f32::INFINITY),
+            None
+        );
+        assert_eq!(
+            b.hit_distance(Vec3::new(0.0, 0.0, -5.0), inv(Vec3::Z), 3.0),
+            None
+        );
         // origin inside: entry distance clamps to zero
-        assert_eq!(b.hit_distance(Vec3::ZERO, inv(Vec3::X), f32::INFINITY), Some(0.0));
+        assert_eq!(
+            b.hit_distance(Vec3::ZERO, inv(Vec3::X), f32::INFINITY),
+            Some(0.0)
+        );
         assert!(Aabb::EMPTY.is_empty() && Aabb::EMPTY.surface_area() == 0.0);
     }
 }

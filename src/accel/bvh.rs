@@ -48,7 +48,12 @@ impl Bvh {
     /// when it is closer than `t_max` (the closure records whatever else it needs). Returns the
     /// distance of the closest hit found, or `t_max` when nothing was hit.
     #[inline]
-    pub fn closest_hit(&self, ray: &Ray, mut t_max: f32, mut intersect: impl FnMut(u32, f32) -> Option<f32>) -> f32 {
+    pub fn closest_hit(
+        &self,
+        ray: &Ray,
+        mut t_max: f32,
+        mut intersect: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
@@ -59,7 +64,11 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
-            if node.bounds.hit_distance(ray.origin, inv_dir, t_max).is_some() {
+            if node
+                .bounds
+                .hit_distance(ray.origin, inv_dir, t_max)
+                .is_some()
+            {
                 if node.count > 0 {
                     let start = node.offset as usize;
                     for &prim in &self.indices[start..start + node.count as usize] {
@@ -91,7 +100,12 @@ impl Bvh {
     /// True as soon as `occludes(primitive, t_max)` reports a hit: the any-hit query for shadow
     /// rays, which stops at the first blocker.
     #[inline]
-    pub fn any_hit(&self, ray: &Ray, t_max: f32, mut occludes: impl FnMut(u32, f32) -> bool) -> bool {
+    pub fn any_hit(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut occludes: impl FnMut(u32, f32) -> bool,
+    ) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -101,7 +115,11 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
-            if node.bounds.hit_distance(ray.origin, inv_dir, t_max).is_some() {
+            if node
+                .bounds
+                .hit_distance(ray.origin, inv_dir, t_max)
+                .is_some()
+            {
                 if node.count > 0 {
                     let start = node.offset as usize;
                     for &prim in &self.indices[start..start + node.count as usize] {
@@ -125,11 +143,24 @@ impl Bvh {
     }
 }
 
-fn build_recursive(bounds: &[Aabb], centroids: &[Vec3], indices: &mut [u32], first: usize, nodes: &mut Vec<Node>) -> usize {
+fn build_recursive(
+    bounds: &[Aabb],
+    centroids: &[Vec3],
+    indices: &mut [u32],
+    first: usize,
+    nodes: &mut Vec<Node>,
+) -> usize {
     let node_index = nodes.len();
     let range = &mut indices[..];
-    let node_bounds = range.iter().fold(Aabb::EMPTY, |b, &i| b.union(&bounds[i as usize]));
-    nodes.push(Node { bounds: node_bounds, offset: first as u32, count: range.len() as u32, axis: 0 });
+    let node_bounds = range
+        .iter()
+        .fold(Aabb::EMPTY, |b, &i| b.union(&bounds[i as usize]));
+    nodes.push(Node {
+        bounds: node_bounds,
+        offset: first as u32,
+        count: range.len() as u32,
+        axis: 0,
+    });
     if range.len() <= LEAF_SIZE {
         return node_index;
     }
@@ -139,11 +170,18 @@ fn build_recursive(bounds: &[Aabb], centroids: &[Vec3], indices: &mut [u32], fir
         return node_index;
     }
     let mid = range.len() / 2;
-    range.select_nth_unstable_by(mid, |&a, &b| centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis]));
+    range.select_nth_unstable_by(mid, |&a, &b| {
+        centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
+    });
     let (left, right) = range.split_at_mut(mid);
     build_recursive(bounds, centroids, left, first, nodes);
     let second = build_recursive(bounds, centroids, right, first + mid, nodes);
-    nodes[node_index] = Node { bounds: node_bounds, offset: second as u32, count: 0, axis: axis as u32 };
+    nodes[node_index] = Node {
+        bounds: node_bounds,
+        offset: second as u32,
+        count: 0,
+        axis: axis as u32,
+    };
     node_index
 }
 
@@ -154,7 +192,11 @@ mod tests {
     fn unit_boxes(n: usize) -> Vec<Aabb> {
         (0..n)
             .map(|i| {
-                let c = Vec3::new((i % 7) as f32 * 3.0, (i / 7 % 5) as f32 * 3.0, (i / 35) as f32 * 3.0);
+                let c = Vec3::new(
+                    (i % 7) as f32 * 3.0,
+                    (i / 7 % 5) as f32 * 3.0,
+                    (i / 35) as f32 * 3.0,
+                );
                 Aabb::new(c - 0.5, c + 0.5)
             })
             .collect()
@@ -169,12 +211,17 @@ mod tests {
             let dir = Vec3::new(1.0, 0.05 * (k % 5) as f32, 0.03 * (k % 3) as f32).normalize();
             let ray = Ray::new(origin, dir);
             let inv = dir.recip();
-            let brute = boxes.iter().filter_map(|b| b.hit_distance(origin, inv, f32::INFINITY)).fold(f32::INFINITY, f32::min);
+            let brute = boxes
+                .iter()
+                .filter_map(|b| b.hit_distance(origin, inv, f32::INFINITY))
+                .fold(f32::INFINITY, f32::min);
             let found = bvh.closest_hit(&ray, f32::INFINITY, |p, t_max| {
                 boxes[p as usize].hit_distance(origin, inv, t_max)
             });
             assert_eq!(found, brute);
-            let any = bvh.any_hit(&ray, f32::INFINITY, |p, t_max| boxes[p as usize].hit_distance(origin, inv, t_max).is_some());
+            let any = bvh.any_hit(&ray, f32::INFINITY, |p, t_max| {
+                boxes[p as usize].hit_distance(origin, inv, t_max).is_some()
+            });
             assert_eq!(any, brute.is_finite());
         }
     }

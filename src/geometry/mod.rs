@@ -1,5 +1,141 @@
 //! Shapes: the analytic primitives of the scene format and triangle meshes.
+//!
+//! Intersection is two-phase: [`Shape::intersect`] finds only the distance (and the few numbers
+//! needed later) so that traversal stays cheap; [`Shape::surface`] computes the point, normals and
+//! texture coordinates once, for the closest hit.
+//!
+//! ```toml
+//! [[objects]]
+//! type = "sphere"      # also "plane", "triangle", "box", "quad"
+//! center = [0, 1, 0]
+//! radius = 1
+//! material = "glass"
+//! ```
 
+mod aabox;
+mod disk;
 pub mod mesh;
+mod plane;
+mod quad;
+mod sphere;
+mod triangle;
 
+pub use aabox::AxisBox;
+pub use disk::Disk;
 pub use mesh::TriangleMesh;
+pub use plane::Plane;
+pub use quad::Quad;
+pub use sphere::Sphere;
+pub use triangle::Triangle;
+
+use crate::accel::Aabb;
+use crate::math::{Ray, Vec2, Vec3};
+
+/// The cheap result of an intersection test: the distance plus whatever the shape needs to finish
+/// the surface details later (barycentrics, which face).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeHit {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// Shape-specific coordinates (barycentrics, quad parameters).
+    pub uv: Vec2,
+    /// Shape-specific part index (box face, mesh triangle).
+    pub part: u32,
+}
+
+/// Full surface details at the closest hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    /// The hit point.
+    pub point: Vec3,
+    /// Unit geometric normal, pointing to the shape's outside (sphere/box: outward; triangle and
+    /// quad: by vertex winding / `edge1 × edge2`; plane: its `normal`).
+    pub geometric_normal: Vec3,
+    /// Unit shading normal (interpolated on smooth meshes), on the same side as the geometric one.
+    pub shading_normal: Vec3,
+    /// Texture coordinates.
+    pub uv: Vec2,
+    /// Absolute error bound of `point`, for offsetting new rays.
+    pub error: f32,
+}
+
+/// A closed set of analytic shapes (meshes enter the scene through their own accelerator).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A sphere (a solid).
+    Sphere(Sphere),
+    /// An infinite plane (unbounded; not placed in the BVH).
+    Plane(Plane),
+    /// A single triangle.
+    Triangle(Triangle),
+    /// An axis-aligned box (a solid).
+    Box(AxisBox),
+    /// A parallelogram.
+    Quad(Quad),
+    /// A flat disk.
+    Disk(Disk),
+}
+
+impl Shape {
+    /// Distance to the nearest hit in `(0, t_max)`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_max),
+            Shape::Plane(s) => s.intersect(ray, t_max),
+            Shape::Triangle(s) => s.intersect(ray, t_max),
+            Shape::Box(s) => s.intersect(ray, t_max),
+            Shape::Quad(s) => s.intersect(ray, t_max),
+            Shape::Disk(s) => s.intersect(ray, t_max),
+        }
+    }
+
+    /// Surface details of a hit found by [`Shape::intersect`] on the same ray.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        match self {
+            Shape::Sphere(s) => s.surface(ray, hit),
+            Shape::Plane(s) => s.surface(ray, hit),
+            Shape::Triangle(s) => s.surface(ray, hit),
+            Shape::Box(s) => s.surface(ray, hit),
+            Shape::Quad(s) => s.surface(ray, hit),
+            Shape::Disk(s) => s.surface(ray, hit),
+        }
+    }
+
+    /// The bounding box; `None` for unbounded shapes (planes).
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(s.bounds()),
+            Shape::Plane(_) => None,
+            Shape::Triangle(s) => Some(s.bounds()),
+            Shape::Box(s) => Some(s.bounds()),
+            Shape::Quad(s) => Some(s.bounds()),
+            Shape::Disk(s) => Some(s.bounds()),
+        }
+    }
+
+    /// True for shapes that enclose a volume, so that refraction can enter and leave them.
+    pub fn is_solid(&self) -> bool {
+        matches!(self, Shape::Sphere(_) | Shape::Box(_))
+    }
+
+    /// Short name, as in the scene format.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Shape::Sphere(_) => "sphere",
+            Shape::Plane(_) => "plane",
+            Shape::Triangle(_) => "triangle",
+            Shape::Box(_) => "box",
+            Shape::Quad(_) => "quad",
+            Shape::Disk(_) => "disk",
+        }
+    }
+}
+
+/// The point `ray.at(t)` recomputed robustly: the shapes report a conservative absolute error so
+/// that the origin offset can clear it (see [`crate::math::offset_ray_origin`]).
+#[inline]
+pub(crate) fn error_of(point: Vec3) -> f32 {
+    point.abs().max_element() * 4.0 * f32::EPSILON
+}

@@ -1,0 +1,62 @@
+//! `glint check SCENE`: validate and summarise.
+
+use std::path::Path;
+
+use glint::light::Light;
+use glint::scene_file::load_scene;
+
+use crate::Failure;
+
+/// Parses and validates the scene and prints a one-screen summary.
+pub fn run(path: &Path) -> Result<(), Failure> {
+    let scene = load_scene(path).map_err(Failure::usage)?;
+    let s = &scene.settings;
+    let c = &scene.camera_description;
+    println!("{}: ok", path.display());
+    println!(
+        "render:    {}x{}, {} spp, max depth {}, sampler {:?}, filter {:?}, seed {}",
+        s.width, s.height, s.spp, s.max_depth, s.sampler, s.filter, s.seed
+    );
+    println!(
+        "camera:    at {:?} looking at {:?}, fov {}°, aperture {}, shutter {:?}",
+        c.position.to_array(),
+        c.look_at.to_array(),
+        c.fov_degrees,
+        c.aperture,
+        c.shutter
+    );
+    let lights: Vec<String> = scene
+        .lights
+        .iter()
+        .map(|l| match l {
+            Light::Point { .. } => "point".to_string(),
+            Light::Directional { .. } => "directional".to_string(),
+            Light::Rect { samples, .. } => format!("rect ({samples} samples)"),
+            Light::Disk { samples, .. } => format!("disk ({samples} samples)"),
+            Light::Sphere { samples, .. } => format!("sphere ({samples} samples)"),
+        })
+        .collect();
+    println!("lights:    {} [{}]", lights.len(), lights.join(", "));
+    let mut counts = std::collections::BTreeMap::new();
+    for o in scene
+        .objects()
+        .iter()
+        .filter(|o| o.emission == glint::color::Color::ZERO)
+    {
+        *counts.entry(o.shape.type_name()).or_insert(0usize) += 1;
+    }
+    let objects: Vec<String> = counts.iter().map(|(k, v)| format!("{v} {k}")).collect();
+    println!(
+        "objects:   {} [{}]",
+        counts.values().sum::<usize>(),
+        objects.join(", ")
+    );
+    let materials: Vec<&str> = scene
+        .materials
+        .iter()
+        .map(|m| m.name.as_str())
+        .filter(|n| !n.starts_with('<'))
+        .collect();
+    println!("materials: {} [{}]", materials.len(), materials.join(", "));
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! Cameras: a pinhole, or a thin lens for depth of field, with a shutter interval for motion blur.
+//!
+//! ```toml
+//! [camera]
+//! position = [0, 1.5, 6]
+//! look_at = [0, 1, 0]
+//! up = [0, 1, 0]          # default
+//! fov = 40                # vertical field of view in degrees, in (0, 180)
+//! aperture = 0            # lens diameter in scene units; 0 = pinhole
+//! focus_distance = 5.5    # distance of the plane in focus; default: |look_at − position|
+//! shutter = [0, 1]        # open and close time
+//! ```
+
+use crate::math::{Ray, Vec2, Vec3};
+use crate::sampling;
+
+/// A perspective camera with an optional thin lens.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    position: Vec3,
+    /// Unit vectors of the camera frame: right, up, and forward (towards `look_at`).
+    right: Vec3,
+    up: Vec3,
+    forward: Vec3,
+    /// Half extent of the image plane at distance 1.
+    tan_half_fov: f32,
+    aspect: f32,
+    lens_radius: f32,
+    focus_distance: f32,
+    shutter: [f32; 2],
+}
+
+/// What a camera is built from (validated by the scene loader).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraDescription {
+    /// Eye position.
+    pub position: Vec3,
+    /// Point looked at.
+    pub look_at: Vec3,
+    /// Up hint.
+    pub up: Vec3,
+    /// Vertical field of view, degrees.
+    pub fov_degrees: f32,
+    /// Lens diameter.
+    pub aperture: f32,
+    /// Distance in focus (`None`: the distance to `look_at`).
+    pub focus_distance: Option<f32>,
+    /// Shutter open and close times.
+    pub shutter: [f32; 2],
+}
+
+impl Camera {
+    /// Builds a camera for an image of `width × height` pixels.
+    pub fn new(description: &CameraDescription, width: u32, height: u32) -> Self {
+        let forward = (description.look_at - description.position).normalize();
+        let right = forward.cross(description.up).normalize();
+        let up = right.cross(forward);
+        Camera {
+            position: description.position,
+            right,
+            up,
+            forward,
+            tan_half_fov: (description.fov_degrees.to_radians() * 0.5).tan(),
+            aspect: width as f32 / height as f32,
+            lens_radius: description.aperture * 0.5,
+            focus_distance: description
+                .focus_distance
+                .unwrap_or_else(|| (description.look_at - description.position).length()),
+            shutter: description.shutter,
+        }
+    }
+
+    /// The eye position.
+    pub fn position(&self) -> Vec3 {
+        self.position
+    }
+
+    /// The ray through normalised film position `film` (`[0,1]²`, `(0,0)` = top-left corner),
+    /// through lens position `lens` (`[0,1)²`, ignored for a pinhole) at shutter fraction `time`.
+    #[inline]
+    pub fn generate_ray(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
+        let x = (2.0 * film.x - 1.0) * self.tan_half_fov * self.aspect;
+        let y = (1.0 - 2.0 * film.y) * self.tan_half_fov;
+        let direction = (self.forward + self.right * x + self.up * y).normalize();
+        let time = self.shutter[0] + (self.shutter[1] - self.shutter[0]) * time;
+        if self.lens_radius <= 0.0 {
+            return Ray::with_time(self.position, direction, time);
+        }
+        // a thin lens: all rays through the lens meet at the point in focus on the focal plane
+        let focus_point =
+            self.position + direction * (self.focus_distance / direction.dot(self.forward));
+        let disk = sampling::sample_uniform_disk_concentric(lens) * self.lens_radius;
+        let origin = self.position + self.right * disk.x + self.up * disk.y;
+        Ray::with_time(origin, (focus_point - origin).normalize(), time)
+    }
+
+    /// Where a world point appears on the film (normalised `[0,1]²`), if in front of the camera.
+    pub fn project(&self, point: Vec3) -> Option<Vec2> {
+        let v = point - self.position;
+        let depth = v.dot(self.forward);
+        if depth <= 0.0 {
+            return None;
+        }
+        let x = v.dot(self.right) / depth / (self.tan_half_fov * self.aspect);
+        let y = v.dot(self.up) / depth / self.tan_half_fov;
+        Some(Vec2::new((x + 1.0) * 0.5, (1.0 - y) * 0.5))
+    }
+
+    /// Radius, in normalised vertical film units, of the circle of confusion of a point at
+    /// `depth` along the view axis: `lens_radius · |depth − focus| / depth` on the focal plane,
+    /// scaled to the image plane.
+    pub fn circle_of_confusion(&self, depth: f32) -> f32 {
+        let on_focal_plane = self.lens_radius * (depth - self.focus_distance).abs() / depth;
+        on_focal_plane / (self.focus_distance * self.tan_half_fov) * 0.5
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn description() -> CameraDescription {
+        CameraDescription {
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_degrees: 90.0,
+            aperture: 0.0,
+            focus_distance: None,
+            shutter: [0.0, 1.0],
+        }
+    }
+
+    #[test]
+    fn centre_and_corner_rays_of_a_pinhole() {
+        let cam = Camera::new(&description(), 200, 100);
+        let centre = cam.generate_ray(Vec2::splat(0.5), Vec2::ZERO, 0.0);
+        assert!((centre.direction - -Vec3::Z).length() < 1e-6);
+        // fov 90: the top edge is 45° up; aspect 2: the right edge is at x = 2 at depth 1
+        let top = cam.generate_ray(Vec2::new(0.5, 0.0), Vec2::ZERO, 0.0);
+        assert!((top.direction - Vec3::new(0.0, 1.0, -1.0).normalize()).length() < 1e-6);
+        let right = cam.generate_ray(Vec2::new(1.0, 0.5), Vec2::ZERO, 0.0);
+        assert!((right.direction - Vec3::new(2.0, 0.0, -1.0).normalize()).length() < 1e-6);
+        let p = cam.project(Vec3::new(1.0, 0.5, 3.0)).unwrap();
+        let back = cam.generate_ray(p, Vec2::ZERO, 0.0);
+        assert!(
+            (back.direction - (Vec3::new(1.0, 0.5, 3.0) - cam.position()).normalize()).length()
+                < 1e-5
+        );
+    }
+
+    #[test]
+    fn thin_lens_rays_meet_at_the_focal_plane() {
+        let mut d = description();
+        d.aperture = 0.5;
+        let cam = Camera::new(&d, 100, 100);
+        let film = Vec2::new(0.3, 0.6);
+        let pinhole = Camera::new(&description(), 100, 100).generate_ray(film, Vec2::ZERO, 0.0);
+        let focus = pinhole.at(5.0 / pinhole.direction.dot(-Vec3::Z));
+        for lens in [Vec2::new(0.1, 0.9), Vec2::new(0.8, 0.2), Vec2::splat(0.5)] {
+            let r = cam.generate_ray(film, lens, 0.5);
+            let t = (focus - r.origin).length();
+            assert!((r.at(t) - focus).length() < 1e-4);
+            assert_eq!(r.time, 0.5);
+        }
+    }
+}

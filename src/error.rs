@@ -1,0 +1,81 @@
+//! The library's error types. Scene errors name the file, the line and column or the key path,
+//! and what was expected.
+
+use std::path::PathBuf;
+
+/// A problem with a scene description.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The scene file could not be read.
+    #[error("{path}: cannot read the scene file: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// TOML syntax, a wrong type, an unknown or missing key.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value that parses but makes no sense (a negative radius, an unknown material name).
+    #[error("{path}{location}: {key}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// `:line:column` of the enclosing table, when known, else empty.
+        location: String,
+        /// Key path, e.g. `objects[2].radius`.
+        key: String,
+        /// What is wrong and what is expected.
+        message: String,
+    },
+    /// A mesh file referenced by the scene could not be loaded.
+    #[error("{path}: {key}: {message}")]
+    Mesh {
+        /// The scene file.
+        path: PathBuf,
+        /// Key path of the object that names the mesh.
+        key: String,
+        /// The loader's message (which names the mesh file and line).
+        message: String,
+    },
+}
+
+/// Converts a byte offset in `source` to a 1-based (line, column).
+pub fn line_column(source: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(source.len());
+    let before = &source.as_bytes()[..offset];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let column = String::from_utf8_lossy(&before[line_start..])
+        .chars()
+        .count()
+        + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_map_to_lines_and_columns() {
+        let s = "a = 1\nbb = 2\n";
+        assert_eq!(line_column(s, 0), (1, 1));
+        assert_eq!(line_column(s, 6), (2, 1));
+        assert_eq!(line_column(s, 9), (2, 4));
+        assert_eq!(line_column(s, 1000), (3, 1));
+    }
+}

@@ -1,0 +1,190 @@
+//! The film: per-pixel sums of weighted samples in exact fixed-point arithmetic.
+//!
+//! Every sample adds `w·L` and `w` to its own pixel only (the filter is applied by importance
+//! sampling the sample positions, see [`crate::filter`]), and the sums are kept as 128-bit
+//! fixed-point integers. Integer addition is associative, so tiles, sample passes, threads, crop
+//! windows, split sample ranges and resumed checkpoints all merge into exactly the same sums, bit
+//! for bit, in whatever order they arrive.
+
+use crate::color::Color;
+
+/// Fixed-point scale: 2^40 units per radiance unit (resolution ≈ 1e-12, range ≈ 1.5e26).
+const FIXED_ONE: f64 = (1u64 << 40) as f64;
+
+/// Weighted sums of one pixel's samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PixelSum {
+    /// Σ w·L per channel, fixed point.
+    pub rgb: [i128; 3],
+    /// Σ w, fixed point.
+    pub weight: i128,
+    /// Number of samples added.
+    pub count: u32,
+}
+
+#[inline]
+fn to_fixed(v: f32) -> i128 {
+    (v as f64 * FIXED_ONE).round() as i128
+}
+
+impl PixelSum {
+    /// Adds one sample of radiance `value` with filter weight `weight`. Returns false (and adds
+    /// nothing but the count) when the sample is not finite.
+    #[inline]
+    pub fn add_sample(&mut self, value: Color, weight: f32) -> bool {
+        self.count += 1;
+        let weighted = value * weight;
+        if !weighted.is_finite() || !weight.is_finite() {
+            return false;
+        }
+        self.rgb[0] += to_fixed(weighted.x);
+        self.rgb[1] += to_fixed(weighted.y);
+        self.rgb[2] += to_fixed(weighted.z);
+        self.weight += to_fixed(weight);
+        true
+    }
+
+    /// Adds another pixel's sums.
+    #[inline]
+    pub fn merge(&mut self, other: &PixelSum) {
+        for c in 0..3 {
+            self.rgb[c] += other.rgb[c];
+        }
+        self.weight += other.weight;
+        self.count += other.count;
+    }
+
+    /// The pixel's value: Σ w·L / Σ w (black while no weight has arrived).
+    #[inline]
+    pub fn value(&self) -> Color {
+        if self.weight == 0 {
+            return Color::ZERO;
+        }
+        let w = self.weight as f64;
+        Color::new(
+            (self.rgb[0] as f64 / w) as f32,
+            (self.rgb[1] as f64 / w) as f32,
+            (self.rgb[2] as f64 / w) as f32,
+        )
+    }
+}
+
+/// A width × height grid of [`PixelSum`]s.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Film {
+    width: u32,
+    height: u32,
+    pixels: Vec<PixelSum>,
+}
+
+impl Film {
+    /// Bytes a film of this size needs.
+    pub fn bytes_for(width: u32, height: u32) -> u64 {
+        width as u64 * height as u64 * std::mem::size_of::<PixelSum>() as u64
+    }
+
+    /// An empty film.
+    pub fn new(width: u32, height: u32) -> Self {
+        Film {
+            width,
+            height,
+            pixels: vec![PixelSum::default(); width as usize * height as usize],
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The sums of pixel `(x, y)`.
+    pub fn pixel(&self, x: u32, y: u32) -> &PixelSum {
+        &self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// Mutable sums of pixel `(x, y)`.
+    pub fn pixel_mut(&mut self, x: u32, y: u32) -> &mut PixelSum {
+        &mut self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// All pixel sums in row-major order.
+    pub fn pixels(&self) -> &[PixelSum] {
+        &self.pixels
+    }
+
+    /// Mutable pixel sums in row-major order.
+    pub fn pixels_mut(&mut self) -> &mut [PixelSum] {
+        &mut self.pixels
+    }
+
+    /// Adds a rectangle of sums (row-major, `w × h`) at `(x0, y0)`.
+    pub fn merge_block(&mut self, x0: u32, y0: u32, w: u32, h: u32, block: &[PixelSum]) {
+        for y in 0..h {
+            for x in 0..w {
+                self.pixel_mut(x0 + x, y0 + y)
+                    .merge(&block[(y * w + x) as usize]);
+            }
+        }
+    }
+
+    /// Adds another film of the same size.
+    pub fn merge(&mut self, other: &Film) {
+        assert_eq!(
+            (self.width, self.height),
+            (other.width, other.height),
+            "films must have the same size"
+        );
+        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
+            a.merge(b);
+        }
+    }
+
+    /// The image: linear RGB per pixel, row-major from the top-left.
+    pub fn to_rgb(&self) -> Vec<Color> {
+        self.pixels.iter().map(PixelSum::value).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merging_in_any_order_is_exact() {
+        let values: Vec<f32> = (0..1000)
+            .map(|i| ((i * 7919) % 1000) as f32 * 0.001_37 + 1e-6 * i as f32)
+            .collect();
+        let mut forward = PixelSum::default();
+        for v in &values {
+            forward.add_sample(Color::splat(*v), 1.0);
+        }
+        let mut a = PixelSum::default();
+        let mut b = PixelSum::default();
+        for (i, v) in values.iter().enumerate().rev() {
+            if i % 3 == 0 {
+                a.add_sample(Color::splat(*v), 1.0)
+            } else {
+                b.add_sample(Color::splat(*v), 1.0)
+            };
+        }
+        b.merge(&a);
+        assert_eq!(forward, b);
+        let mean = values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64;
+        assert!((forward.value().x as f64 - mean).abs() < 1e-6);
+    }
+
+    #[test]
+    fn non_finite_samples_are_dropped_and_negative_weights_allowed() {
+        let mut p = PixelSum::default();
+        assert!(!p.add_sample(Color::splat(f32::NAN), 1.0));
+        assert!(p.add_sample(Color::splat(2.0), 1.5));
+        assert!(p.add_sample(Color::splat(4.0), -0.5));
+        assert_eq!(p.count, 3);
+        assert!((p.value().x - (3.0 - 2.0)).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,181 @@
+//! Image output: 8-bit sRGB PNG and linear 32-bit float EXR, written atomically.
+//!
+//! Every file is first written to a temporary file beside its destination and then renamed over
+//! it, so a crash or an error never leaves a half-written image (or checkpoint) behind.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::color::{linear_to_srgb8, Color};
+
+/// Output formats, chosen by file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit sRGB, clamped to [0, 1].
+    Png,
+    /// Linear 32-bit float RGB.
+    Exr,
+}
+
+impl ImageFormat {
+    /// The format for a path's extension (case-insensitive), if supported.
+    pub fn from_path(path: &Path) -> Option<Self> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "png" => Some(ImageFormat::Png),
+            "exr" => Some(ImageFormat::Exr),
+            _ => None,
+        }
+    }
+}
+
+/// Why an image could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ImageError {
+    /// The extension names no supported format.
+    #[error("{0}: unsupported output format (use .png or .exr)")]
+    UnsupportedFormat(PathBuf),
+    /// Encoding or file-system failure.
+    #[error("{path}: cannot write: {message}")]
+    Write {
+        /// The destination.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// A temporary path in the same folder as `path` (so the final rename stays on one file system).
+pub fn temporary_path_for(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), ImageError> {
+    let temporary = temporary_path_for(path);
+    let fail = |message: String| {
+        let _ = std::fs::remove_file(&temporary);
+        ImageError::Write {
+            path: path.to_path_buf(),
+            message,
+        }
+    };
+    write(&temporary).map_err(fail)?;
+    std::fs::rename(&temporary, path).map_err(|e| fail(e.to_string()))
+}
+
+/// Writes a row-major linear RGB image to `path` in the format its extension names.
+pub fn write_image(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[Color],
+) -> Result<(), ImageError> {
+    assert_eq!(
+        pixels.len(),
+        width as usize * height as usize,
+        "pixel count must match the size"
+    );
+    let format = ImageFormat::from_path(path)
+        .ok_or_else(|| ImageError::UnsupportedFormat(path.to_path_buf()))?;
+    write_atomically(path, |temporary| match format {
+        ImageFormat::Png => {
+            let bytes = encode_png(width, height, pixels)?;
+            let mut file = std::fs::File::create(temporary).map_err(|e| e.to_string())?;
+            file.write_all(&bytes).map_err(|e| e.to_string())?;
+            file.sync_all().map_err(|e| e.to_string())
+        }
+        ImageFormat::Exr => {
+            exr::prelude::write_rgb_file(temporary, width as usize, height as usize, |x, y| {
+                let c = pixels[y * width as usize + x];
+                (c.x, c.y, c.z)
+            })
+            .map_err(|e| e.to_string())
+        }
+    })
+}
+
+/// The PNG bytes of an image (8-bit sRGB).
+pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    let rgb: Vec<u8> = pixels
+        .iter()
+        .flat_map(|c| {
+            [
+                linear_to_srgb8(c.x),
+                linear_to_srgb8(c.y),
+                linear_to_srgb8(c.z),
+            ]
+        })
+        .collect();
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut bytes)
+        .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// Reads an EXR written by [`write_image`] back as linear RGB (used by tests and tools).
+pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<Color>), String> {
+    use exr::prelude::*;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| {
+            (
+                resolution.width(),
+                vec![Color::ZERO; resolution.width() * resolution.height()],
+            )
+        },
+        |(width, pixels), position, (r, g, b, _a): (f32, f32, f32, f32)| {
+            pixels[position.y() * *width + position.x()] = Color::new(r, g, b)
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let size = image.layer_data.size;
+    Ok((
+        size.width() as u32,
+        size.height() as u32,
+        image.layer_data.channel_data.pixels.1,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trips_linear_values_and_png_decodes() {
+        let dir = tempfile::tempdir().unwrap();
+        let pixels: Vec<Color> = (0..6)
+            .map(|i| Color::new(i as f32 * 0.5, 2.5, 1e-3))
+            .collect();
+        let exr = dir.path().join("a.exr");
+        write_image(&exr, 3, 2, &pixels).unwrap();
+        let (w, h, back) = read_exr(&exr).unwrap();
+        assert_eq!((w, h), (3, 2));
+        assert_eq!(back, pixels);
+        let png = dir.path().join("a.png");
+        write_image(&png, 3, 2, &pixels).unwrap();
+        let decoded = image::open(&png).unwrap().to_rgb8();
+        assert_eq!(decoded.get_pixel(0, 0).0, [0, 255, linear_to_srgb8(1e-3)]);
+        // nothing temporary left behind
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn unsupported_extension_is_an_error_and_writes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.jpg");
+        assert!(matches!(
+            write_image(&path, 1, 1, &[Color::ONE]),
+            Err(ImageError::UnsupportedFormat(_))
+        ));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

@@ -1,0 +1,333 @@
+//! The lecture's `ComputeShading`, with its distribution-ray-tracing extensions.
+//!
+//! For a ray that hits a surface with material `(ka, kd, ks, p, km, kt, η, gloss)` at point `x`
+//! with shading normal `n` (turned towards the incoming ray) the radiance returned is
+//!
+//! ```text
+//! L = ka·A
+//!   + Σ_lights (1/N_l) Σ_samples V(x, y_j) · E_j · (kd·max(0, n·l_j) + ks·max(0, n·h_j)^p)
+//!   + km · L_reflected
+//!   + kt · (R·L_reflected' + (1 − R)·L_refracted)      (L_reflected' alone under total internal reflection)
+//! ```
+//!
+//! where `A` is the ambient light, `E_j` the light sample's irradiance per unit cosine
+//! ([`crate::light::LightSample::radiance`]), `V` the shadow-ray visibility, `h_j` the half vector
+//! of `l_j` and the direction to the viewer, and `R` Schlick's reflectance. The reflection and
+//! refraction terms do not depend on the shadow test. Rays that leave the scene return the
+//! background; rays that hit an area light's surface from its emitting side return its radiance.
+//! Secondary rays are traced while `depth < max_depth` (camera rays have depth 0); past that the
+//! term is zero.
+//!
+//! With `gloss > 0`, reflected and refracted directions are drawn from a lobe around the ideal
+//! ones ([`crate::optics::glossy_direction`]); at the first glossy event along a camera path
+//! `glossy_samples` rays are averaged, later glossy events send one.
+
+use crate::color::Color;
+use crate::material::schlick_reflectance;
+use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
+use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
+use crate::sampler::SampleStream;
+use crate::scene::Scene;
+
+/// Rays traced, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct RayCounters {
+    /// Primary rays.
+    pub camera: u64,
+    /// Shadow (any-hit) rays.
+    pub shadow: u64,
+    /// Mirror and glossy reflection rays, including the Fresnel-reflected part at dielectrics.
+    pub reflection: u64,
+    /// Refracted rays.
+    pub refraction: u64,
+}
+
+impl RayCounters {
+    /// Adds another set of counts.
+    pub fn add(&mut self, other: &RayCounters) {
+        self.camera += other.camera;
+        self.shadow += other.shadow;
+        self.reflection += other.reflection;
+        self.refraction += other.refraction;
+    }
+
+    /// All rays.
+    pub fn total(&self) -> u64 {
+        self.camera + self.shadow + self.reflection + self.refraction
+    }
+}
+
+/// Whitted-style shading with distribution effects over a [`Scene`].
+pub struct Integrator<'a> {
+    scene: &'a Scene,
+}
+
+impl<'a> Integrator<'a> {
+    /// An integrator over `scene`.
+    pub fn new(scene: &'a Scene) -> Self {
+        Integrator { scene }
+    }
+
+    /// Radiance arriving along a camera ray.
+    #[inline]
+    pub fn camera_radiance(
+        &self,
+        ray: &Ray,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        counters.camera += 1;
+        self.radiance(ray, 0, true, stream, counters)
+    }
+
+    /// `ComputeShading`: radiance arriving along `ray` (unit direction) at recursion `depth`.
+    /// `may_split` is true until the first glossy event of the path.
+    pub fn radiance(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        may_split: bool,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let scene = self.scene;
+        let settings = &scene.settings;
+        let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
+            return settings.background;
+        };
+        let (surface, object) = scene.surface(ray, &hit);
+        let d = ray.direction;
+        let entering = d.dot(surface.geometric_normal) < 0.0;
+        if object.emission != Color::ZERO {
+            // one-sided emitters light their front only; spheres are seen from outside
+            return if entering {
+                object.emission
+            } else {
+                Color::ZERO
+            };
+        }
+        let material = scene.material(object.material);
+        let (n, ng) = if entering {
+            (surface.shading_normal, surface.geometric_normal)
+        } else {
+            (-surface.shading_normal, -surface.geometric_normal)
+        };
+        let point = surface.point;
+        let mut color = material.ka.evaluate(surface.uv) * settings.ambient;
+
+        let kd = material.kd.evaluate(surface.uv);
+        if kd != Color::ZERO || material.ks != Color::ZERO {
+            color += self.direct_light(
+                point,
+                n,
+                ng,
+                surface.error,
+                d,
+                ray.time,
+                kd,
+                material.ks,
+                material.shininess,
+                stream,
+                counters,
+            );
+        }
+
+        if depth >= settings.max_depth {
+            return color;
+        }
+        let exponent = gloss_exponent(material.gloss);
+        let splits = if may_split && exponent.is_finite() {
+            settings.glossy_samples.max(1)
+        } else {
+            1
+        };
+        let next_split = may_split && !exponent.is_finite();
+        let reflected_dir = reflect(d, n);
+
+        if material.km != Color::ZERO {
+            let reflected = self.lobe(
+                point,
+                ng,
+                surface.error,
+                reflected_dir,
+                ng,
+                exponent,
+                splits,
+                ray.time,
+                depth,
+                next_split,
+                stream,
+                counters,
+                true,
+            );
+            color += material.km * reflected;
+        }
+
+        if material.kt != Color::ZERO {
+            let (eta_i, eta_t) = if entering {
+                (1.0, material.ior)
+            } else {
+                (material.ior, 1.0)
+            };
+            let transmitted = match refract(d, n, eta_i, eta_t) {
+                None => self.lobe(
+                    point,
+                    ng,
+                    surface.error,
+                    reflected_dir,
+                    ng,
+                    exponent,
+                    splits,
+                    ray.time,
+                    depth,
+                    next_split,
+                    stream,
+                    counters,
+                    true,
+                ),
+                Some(t) => {
+                    // Schlick's cosine on the less dense side keeps R continuous up to the critical angle
+                    let cosine = if eta_i <= eta_t { -d.dot(n) } else { -t.dot(n) };
+                    let r = schlick_reflectance(cosine, material.ior);
+                    let refl = self.lobe(
+                        point,
+                        ng,
+                        surface.error,
+                        reflected_dir,
+                        ng,
+                        exponent,
+                        splits,
+                        ray.time,
+                        depth,
+                        next_split,
+                        stream,
+                        counters,
+                        true,
+                    );
+                    let refr = self.lobe(
+                        point,
+                        ng,
+                        surface.error,
+                        t,
+                        -ng,
+                        exponent,
+                        splits,
+                        ray.time,
+                        depth,
+                        next_split,
+                        stream,
+                        counters,
+                        false,
+                    );
+                    refl * r + refr * (1.0 - r)
+                }
+            };
+            color += material.kt * transmitted;
+        }
+        color
+    }
+
+    /// The average radiance over `count` rays in the lobe around `ideal` on the `side` of the surface.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn lobe(
+        &self,
+        point: Vec3,
+        ng: Vec3,
+        error: f32,
+        ideal: Vec3,
+        side: Vec3,
+        exponent: f32,
+        count: u32,
+        time: f32,
+        depth: u32,
+        may_split: bool,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+        is_reflection: bool,
+    ) -> Color {
+        let trace = |direction: Vec3, stream: &mut SampleStream, counters: &mut RayCounters| {
+            if is_reflection {
+                counters.reflection += 1;
+            } else {
+                counters.refraction += 1;
+            }
+            let origin = offset_ray_origin(point, ng, error, direction);
+            self.radiance(
+                &Ray::with_time(origin, direction, time),
+                depth + 1,
+                may_split,
+                stream,
+                counters,
+            )
+        };
+        if !exponent.is_finite() {
+            return trace(ideal, stream, counters);
+        }
+        let set = stream.next_2d_set(count);
+        let mut sum = Color::ZERO;
+        for j in 0..count {
+            let direction = glossy_direction(ideal, exponent, side, set.point(j));
+            sum += trace(direction, stream, counters);
+        }
+        sum / count as f32
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn direct_light(
+        &self,
+        point: Vec3,
+        n: Vec3,
+        ng: Vec3,
+        error: f32,
+        d: Vec3,
+        time: f32,
+        kd: Color,
+        ks: Color,
+        shininess: f32,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let mut total = Color::ZERO;
+        for light in &self.scene.lights {
+            let count = light.sample_count();
+            let set = stream.next_2d_set(count);
+            let mut sum = Color::ZERO;
+            for j in 0..count {
+                let Some(sample) = light.sample(point, set.point(j)) else {
+                    continue;
+                };
+                let cosine = n.dot(sample.wi);
+                if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                    continue;
+                }
+                let origin = offset_ray_origin(point, ng, error, sample.wi);
+                let limit = if sample.distance.is_finite() {
+                    shadow_ray_limit(
+                        (point + sample.wi * sample.distance - origin).length(),
+                        point + sample.wi * sample.distance,
+                    )
+                } else {
+                    f32::INFINITY
+                };
+                counters.shadow += 1;
+                if self
+                    .scene
+                    .occluded(&Ray::with_time(origin, sample.wi, time), limit)
+                {
+                    continue;
+                }
+                let half = (sample.wi - d).normalize_or_zero();
+                let specular = if ks == Color::ZERO {
+                    Color::ZERO
+                } else {
+                    ks * n.dot(half).max(0.0).powf(shininess)
+                };
+                sum += sample.radiance * (kd * cosine + specular);
+            }
+            total += sum / count as f32;
+        }
+        total
+    }
+}

@@ -1,0 +1,368 @@
+//! The render loop: tiles on every core, sample pass after sample pass, with progress,
+//! cancellation, time limits and checkpoints.
+//!
+//! The image is rendered progressively: each pass adds the next few samples to every tile, so a
+//! render stopped at any moment is a complete, noisier image. Each tile remembers how many samples
+//! it has finished ([`RenderState::tile_samples`]); a stopped render keeps every finished tile-pass
+//! and normalises each pixel by its own weight. Because every sample value depends only on
+//! (seed, pixel, sample index) and the film sums are exact integers, the result is bit-identical
+//! for any thread count, tile order, interruption and resumption.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use crate::film::{Film, PixelSum};
+use crate::filter::Filter;
+use crate::integrator::{Integrator, RayCounters};
+use crate::math::Vec2;
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+
+/// Edge length of a square tile in pixels.
+pub const TILE_SIZE: u32 = 16;
+
+/// A rectangle of pixels `[x0, x0 + width) × [y0, y0 + height)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tile {
+    /// Left column.
+    pub x0: u32,
+    /// Top row.
+    pub y0: u32,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+/// A pixel window `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crop {
+    /// Left column (inclusive).
+    pub x0: u32,
+    /// Top row (inclusive).
+    pub y0: u32,
+    /// Right column (exclusive).
+    pub x1: u32,
+    /// Bottom row (exclusive).
+    pub y1: u32,
+}
+
+/// The tiles covering `crop` (or the whole image), in row-major order.
+pub fn tiles(width: u32, height: u32, crop: Option<Crop>) -> Vec<Tile> {
+    let c = crop.unwrap_or(Crop {
+        x0: 0,
+        y0: 0,
+        x1: width,
+        y1: height,
+    });
+    let mut out = Vec::new();
+    let mut y = c.y0;
+    while y < c.y1 {
+        let mut x = c.x0;
+        while x < c.x1 {
+            out.push(Tile {
+                x0: x,
+                y0: y,
+                width: TILE_SIZE.min(c.x1 - x),
+                height: TILE_SIZE.min(c.y1 - y),
+            });
+            x += TILE_SIZE;
+        }
+        y += TILE_SIZE;
+    }
+    out
+}
+
+/// Everything a render has computed so far; what a checkpoint stores.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RenderState {
+    /// The accumulated samples.
+    pub film: Film,
+    /// The tiles being rendered.
+    pub tiles: Vec<Tile>,
+    /// For each tile, the index of the next sample to render (samples `[start, value)` are done).
+    pub tile_samples: Vec<u32>,
+    /// Rays traced so far.
+    pub counters: RayCounters,
+}
+
+impl RenderState {
+    /// A fresh state for `scene` over `crop`, starting at sample `first_sample`.
+    pub fn new(scene: &Scene, crop: Option<Crop>, first_sample: u32) -> Self {
+        let s = &scene.settings;
+        let tiles = tiles(s.width, s.height, crop);
+        RenderState {
+            film: Film::new(s.width, s.height),
+            tile_samples: vec![first_sample; tiles.len()],
+            tiles,
+            counters: RayCounters::default(),
+        }
+    }
+
+    /// Samples finished, summed over pixels.
+    pub fn samples_done(&self, first_sample: u32) -> u64 {
+        self.tiles
+            .iter()
+            .zip(&self.tile_samples)
+            .map(|(t, &s)| (t.width * t.height) as u64 * (s - first_sample) as u64)
+            .sum()
+    }
+}
+
+/// Progress report passed to the callback after each finished tile-pass.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Pixel samples finished.
+    pub samples_done: u64,
+    /// Pixel samples in the whole render.
+    pub samples_total: u64,
+    /// Time since the render started.
+    pub elapsed: Duration,
+}
+
+/// How a render ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every sample was rendered.
+    Complete,
+    /// The cancel flag was raised.
+    Cancelled,
+    /// The time limit was reached.
+    TimeLimit,
+}
+
+/// Options of one render call.
+#[derive(Default)]
+pub struct RenderOptions<'a> {
+    /// Worker threads (`None`: one per core).
+    pub threads: Option<usize>,
+    /// Render only this window (the film keeps the full size; other pixels stay empty).
+    pub crop: Option<Crop>,
+    /// Render only samples `[start, end)` of each pixel (`None`: `[0, spp)`).
+    pub sample_range: Option<(u32, u32)>,
+    /// Stop as soon as this becomes true (checked between tiles).
+    pub cancel: Option<&'a AtomicBool>,
+    /// Stop when this much time has passed.
+    pub time_limit: Option<Duration>,
+    /// Called after each finished tile-pass.
+    pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
+    /// Called with the state every `interval` (from a worker thread, between tiles).
+    pub checkpoint: Option<(Duration, &'a (dyn Fn(&RenderState) + Sync))>,
+}
+
+/// The result of [`render`].
+pub struct RenderOutput {
+    /// The state reached (complete or not).
+    pub state: RenderState,
+    /// Why the render stopped.
+    pub outcome: Outcome,
+    /// Wall-clock seconds of this call.
+    pub wall_seconds: f64,
+}
+
+/// Where pass `k` of a progressive render ends: passes of 1, 1, 2, 4, … samples up to 16 per pass,
+/// so the first complete image arrives quickly and later passes amortise their overhead.
+fn pass_end(done: u32, end: u32) -> u32 {
+    let step = done.clamp(1, 16);
+    done.saturating_add(step).min(end)
+}
+
+/// Renders `scene` (continuing `resume` if given, which must match the options' crop and sample
+/// range) and returns the state reached.
+pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState>) -> RenderOutput {
+    let start = Instant::now();
+    let settings = &scene.settings;
+    let (first_sample, end_sample) = options.sample_range.unwrap_or((0, settings.spp));
+    let state = resume.unwrap_or_else(|| RenderState::new(scene, options.crop, first_sample));
+    let samples_total = state
+        .tiles
+        .iter()
+        .map(|t| (t.width * t.height) as u64)
+        .sum::<u64>()
+        * (end_sample - first_sample) as u64;
+    let sampler = Sampler::new(settings.sampler, settings.seed, settings.spp);
+    let filter = Filter::new(settings.filter, settings.filter_radius);
+    let integrator = Integrator::new(scene);
+    let shared = Mutex::new(state);
+    let last_checkpoint = Mutex::new(Instant::now());
+    let stop_reason = Mutex::new(None::<Outcome>);
+
+    let should_stop = || -> bool {
+        if stop_reason.lock().unwrap().is_some() {
+            return true;
+        }
+        let reason = if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            Some(Outcome::Cancelled)
+        } else if options
+            .time_limit
+            .is_some_and(|limit| start.elapsed() >= limit)
+        {
+            Some(Outcome::TimeLimit)
+        } else {
+            None
+        };
+        if reason.is_some() {
+            *stop_reason.lock().unwrap() = reason;
+        }
+        reason.is_some()
+    };
+
+    let run = || {
+        use rayon::prelude::*;
+        loop {
+            // the next pass: every unfinished tile advances to its next pass boundary
+            let work: Vec<(usize, u32, u32)> = {
+                let s = shared.lock().unwrap();
+                s.tile_samples
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &done)| done < end_sample)
+                    .map(|(i, &done)| (i, done, pass_end(done, end_sample)))
+                    .collect()
+            };
+            if work.is_empty() || should_stop() {
+                break;
+            }
+            work.par_iter().for_each(|&(tile_index, from, to)| {
+                if should_stop() {
+                    return;
+                }
+                let tile = shared.lock().unwrap().tiles[tile_index];
+                let mut counters = RayCounters::default();
+                let block = render_tile(
+                    scene,
+                    &integrator,
+                    &sampler,
+                    &filter,
+                    tile,
+                    from,
+                    to,
+                    &mut counters,
+                );
+                let mut s = shared.lock().unwrap();
+                s.film
+                    .merge_block(tile.x0, tile.y0, tile.width, tile.height, &block);
+                s.tile_samples[tile_index] = to;
+                s.counters.add(&counters);
+                if let Some(progress) = options.progress {
+                    progress(&Progress {
+                        samples_done: s.samples_done(first_sample),
+                        samples_total,
+                        elapsed: start.elapsed(),
+                    });
+                }
+                if let Some((interval, save)) = options.checkpoint {
+                    let mut last = last_checkpoint.lock().unwrap();
+                    if last.elapsed() >= interval {
+                        save(&s);
+                        *last = Instant::now();
+                    }
+                }
+            });
+        }
+    };
+    match options.threads {
+        Some(n) => match rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+        {
+            Ok(pool) => pool.install(run),
+            Err(_) => run(),
+        },
+        None => run(),
+    }
+    let state = shared.into_inner().unwrap();
+    let outcome = if state.tile_samples.iter().all(|&s| s >= end_sample) {
+        Outcome::Complete
+    } else {
+        stop_reason
+            .into_inner()
+            .unwrap()
+            .unwrap_or(Outcome::Cancelled)
+    };
+    RenderOutput {
+        state,
+        outcome,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Samples `[from, to)` of every pixel of `tile`.
+#[allow(clippy::too_many_arguments)]
+fn render_tile(
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: &Sampler,
+    filter: &Filter,
+    tile: Tile,
+    from: u32,
+    to: u32,
+    counters: &mut RayCounters,
+) -> Vec<PixelSum> {
+    let (width, height) = (scene.settings.width as f32, scene.settings.height as f32);
+    let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
+    for y in 0..tile.height {
+        for x in 0..tile.width {
+            let (px, py) = (tile.x0 + x, tile.y0 + y);
+            let sum = &mut block[(y * tile.width + x) as usize];
+            for index in from..to {
+                let mut stream = sampler.pixel_sample(px, py, index);
+                let filter_sample = filter.sample(stream.next_2d());
+                let film = Vec2::new(
+                    (px as f32 + 0.5 + filter_sample.offset.x) / width,
+                    (py as f32 + 0.5 + filter_sample.offset.y) / height,
+                );
+                let lens = stream.next_2d();
+                let time = stream.next_1d();
+                let ray = scene.camera.generate_ray(film, lens, time);
+                let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
+                sum.add_sample(radiance, filter_sample.weight);
+            }
+        }
+    }
+    block
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_cover_the_image_exactly_once() {
+        let ts = tiles(37, 20, None);
+        let mut covered = vec![0u8; 37 * 20];
+        for t in &ts {
+            for y in t.y0..t.y0 + t.height {
+                for x in t.x0..t.x0 + t.width {
+                    covered[(y * 37 + x) as usize] += 1;
+                }
+            }
+        }
+        assert!(covered.iter().all(|&c| c == 1));
+        let cropped = tiles(
+            37,
+            20,
+            Some(Crop {
+                x0: 5,
+                y0: 3,
+                x1: 30,
+                y1: 4,
+            }),
+        );
+        assert_eq!(cropped.iter().map(|t| t.width * t.height).sum::<u32>(), 25);
+    }
+
+    #[test]
+    fn pass_schedule_reaches_the_end() {
+        let mut done = 0;
+        let mut passes = 0;
+        while done < 100 {
+            done = pass_end(done, 100);
+            passes += 1;
+        }
+        assert_eq!(done, 100);
+        assert!(passes < 12);
+    }
+}

@@ -1,0 +1,632 @@
+//! Scene files: TOML → validated description → render-ready [`Scene`].
+//!
+//! Every key, its unit and default is documented in `docs/scene-format.md`. Parsing is strict:
+//! unknown keys, wrong types, unknown material names and nonsensical values (a negative radius, a
+//! zero-length normal, a non-finite number, a field of view outside (0°, 180°)) are errors that
+//! name the file, the line and column or the key path, and what is expected.
+
+mod schema;
+
+use std::path::{Path, PathBuf};
+
+use schema::{LightTable, ObjectTable, SceneFile, TextureValue, Triple};
+
+use crate::camera::CameraDescription;
+use crate::color::Color;
+use crate::error::{line_column, SceneError};
+use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
+use crate::light::Light;
+use crate::material::{Material, MaterialId, Texture};
+use crate::math::Vec3;
+use crate::scene::{Object, RenderSettings, Scene, SceneBuilder};
+
+/// Upper bounds that keep a scene from exhausting memory or time by accident.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Largest width or height in pixels.
+    pub max_resolution: u32,
+    /// Largest samples per pixel.
+    pub max_spp: u32,
+    /// Largest recursion depth.
+    pub max_depth: u32,
+    /// Largest shadow rays per light per shading point, and glossy samples.
+    pub max_light_samples: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_resolution: 32_768,
+            max_spp: 1 << 20,
+            max_depth: 64,
+            max_light_samples: 4096,
+        }
+    }
+}
+
+/// Reads and validates the scene at `path`.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let source = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scene(&source, path)
+}
+
+/// Parses and validates scene text; `path` names the file in messages and anchors relative paths.
+pub fn parse_scene(source: &str, path: &Path) -> Result<Scene> {
+    Ok(parse_scene_builder(source, path)?.build())
+}
+
+/// Like [`parse_scene`], but stops before building acceleration structures.
+pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneBuilder> {
+    let file: SceneFile = toml::from_str(source).map_err(|e| {
+        let (line, column) = e.span().map_or((1, 1), |s| line_column(source, s.start));
+        SceneError::Parse {
+            path: path.to_path_buf(),
+            line,
+            column,
+            message: e.message().trim_end().to_string(),
+        }
+    })?;
+    Loader {
+        path: path.to_path_buf(),
+        source,
+        limits: Limits::default(),
+    }
+    .build(file)
+}
+
+struct Loader<'a> {
+    path: PathBuf,
+    source: &'a str,
+    limits: Limits,
+}
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+impl Loader<'_> {
+    fn invalid(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        let location = span.map_or(String::new(), |s| {
+            let (line, column) = line_column(self.source, s.start);
+            format!(":{line}:{column}")
+        });
+        SceneError::Invalid {
+            path: self.path.clone(),
+            location,
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    fn build(&self, file: SceneFile) -> Result<SceneBuilder> {
+        let mut builder = SceneBuilder {
+            settings: self.settings(&file)?,
+            ..SceneBuilder::default()
+        };
+        builder.camera = Some(self.camera(&file)?);
+
+        let mut names = Vec::new();
+        for (name, table) in &file.materials {
+            let material = self.material(name, table.get_ref(), table.span())?;
+            names.push(name.clone());
+            builder.add_material(material);
+        }
+        for (i, light) in file.lights.iter().enumerate() {
+            let l = self.light(&format!("lights[{i}]"), light.get_ref(), light.span())?;
+            builder.add_light(l);
+        }
+        let mut default_material = None;
+        for (i, object) in file.objects.iter().enumerate() {
+            let key = format!("objects[{i}]");
+            let (shape, material_name, velocity) =
+                self.object(&key, object.get_ref(), object.span())?;
+            let material = match material_name {
+                Some(name) => match names.iter().position(|n| n == name) {
+                    Some(m) => MaterialId(m as u32),
+                    None => {
+                        let known = if names.is_empty() {
+                            "none are defined".to_string()
+                        } else {
+                            format!("defined: {}", names.join(", "))
+                        };
+                        return Err(self.invalid(
+                            Some(object.span()),
+                            format!("{key}.material"),
+                            format!("unknown material `{name}` ({known})"),
+                        ));
+                    }
+                },
+                None => {
+                    *default_material.get_or_insert_with(|| builder.add_material(default_grey()))
+                }
+            };
+            builder.objects.push(Object {
+                shape,
+                material,
+                velocity,
+                emission: Color::ZERO,
+            });
+        }
+        Ok(builder)
+    }
+
+    fn settings(&self, file: &SceneFile) -> Result<RenderSettings> {
+        let mut s = RenderSettings::default();
+        let Some(table) = &file.render else {
+            return Ok(s);
+        };
+        let span = Some(table.span());
+        let r = table.get_ref();
+        let positive = |key: &str, v: Option<u32>, max: u32, default: u32| -> Result<u32> {
+            match v {
+                None => Ok(default),
+                Some(0) => {
+                    Err(self.invalid(span.clone(), format!("render.{key}"), "must be at least 1"))
+                }
+                Some(v) if v > max => Err(self.invalid(
+                    span.clone(),
+                    format!("render.{key}"),
+                    format!("{v} exceeds the limit of {max}"),
+                )),
+                Some(v) => Ok(v),
+            }
+        };
+        s.width = positive("width", r.width, self.limits.max_resolution, s.width)?;
+        s.height = positive("height", r.height, self.limits.max_resolution, s.height)?;
+        s.spp = positive("spp", r.spp, self.limits.max_spp, s.spp)?;
+        s.glossy_samples = positive(
+            "glossy_samples",
+            r.glossy_samples,
+            self.limits.max_light_samples,
+            s.glossy_samples,
+        )?;
+        if let Some(d) = r.max_depth {
+            if d > self.limits.max_depth {
+                return Err(self.invalid(
+                    span,
+                    "render.max_depth",
+                    format!("{d} exceeds the limit of {}", self.limits.max_depth),
+                ));
+            }
+            s.max_depth = d;
+        }
+        if let Some(c) = r.background {
+            s.background = self.color(span.clone(), "render.background", c)?;
+        }
+        if let Some(c) = r.ambient {
+            s.ambient = self.color(span.clone(), "render.ambient", c)?;
+        }
+        s.filter = r.filter.unwrap_or_default();
+        if let Some(radius) = r.filter_radius {
+            if !(radius.is_finite() && radius > 0.0 && radius <= 16.0) {
+                return Err(self.invalid(
+                    span,
+                    "render.filter_radius",
+                    format!("must be in (0, 16] pixels, got {radius}"),
+                ));
+            }
+            s.filter_radius = Some(radius);
+        }
+        s.sampler = r.sampler.unwrap_or_default();
+        s.seed = r.seed.unwrap_or(0);
+        Ok(s)
+    }
+
+    fn camera(&self, file: &SceneFile) -> Result<CameraDescription> {
+        let span = Some(file.camera.span());
+        let c = file.camera.get_ref();
+        let position = self.point(span.clone(), "camera.position", c.position)?;
+        let look_at = self.point(span.clone(), "camera.look_at", c.look_at)?;
+        if position == look_at {
+            return Err(self.invalid(span, "camera.look_at", "must differ from camera.position"));
+        }
+        let up = self.direction(span.clone(), "camera.up", c.up.unwrap_or([0.0, 1.0, 0.0]))?;
+        let forward = (look_at - position).normalize();
+        if forward.cross(up).length() < 1e-6 {
+            return Err(self.invalid(
+                span,
+                "camera.up",
+                "must not be parallel to the viewing direction",
+            ));
+        }
+        let fov = c.fov.unwrap_or(40.0);
+        if !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
+            return Err(self.invalid(
+                span,
+                "camera.fov",
+                format!("must be in (0, 180) degrees, got {fov}"),
+            ));
+        }
+        let aperture =
+            self.non_negative(span.clone(), "camera.aperture", c.aperture.unwrap_or(0.0))?;
+        let focus_distance = match c.focus_distance {
+            Some(f) if !(f.is_finite() && f > 0.0) => {
+                return Err(self.invalid(
+                    span,
+                    "camera.focus_distance",
+                    format!("must be a positive distance, got {f}"),
+                ))
+            }
+            other => other,
+        };
+        let shutter = c.shutter.unwrap_or([0.0, 0.0]);
+        if !(shutter[0].is_finite() && shutter[1].is_finite() && shutter[0] <= shutter[1]) {
+            return Err(self.invalid(
+                span,
+                "camera.shutter",
+                format!("must be [open, close] with open <= close, got {shutter:?}"),
+            ));
+        }
+        Ok(CameraDescription {
+            position,
+            look_at,
+            up,
+            fov_degrees: fov,
+            aperture,
+            focus_distance,
+            shutter,
+        })
+    }
+
+    fn material(
+        &self,
+        name: &str,
+        m: &schema::MaterialTable,
+        span: std::ops::Range<usize>,
+    ) -> Result<Material> {
+        let key = |k: &str| format!("materials.{name}.{k}");
+        let span = Some(span);
+        let kd = match &m.kd {
+            Some(t) => self.texture(span.clone(), &key("kd"), t)?,
+            None => Texture::Constant(Color::ZERO),
+        };
+        let ka = match &m.ka {
+            Some(t) => self.texture(span.clone(), &key("ka"), t)?,
+            None => kd,
+        };
+        let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
+            v.map_or(Ok(Color::ZERO), |c| self.color(span.clone(), &key(k), c))
+        };
+        let ior = m.ior.unwrap_or(1.5);
+        if !(ior.is_finite() && ior > 0.0) {
+            return Err(self.invalid(
+                span,
+                key("ior"),
+                format!("must be a positive index of refraction, got {ior}"),
+            ));
+        }
+        Ok(Material {
+            name: name.to_string(),
+            ka,
+            kd,
+            ks: opt_color("ks", m.ks)?,
+            shininess: self.non_negative(
+                span.clone(),
+                &key("shininess"),
+                m.shininess.unwrap_or(32.0),
+            )?,
+            km: opt_color("km", m.km)?,
+            kt: opt_color("kt", m.kt)?,
+            ior,
+            gloss: self.non_negative(span, &key("gloss"), m.gloss.unwrap_or(0.0))?,
+        })
+    }
+
+    fn texture(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        t: &TextureValue,
+    ) -> Result<Texture> {
+        Ok(match *t {
+            TextureValue::Color(c) => Texture::Constant(self.color(span, key, c)?),
+            TextureValue::Checker { even, odd, size } => {
+                if !(size.is_finite() && size > 0.0) {
+                    return Err(self.invalid(
+                        span,
+                        format!("{key}.size"),
+                        format!("must be positive, got {size}"),
+                    ));
+                }
+                Texture::Checker {
+                    even: self.color(span.clone(), &format!("{key}.even"), even)?,
+                    odd: self.color(span, &format!("{key}.odd"), odd)?,
+                    size,
+                }
+            }
+        })
+    }
+
+    fn light(&self, key: &str, l: &LightTable, span: std::ops::Range<usize>) -> Result<Light> {
+        let span = Some(span);
+        let k = |f: &str| format!("{key}.{f}");
+        let samples = |s: Option<u32>| -> Result<u32> {
+            match s.unwrap_or(16) {
+                0 => Err(self.invalid(span.clone(), k("samples"), "must be at least 1")),
+                n if n > self.limits.max_light_samples => Err(self.invalid(
+                    span.clone(),
+                    k("samples"),
+                    format!("{n} exceeds the limit of {}", self.limits.max_light_samples),
+                )),
+                n => Ok(n),
+            }
+        };
+        Ok(match *l {
+            LightTable::Point {
+                position,
+                color,
+                intensity,
+            } => Light::Point {
+                position: self.point(span.clone(), &k("position"), position)?,
+                intensity: self.color(span.clone(), &k("color"), color.unwrap_or([1.0; 3]))?
+                    * self.non_negative(span, &k("intensity"), intensity.unwrap_or(1.0))?,
+            },
+            LightTable::Directional {
+                direction,
+                color,
+                intensity,
+            } => Light::Directional {
+                direction: self.direction(span.clone(), &k("direction"), direction)?,
+                irradiance: self.color(span.clone(), &k("color"), color.unwrap_or([1.0; 3]))?
+                    * self.non_negative(span, &k("intensity"), intensity.unwrap_or(1.0))?,
+            },
+            LightTable::Rect {
+                corner,
+                edge1,
+                edge2,
+                radiance,
+                samples: n,
+            } => {
+                let (corner, edge1, edge2) = (
+                    self.point(span.clone(), &k("corner"), corner)?,
+                    self.vector(span.clone(), &k("edge1"), edge1)?,
+                    self.vector(span.clone(), &k("edge2"), edge2)?,
+                );
+                if edge1.cross(edge2).length() <= 0.0 {
+                    return Err(self.invalid(
+                        span,
+                        k("edge2"),
+                        "edge1 and edge2 must span a parallelogram of non-zero area",
+                    ));
+                }
+                Light::Rect {
+                    corner,
+                    edge1,
+                    edge2,
+                    radiance: self.color(span.clone(), &k("radiance"), radiance)?,
+                    samples: samples(n)?,
+                }
+            }
+            LightTable::Disk {
+                center,
+                normal,
+                radius,
+                radiance,
+                samples: n,
+            } => Light::Disk {
+                center: self.point(span.clone(), &k("center"), center)?,
+                normal: self.direction(span.clone(), &k("normal"), normal)?,
+                radius: self.positive(span.clone(), &k("radius"), radius)?,
+                radiance: self.color(span.clone(), &k("radiance"), radiance)?,
+                samples: samples(n)?,
+            },
+            LightTable::Sphere {
+                center,
+                radius,
+                radiance,
+                samples: n,
+            } => Light::Sphere {
+                center: self.point(span.clone(), &k("center"), center)?,
+                radius: self.positive(span.clone(), &k("radius"), radius)?,
+                radiance: self.color(span.clone(), &k("radiance"), radiance)?,
+                samples: samples(n)?,
+            },
+        })
+    }
+
+    fn object<'o>(
+        &self,
+        key: &str,
+        o: &'o ObjectTable,
+        span: std::ops::Range<usize>,
+    ) -> Result<(Shape, Option<&'o String>, Vec3)> {
+        let span = Some(span);
+        let k = |f: &str| format!("{key}.{f}");
+        let velocity = |v: &Option<Triple>| -> Result<Vec3> {
+            v.map_or(Ok(Vec3::ZERO), |v| {
+                self.vector(span.clone(), &k("velocity"), v)
+            })
+        };
+        Ok(match o {
+            ObjectTable::Plane {
+                point,
+                normal,
+                material,
+                velocity: v,
+            } => (
+                Shape::Plane(Plane {
+                    point: self.point(span.clone(), &k("point"), *point)?,
+                    normal: self.direction(span.clone(), &k("normal"), *normal)?,
+                }),
+                material.as_ref(),
+                velocity(v)?,
+            ),
+            ObjectTable::Sphere {
+                center,
+                radius,
+                material,
+                velocity: v,
+            } => (
+                Shape::Sphere(Sphere {
+                    center: self.point(span.clone(), &k("center"), *center)?,
+                    radius: self.positive(span.clone(), &k("radius"), *radius)?,
+                }),
+                material.as_ref(),
+                velocity(v)?,
+            ),
+            ObjectTable::Triangle {
+                vertices,
+                material,
+                velocity: v,
+            } => {
+                let mut p = [Vec3::ZERO; 3];
+                for (i, vertex) in vertices.iter().enumerate() {
+                    p[i] = self.point(span.clone(), &format!("{key}.vertices[{i}]"), *vertex)?;
+                }
+                let triangle = Triangle { vertices: p };
+                if !(triangle.double_area() > 0.0) {
+                    return Err(self.invalid(
+                        span,
+                        k("vertices"),
+                        "the triangle is degenerate (zero area)",
+                    ));
+                }
+                (Shape::Triangle(triangle), material.as_ref(), velocity(v)?)
+            }
+            ObjectTable::Box {
+                min,
+                max,
+                material,
+                velocity: v,
+            } => {
+                let (lo, hi) = (
+                    self.point(span.clone(), &k("min"), *min)?,
+                    self.point(span.clone(), &k("max"), *max)?,
+                );
+                if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
+                    return Err(self.invalid(
+                        span,
+                        k("max"),
+                        format!("must exceed min on every axis (min = {min:?}, max = {max:?})"),
+                    ));
+                }
+                (
+                    Shape::Box(AxisBox { min: lo, max: hi }),
+                    material.as_ref(),
+                    velocity(v)?,
+                )
+            }
+            ObjectTable::Quad {
+                corner,
+                edge1,
+                edge2,
+                material,
+                velocity: v,
+            } => {
+                let q = Quad {
+                    corner: self.point(span.clone(), &k("corner"), *corner)?,
+                    edge1: self.vector(span.clone(), &k("edge1"), *edge1)?,
+                    edge2: self.vector(span.clone(), &k("edge2"), *edge2)?,
+                };
+                if !(q.area() > 0.0) {
+                    return Err(self.invalid(
+                        span,
+                        k("edge2"),
+                        "edge1 and edge2 must span a parallelogram of non-zero area",
+                    ));
+                }
+                (Shape::Quad(q), material.as_ref(), velocity(v)?)
+            }
+            ObjectTable::Disk {
+                center,
+                normal,
+                radius,
+                material,
+                velocity: v,
+            } => (
+                Shape::Disk(Disk {
+                    center: self.point(span.clone(), &k("center"), *center)?,
+                    normal: self.direction(span.clone(), &k("normal"), *normal)?,
+                    radius: self.positive(span.clone(), &k("radius"), *radius)?,
+                }),
+                material.as_ref(),
+                velocity(v)?,
+            ),
+        })
+    }
+
+    fn finite(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Vec3> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(Vec3::from_array(v))
+        } else {
+            Err(self.invalid(span, key, format!("must be finite numbers, got {v:?}")))
+        }
+    }
+
+    fn point(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Vec3> {
+        self.finite(span, key, v)
+    }
+
+    fn vector(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Vec3> {
+        self.finite(span, key, v)
+    }
+
+    fn direction(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        v: Triple,
+    ) -> Result<Vec3> {
+        let d = self.finite(span.clone(), key, v)?;
+        let length = d.length();
+        if !(length > 0.0 && length.is_finite()) {
+            return Err(self.invalid(
+                span,
+                key,
+                format!("must be a non-zero direction, got {v:?}"),
+            ));
+        }
+        Ok(d / length)
+    }
+
+    fn color(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Color> {
+        let c = self.finite(span.clone(), key, v)?;
+        if c.min_element() < 0.0 {
+            return Err(self.invalid(
+                span,
+                key,
+                format!("colour components must be non-negative, got {v:?}"),
+            ));
+        }
+        Ok(c)
+    }
+
+    fn positive(&self, span: Option<std::ops::Range<usize>>, key: &str, v: f32) -> Result<f32> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.invalid(
+                span,
+                key,
+                format!("must be a positive finite number, got {v}"),
+            ))
+        }
+    }
+
+    fn non_negative(&self, span: Option<std::ops::Range<usize>>, key: &str, v: f32) -> Result<f32> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.invalid(
+                span,
+                key,
+                format!("must be a non-negative finite number, got {v}"),
+            ))
+        }
+    }
+}
+
+fn default_grey() -> Material {
+    Material {
+        name: "<default>".into(),
+        kd: Texture::Constant(Color::splat(0.8)),
+        ka: Texture::Constant(Color::splat(0.8)),
+        ..Material::default()
+    }
+}

@@ -1,0 +1,206 @@
+//! The serde schema of the TOML scene format: exactly the keys of `docs/scene-format.md`, unknown
+//! keys rejected.
+
+use std::collections::BTreeMap;
+
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer};
+use toml::Spanned;
+
+use crate::filter::FilterKind;
+use crate::sampler::SamplerKind;
+
+/// Three numbers: a point, a vector or a colour.
+pub type Triple = [f32; 3];
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// `[render]`.
+    #[serde(default)]
+    pub render: Option<Spanned<RenderTable>>,
+    /// `[camera]`.
+    pub camera: Spanned<CameraTable>,
+    /// `[materials.NAME]`.
+    #[serde(default)]
+    pub materials: BTreeMap<String, Spanned<MaterialTable>>,
+    /// `[[lights]]`.
+    #[serde(default)]
+    pub lights: Vec<Spanned<LightTable>>,
+    /// `[[objects]]`.
+    #[serde(default)]
+    pub objects: Vec<Spanned<ObjectTable>>,
+}
+
+/// `[render]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderTable {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub spp: Option<u32>,
+    pub max_depth: Option<u32>,
+    pub background: Option<Triple>,
+    pub ambient: Option<Triple>,
+    pub glossy_samples: Option<u32>,
+    pub filter: Option<FilterKind>,
+    pub filter_radius: Option<f32>,
+    pub sampler: Option<SamplerKind>,
+    pub seed: Option<u64>,
+}
+
+/// `[camera]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraTable {
+    pub position: Triple,
+    pub look_at: Triple,
+    pub up: Option<Triple>,
+    pub fov: Option<f32>,
+    pub aperture: Option<f32>,
+    pub focus_distance: Option<f32>,
+    pub shutter: Option<[f32; 2]>,
+}
+
+/// `[materials.NAME]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialTable {
+    pub ka: Option<TextureValue>,
+    pub kd: Option<TextureValue>,
+    pub ks: Option<Triple>,
+    pub shininess: Option<f32>,
+    pub km: Option<Triple>,
+    pub kt: Option<Triple>,
+    pub ior: Option<f32>,
+    pub gloss: Option<f32>,
+}
+
+/// A colour, or a procedural texture table.
+#[derive(Debug, Clone)]
+pub enum TextureValue {
+    /// `[r, g, b]`.
+    Color(Triple),
+    /// `{ type = "checker", even = [...], odd = [...], size = 1 }`.
+    Checker {
+        even: Triple,
+        odd: Triple,
+        size: f32,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+enum TextureTable {
+    Checker {
+        even: Triple,
+        odd: Triple,
+        size: Option<f32>,
+    },
+}
+
+impl<'de> Deserialize<'de> for TextureValue {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct TextureVisitor;
+        impl<'de> Visitor<'de> for TextureVisitor {
+            type Value = TextureValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a colour [r, g, b] or a texture table such as { type = \"checker\", even = [..], odd = [..], size = 1 }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<TextureValue, A::Error> {
+                Triple::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(TextureValue::Color)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<TextureValue, A::Error> {
+                match TextureTable::deserialize(de::value::MapAccessDeserializer::new(map))? {
+                    TextureTable::Checker { even, odd, size } => Ok(TextureValue::Checker {
+                        even,
+                        odd,
+                        size: size.unwrap_or(1.0),
+                    }),
+                }
+            }
+        }
+        deserializer.deserialize_any(TextureVisitor)
+    }
+}
+
+/// `[[lights]]`.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum LightTable {
+    Point {
+        position: Triple,
+        color: Option<Triple>,
+        intensity: Option<f32>,
+    },
+    Directional {
+        direction: Triple,
+        color: Option<Triple>,
+        intensity: Option<f32>,
+    },
+    Rect {
+        corner: Triple,
+        edge1: Triple,
+        edge2: Triple,
+        radiance: Triple,
+        samples: Option<u32>,
+    },
+    Disk {
+        center: Triple,
+        normal: Triple,
+        radius: f32,
+        radiance: Triple,
+        samples: Option<u32>,
+    },
+    Sphere {
+        center: Triple,
+        radius: f32,
+        radiance: Triple,
+        samples: Option<u32>,
+    },
+}
+
+/// `[[objects]]`.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ObjectTable {
+    Plane {
+        point: Triple,
+        normal: Triple,
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+    Sphere {
+        center: Triple,
+        radius: f32,
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+    Triangle {
+        vertices: [Triple; 3],
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+    Box {
+        min: Triple,
+        max: Triple,
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+    Quad {
+        corner: Triple,
+        edge1: Triple,
+        edge2: Triple,
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+    Disk {
+        center: Triple,
+        normal: Triple,
+        radius: f32,
+        material: Option<String>,
+        velocity: Option<Triple>,
+    },
+}
