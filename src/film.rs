@@ -11,6 +11,12 @@ use crate::color::Color;
 /// Fixed-point scale: 2^40 units per radiance unit (resolution ≈ 1e-12, range ≈ 1.5e26).
 const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
+/// Largest magnitude of one weighted sample (and of one weight). Far above any meaningful
+/// radiance, and small enough that 2^20 samples per pixel (the scene format's spp limit) cannot
+/// overflow the 128-bit sums: 2^20 · 1e20 · 2^40 ≈ 1.2e38 < 2^127. A scene with an absurdly bright
+/// light (intensity = 3e38) would otherwise overflow them.
+pub const MAX_SAMPLE_MAGNITUDE: f32 = 1e20;
+
 /// Weighted sums of one pixel's samples.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PixelSum {
@@ -24,7 +30,7 @@ pub struct PixelSum {
 
 #[inline]
 fn to_fixed(v: f32) -> i128 {
-    (v as f64 * FIXED_ONE).round() as i128
+    (v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE).round() as i128
 }
 
 impl PixelSum {
@@ -37,10 +43,12 @@ impl PixelSum {
         if !weighted.is_finite() || !weight.is_finite() {
             return false;
         }
-        self.rgb[0] += to_fixed(weighted.x);
-        self.rgb[1] += to_fixed(weighted.y);
-        self.rgb[2] += to_fixed(weighted.z);
-        self.weight += to_fixed(weight);
+        // saturating: unreachable within the spp limit (see MAX_SAMPLE_MAGNITUDE), but a library
+        // caller beyond it gets a clamped pixel rather than a panic or a wrapped sign
+        self.rgb[0] = self.rgb[0].saturating_add(to_fixed(weighted.x));
+        self.rgb[1] = self.rgb[1].saturating_add(to_fixed(weighted.y));
+        self.rgb[2] = self.rgb[2].saturating_add(to_fixed(weighted.z));
+        self.weight = self.weight.saturating_add(to_fixed(weight));
         true
     }
 
@@ -48,10 +56,10 @@ impl PixelSum {
     #[inline]
     pub fn merge(&mut self, other: &PixelSum) {
         for c in 0..3 {
-            self.rgb[c] += other.rgb[c];
+            self.rgb[c] = self.rgb[c].saturating_add(other.rgb[c]);
         }
-        self.weight += other.weight;
-        self.count += other.count;
+        self.weight = self.weight.saturating_add(other.weight);
+        self.count = self.count.saturating_add(other.count);
     }
 
     /// The pixel's value: Σ w·L / Σ w (black while no weight has arrived).
@@ -78,9 +86,9 @@ pub struct Film {
 }
 
 impl Film {
-    /// Bytes a film of this size needs.
+    /// Bytes a film of this size needs (saturating at `u64::MAX`).
     pub fn bytes_for(width: u32, height: u32) -> u64 {
-        width as u64 * height as u64 * std::mem::size_of::<PixelSum>() as u64
+        (width as u64 * height as u64).saturating_mul(std::mem::size_of::<PixelSum>() as u64)
     }
 
     /// An empty film.
@@ -186,5 +194,23 @@ mod tests {
         assert!(p.add_sample(Color::splat(4.0), -0.5));
         assert_eq!(p.count, 3);
         assert!((p.value().x - (3.0 - 2.0)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_brightest_finite_samples_cannot_overflow_the_sums() {
+        // 2^20 samples (the spp limit) of the largest finite radiance
+        let mut p = PixelSum::default();
+        p.add_sample(Color::splat(f32::MAX), 1.0);
+        let one = p;
+        for _ in 0..20 {
+            let copy = p;
+            p.merge(&copy);
+        }
+        assert_eq!(p.count, 1 << 20);
+        assert_eq!(p.rgb[0], one.rgb[0] * (1 << 20), "exact, no saturation");
+        assert!((p.value().x - MAX_SAMPLE_MAGNITUDE).abs() <= MAX_SAMPLE_MAGNITUDE * 1e-6);
+        let mut negative = PixelSum::default();
+        negative.add_sample(Color::splat(-f32::MAX), 1.0);
+        assert!(negative.value().x < 0.0 && negative.value().x.is_finite());
     }
 }

@@ -10,6 +10,7 @@
 pub mod accel;
 pub mod bench;
 pub mod camera;
+pub mod checkpoint;
 pub mod color;
 pub mod error;
 pub mod film;

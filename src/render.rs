@@ -110,6 +110,14 @@ impl RenderState {
     }
 }
 
+/// Bytes a render of `width × height` pixels allocates beyond the scene: the film's exact sums
+/// plus, when the image is written, the linear colours (12 bytes per pixel), the 8-bit copy and
+/// the encoded file (≈ 3 + 4 bytes per pixel). Checkpoints are streamed and need no copy.
+pub fn memory_estimate(width: u32, height: u32) -> u64 {
+    let pixels = width as u64 * height as u64;
+    Film::bytes_for(width, height).saturating_add(pixels.saturating_mul(12 + 3 + 4))
+}
+
 /// Progress report passed to the callback after each finished tile-pass.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
@@ -133,6 +141,9 @@ pub enum Outcome {
     TimeLimit,
 }
 
+/// Receives the render state to save it (see [`RenderOptions::checkpoint`]).
+pub type CheckpointCallback<'a> = &'a (dyn Fn(&RenderState) + Sync);
+
 /// Options of one render call.
 #[derive(Default)]
 pub struct RenderOptions<'a> {
@@ -149,7 +160,7 @@ pub struct RenderOptions<'a> {
     /// Called after each finished tile-pass.
     pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
     /// Called with the state every `interval` (from a worker thread, between tiles).
-    pub checkpoint: Option<(Duration, &'a (dyn Fn(&RenderState) + Sync))>,
+    pub checkpoint: Option<(Duration, CheckpointCallback<'a>)>,
 }
 
 /// The result of [`render`].
@@ -188,6 +199,9 @@ pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState
     let shared = Mutex::new(state);
     let last_checkpoint = Mutex::new(Instant::now());
     let stop_reason = Mutex::new(None::<Outcome>);
+    // The time limit applies only once every pixel has at least one sample, so that a render
+    // stopped by it is always a complete (if noisy) image; cancellation stops at once.
+    let time_limit_armed = AtomicBool::new(false);
 
     let should_stop = || -> bool {
         if stop_reason.lock().unwrap().is_some() {
@@ -195,9 +209,10 @@ pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState
         }
         let reason = if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             Some(Outcome::Cancelled)
-        } else if options
-            .time_limit
-            .is_some_and(|limit| start.elapsed() >= limit)
+        } else if time_limit_armed.load(Ordering::Relaxed)
+            && options
+                .time_limit
+                .is_some_and(|limit| start.elapsed() >= limit)
         {
             Some(Outcome::TimeLimit)
         } else {
@@ -215,6 +230,8 @@ pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState
             // the next pass: every unfinished tile advances to its next pass boundary
             let work: Vec<(usize, u32, u32)> = {
                 let s = shared.lock().unwrap();
+                let every_pixel_sampled = s.tile_samples.iter().all(|&done| done > first_sample);
+                time_limit_armed.store(every_pixel_sampled, Ordering::Relaxed);
                 s.tile_samples
                     .iter()
                     .enumerate()
@@ -352,6 +369,16 @@ mod tests {
             }),
         );
         assert_eq!(cropped.iter().map(|t| t.width * t.height).sum::<u32>(), 25);
+    }
+
+    #[test]
+    fn the_memory_estimate_counts_the_film_and_the_output() {
+        assert_eq!(
+            memory_estimate(100, 10),
+            1000 * (std::mem::size_of::<PixelSum>() as u64 + 19)
+        );
+        // the largest resolution does not overflow
+        assert!(memory_estimate(u32::MAX, u32::MAX) > 1 << 60);
     }
 
     #[test]

@@ -227,7 +227,22 @@ impl Loader<'_> {
             return Err(self.invalid(span, "camera.look_at", "must differ from camera.position"));
         }
         let up = self.direction(span.clone(), "camera.up", c.up.unwrap_or([0.0, 1.0, 0.0]))?;
-        let forward = (look_at - position).normalize();
+        let offset = look_at - position;
+        let Some(forward) = unit_vector(offset) else {
+            return Err(self.invalid(
+                span,
+                "camera.look_at",
+                "is too far from camera.position: their difference overflows 32-bit floats",
+            ));
+        };
+        if offset.length_squared() < f32::MIN_POSITIVE {
+            // the camera normalises this offset itself, so its squared length must not underflow
+            return Err(self.invalid(
+                span,
+                "camera.look_at",
+                "is too close to camera.position (keep them at least 1e-18 apart)",
+            ));
+        }
         if forward.cross(up).length() < 1e-6 {
             return Err(self.invalid(
                 span,
@@ -388,13 +403,12 @@ impl Loader<'_> {
                     self.vector(span.clone(), &k("edge1"), edge1)?,
                     self.vector(span.clone(), &k("edge2"), edge2)?,
                 );
-                if edge1.cross(edge2).length() <= 0.0 {
-                    return Err(self.invalid(
-                        span,
-                        k("edge2"),
-                        "edge1 and edge2 must span a parallelogram of non-zero area",
-                    ));
-                }
+                self.area_check(
+                    span.clone(),
+                    &k("edge2"),
+                    edge1.cross(edge2).length(),
+                    PARALLELOGRAM_AREA,
+                )?;
                 Light::Rect {
                     corner,
                     edge1,
@@ -480,13 +494,12 @@ impl Loader<'_> {
                     p[i] = self.point(span.clone(), &format!("{key}.vertices[{i}]"), *vertex)?;
                 }
                 let triangle = Triangle { vertices: p };
-                if !(triangle.double_area() > 0.0) {
-                    return Err(self.invalid(
-                        span,
-                        k("vertices"),
-                        "the triangle is degenerate (zero area)",
-                    ));
-                }
+                self.area_check(
+                    span.clone(),
+                    &k("vertices"),
+                    triangle.double_area(),
+                    "the triangle is degenerate (zero area)",
+                )?;
                 (Shape::Triangle(triangle), material.as_ref(), velocity(v)?)
             }
             ObjectTable::Box {
@@ -524,13 +537,7 @@ impl Loader<'_> {
                     edge1: self.vector(span.clone(), &k("edge1"), *edge1)?,
                     edge2: self.vector(span.clone(), &k("edge2"), *edge2)?,
                 };
-                if !(q.area() > 0.0) {
-                    return Err(self.invalid(
-                        span,
-                        k("edge2"),
-                        "edge1 and edge2 must span a parallelogram of non-zero area",
-                    ));
-                }
+                self.area_check(span.clone(), &k("edge2"), q.area(), PARALLELOGRAM_AREA)?;
                 (Shape::Quad(q), material.as_ref(), velocity(v)?)
             }
             ObjectTable::Disk {
@@ -551,11 +558,37 @@ impl Loader<'_> {
         })
     }
 
+    /// Refuses a zero area (degenerate) and an area that overflows `f32` (NaN or infinite, which
+    /// would poison every later computation on the shape).
+    fn area_check(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        area: f32,
+        degenerate: &str,
+    ) -> Result<()> {
+        if area.is_finite() && area > 0.0 {
+            return Ok(());
+        }
+        let message = if area == 0.0 {
+            degenerate.to_string()
+        } else {
+            "the shape is too large: its area overflows 32-bit floats (keep coordinates within about ±1e19)"
+                .to_string()
+        };
+        Err(self.invalid(span, key, message))
+    }
+
     fn finite(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Vec3> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(Vec3::from_array(v))
         } else {
-            Err(self.invalid(span, key, format!("must be finite numbers, got {v:?}")))
+            // TOML numbers beyond ±3.4e38 also arrive here, rounded to inf by the f32 conversion
+            Err(self.invalid(
+                span,
+                key,
+                format!("must be finite numbers within ±3.4e38, got {v:?}"),
+            ))
         }
     }
 
@@ -574,15 +607,13 @@ impl Loader<'_> {
         v: Triple,
     ) -> Result<Vec3> {
         let d = self.finite(span.clone(), key, v)?;
-        let length = d.length();
-        if !(length > 0.0 && length.is_finite()) {
-            return Err(self.invalid(
+        unit_vector(d).ok_or_else(|| {
+            self.invalid(
                 span,
                 key,
                 format!("must be a non-zero direction, got {v:?}"),
-            ));
-        }
-        Ok(d / length)
+            )
+        })
     }
 
     fn color(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Color> {
@@ -620,6 +651,19 @@ impl Loader<'_> {
             ))
         }
     }
+}
+
+const PARALLELOGRAM_AREA: &str = "edge1 and edge2 must span a parallelogram of non-zero area";
+
+/// `v / |v|` for any finite non-zero `v`: scaling by the largest component first keeps `|v|` from
+/// overflowing (`[3e38, 3e38, 0]`) or underflowing (`[1e-30, 1e-30, 0]`) in f32.
+fn unit_vector(v: Vec3) -> Option<Vec3> {
+    let largest = v.abs().max_element();
+    if !(largest.is_finite() && largest > 0.0) {
+        return None;
+    }
+    let scaled = v / largest;
+    Some(scaled / scaled.length())
 }
 
 fn default_grey() -> Material {

@@ -1,13 +1,17 @@
-//! `glint render SCENE`: render to an image, with progress, statistics and Ctrl-C handling.
+//! `glint render SCENE`: render to an image, with progress, statistics, Ctrl-C handling,
+//! checkpoints, resumption, a time limit and a memory budget (see `docs/robustness.md`).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use glint::image_io::{write_atomically, write_image, ImageFormat};
-use glint::render::{render, Outcome, Progress, RenderOptions};
+use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
+use glint::image_io::{temporary_path_for, write_atomically, write_image, ImageFormat};
+use glint::render::{
+    memory_estimate, render, CheckpointCallback, Outcome, Progress, RenderOptions, RenderState,
+};
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder, Limits};
 
@@ -46,7 +50,37 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Continue the render saved in this checkpoint (written beside the output as OUT.ckpt when a
+    /// render is interrupted, stopped by --time-limit, or by --checkpoint-every). The scene and
+    /// every setting must be the same; the result is exactly the uninterrupted image.
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub resume: Option<PathBuf>,
+    /// Also write the checkpoint OUT.ckpt every SECONDS while rendering, so that a killed render
+    /// loses at most that much work.
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+    /// Stop after SECONDS (once every pixel has at least one sample) with the image so far and the
+    /// checkpoint OUT.ckpt; the exit status is 0.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Memory the film and output image may use, e.g. 512M, 8G or 1.5GiB (default: half of the
+    /// physical memory; the environment variable GLINT_MEMORY_LIMIT sets it too).
+    #[arg(long, value_name = "SIZE")]
+    pub memory_limit: Option<String>,
+    /// Test hook: act as if Ctrl-C were pressed once N tile-passes have finished.
+    #[arg(long, hide = true, value_name = "N")]
+    pub test_cancel_after: Option<u64>,
 }
+
+/// Exit status of a render stopped by Ctrl-C, SIGTERM or SIGHUP (128 + SIGINT, the shell's
+/// convention), whether it saved its work or a second Ctrl-C aborted it.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// Environment variable that sets the memory budget when --memory-limit is not given.
+pub const MEMORY_LIMIT_VARIABLE: &str = "GLINT_MEMORY_LIMIT";
+
+/// Longest accepted --time-limit or --checkpoint-every: about 31 years.
+const MAX_SECONDS: f64 = 1e9;
 
 fn override_u32(
     slot: &mut u32,
@@ -66,7 +100,8 @@ fn override_u32(
     Ok(())
 }
 
-/// Loads the scene with the command line's overrides applied.
+/// Loads the scene with the command line's overrides applied, refusing renders over the memory
+/// budget before anything large is allocated.
 fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     let source = std::fs::read_to_string(&args.scene).map_err(|e| {
         Failure::usage(format!(
@@ -99,7 +134,107 @@ fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     if args.threads == Some(0) {
         return Err(Failure::usage("--threads must be at least 1"));
     }
+    check_memory(args, s.width, s.height)?;
     Ok(builder.build())
+}
+
+/// Refuses a render whose film and output would not fit the memory budget.
+fn check_memory(args: &RenderArgs, width: u32, height: u32) -> Result<(), Failure> {
+    let (budget, origin) = memory_budget(args.memory_limit.as_deref())?;
+    let needed = memory_estimate(width, height);
+    if needed > budget {
+        return Err(Failure::usage(format!(
+            "a {width}x{height} image needs about {} for its film and output, more than the memory \
+             budget of {} ({origin}); render a smaller image, or raise the budget with \
+             --memory-limit SIZE or {MEMORY_LIMIT_VARIABLE}=SIZE",
+            format_bytes(needed),
+            format_bytes(budget)
+        )));
+    }
+    Ok(())
+}
+
+/// The memory budget and where it came from: the flag, the environment, or half of the physical
+/// memory (8 GiB when that cannot be read).
+fn memory_budget(flag: Option<&str>) -> Result<(u64, String), Failure> {
+    if let Some(text) = flag {
+        let bytes = parse_size(text)
+            .ok_or_else(|| Failure::usage(format!("--memory-limit: {}", size_syntax(text))))?;
+        return Ok((bytes, "--memory-limit".into()));
+    }
+    if let Ok(text) = std::env::var(MEMORY_LIMIT_VARIABLE) {
+        let bytes = parse_size(&text).ok_or_else(|| {
+            Failure::usage(format!("{MEMORY_LIMIT_VARIABLE}: {}", size_syntax(&text)))
+        })?;
+        return Ok((bytes, MEMORY_LIMIT_VARIABLE.into()));
+    }
+    Ok(match physical_memory() {
+        Some(total) => (total / 2, "half of the physical memory".into()),
+        None => (
+            8 << 30,
+            "the default when physical memory is unknown".into(),
+        ),
+    })
+}
+
+fn size_syntax(text: &str) -> String {
+    format!("expected a size such as 512M, 8G or 1.5GiB (or a number of bytes), got `{text}`")
+}
+
+/// Parses `1234`, `512K`, `512M`, `8G`, `1.5GiB`, `2T` (binary multiples; `B`, `iB` optional).
+fn parse_size(text: &str) -> Option<u64> {
+    let text = text.trim();
+    let split = text
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(text.len());
+    let (number, unit) = text.split_at(split);
+    let value: f64 = number.parse().ok()?;
+    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" | "kib" => 1024.0,
+        "m" | "mb" | "mib" => 1024.0 * 1024.0,
+        "g" | "gb" | "gib" => 1024.0 * 1024.0 * 1024.0,
+        "t" | "tb" | "tib" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
+        _ => return None,
+    };
+    let bytes = value * scale;
+    (bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64).then_some(bytes as u64)
+}
+
+/// Total physical memory from /proc/meminfo (Linux).
+fn physical_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+fn format_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
+    let mut value = bytes as f64;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{bytes} bytes")
+    } else {
+        format!("{value:.1} {}", UNITS[unit])
+    }
+}
+
+/// A positive number of seconds from a flag.
+fn seconds(flag: &str, value: Option<f64>) -> Result<Option<Duration>, Failure> {
+    match value {
+        None => Ok(None),
+        Some(v) if v.is_finite() && v > 0.0 && v <= MAX_SECONDS => {
+            Ok(Some(Duration::from_secs_f64(v)))
+        }
+        Some(v) => Err(Failure::usage(format!(
+            "--{flag} must be a positive number of seconds (at most {MAX_SECONDS}), got {v}"
+        ))),
+    }
 }
 
 fn output_path(args: &RenderArgs) -> Result<PathBuf, Failure> {
@@ -123,25 +258,39 @@ fn output_path(args: &RenderArgs) -> Result<PathBuf, Failure> {
     Ok(path)
 }
 
-/// Renders and writes the image.
+/// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let output = output_path(&args)?;
+    let time_limit = seconds("time-limit", args.time_limit)?;
+    let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
     let scene = load(&args)?;
     let settings = scene.settings.clone();
+    let identity = RenderIdentity::of(&scene, None, None);
+    let checkpoint_path = checkpoint_path_for(&output);
+    let resume_state = match &args.resume {
+        Some(path) => Some(checkpoint::load(path, &identity).map_err(Failure::usage)?),
+        None => {
+            if !args.quiet && belongs_to(&checkpoint_path, &identity) {
+                eprintln!(
+                    "glint: note: {} holds an unfinished render of this scene; add --resume {} to \
+                     continue it (this render replaces it if interrupted)",
+                    checkpoint_path.display(),
+                    shell_quote(&checkpoint_path.to_string_lossy())
+                );
+            }
+            None
+        }
+    };
 
     let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = cancel.clone();
-        let presses = AtomicUsize::new(0);
-        // a second Ctrl-C aborts at once, writing nothing
-        let _ = ctrlc::set_handler(move || {
-            if presses.fetch_add(1, Ordering::SeqCst) > 0 {
-                eprintln!("\nglint: aborted");
-                std::process::exit(130);
-            }
-            cancel.store(true, Ordering::SeqCst);
-        });
-    }
+    install_interrupt_handler(
+        cancel.clone(),
+        [Some(&output), Some(&checkpoint_path), args.stats.as_ref()]
+            .into_iter()
+            .flatten()
+            .map(|p| temporary_path_for(p))
+            .collect(),
+    );
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let bar = show_progress.then(|| {
@@ -155,23 +304,47 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         bar.enable_steady_tick(Duration::from_millis(200));
         bar
     });
+    let passes_done = AtomicU64::new(0);
     let progress_callback = |p: &Progress| {
         if let Some(bar) = &bar {
             bar.set_length(p.samples_total.max(1));
             bar.set_position(p.samples_done);
         }
+        let passes = passes_done.fetch_add(1, Ordering::Relaxed) + 1;
+        if args.test_cancel_after.is_some_and(|n| passes >= n) {
+            cancel.store(true, Ordering::SeqCst);
+        }
+    };
+    // a failing periodic checkpoint (disk full) is reported once; the render goes on
+    let periodic_failure_reported = AtomicBool::new(false);
+    let save_periodically = |state: &RenderState| {
+        if let Err(e) = checkpoint::save(&checkpoint_path, &identity, state) {
+            if !periodic_failure_reported.swap(true, Ordering::Relaxed) {
+                let message = format!("glint: warning: {e} (rendering continues)");
+                match &bar {
+                    Some(bar) => bar.suspend(|| eprintln!("{message}")),
+                    None => eprintln!("{message}"),
+                }
+            }
+        }
     };
     let options = RenderOptions {
         threads: args.threads,
         cancel: Some(&cancel),
+        time_limit,
         progress: Some(&progress_callback),
+        checkpoint: checkpoint_every.map(|every| (every, &save_periodically as CheckpointCallback)),
         ..RenderOptions::default()
     };
-    let result = render(&scene, &options, None);
+    let result = render(&scene, &options, resume_state);
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
 
+    if result.outcome != Outcome::Complete {
+        // the checkpoint first: it is what lets the work continue
+        checkpoint::save(&checkpoint_path, &identity, &result.state).map_err(Failure::runtime)?;
+    }
     let pixels = result.state.film.to_rgb();
     write_image(&output, settings.width, settings.height, &pixels).map_err(Failure::runtime)?;
     if let Some(stats) = &args.stats {
@@ -179,6 +352,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     match result.outcome {
         Outcome::Complete => {
+            // the work is in the image now; a checkpoint of this render has no further use
+            for stale in std::iter::once(&checkpoint_path).chain(args.resume.as_ref()) {
+                if belongs_to(stale, &identity) {
+                    let _ = std::fs::remove_file(stale);
+                }
+            }
             if !args.quiet {
                 eprintln!(
                     "glint: wrote {} ({}x{}, {} spp) in {:.2} s",
@@ -192,17 +371,113 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             Ok(())
         }
         Outcome::Cancelled | Outcome::TimeLimit => {
-            let done = result.state.samples_done(0);
-            let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;
+            let why = if result.outcome == Outcome::Cancelled {
+                "interrupted"
+            } else {
+                "time limit reached"
+            };
             eprintln!(
-                "glint: interrupted: wrote {} with {done} of {total} pixel samples",
-                output.display()
+                "glint: {why} after {:.2} s: wrote {} ({}) and the checkpoint {}",
+                result.wall_seconds,
+                output.display(),
+                samples_summary(&result.state, settings.spp),
+                checkpoint_path.display()
             );
-            Err(Failure {
-                status: 130,
-                message: "render interrupted".into(),
-            })
+            eprintln!(
+                "glint: to continue, run: {}",
+                resume_command(&checkpoint_path)
+            );
+            if result.outcome == Outcome::Cancelled {
+                Err(Failure {
+                    status: EXIT_INTERRUPTED,
+                    message: format!("render interrupted (exit status {EXIT_INTERRUPTED})"),
+                })
+            } else {
+                Ok(())
+            }
         }
+    }
+}
+
+/// True when `path` is a readable checkpoint of the render `identity`.
+fn belongs_to(path: &Path, identity: &RenderIdentity) -> bool {
+    checkpoint::read_identity(path).is_ok_and(|found| found == *identity)
+}
+
+/// Ctrl-C, SIGTERM and SIGHUP raise `cancel`, so the render stops after the tiles in progress and
+/// saves its work; a second one exits at once, removing the temporaries being written, so that
+/// nothing more appears.
+fn install_interrupt_handler(cancel: Arc<AtomicBool>, temporaries: Vec<PathBuf>) {
+    let presses = AtomicUsize::new(0);
+    let _ = ctrlc::set_handler(move || {
+        if presses.fetch_add(1, Ordering::SeqCst) > 0 {
+            for temporary in &temporaries {
+                let _ = std::fs::remove_file(temporary);
+            }
+            eprintln!("\nglint: aborted; nothing more was written");
+            std::process::exit(EXIT_INTERRUPTED.into());
+        }
+        cancel.store(true, Ordering::SeqCst);
+        eprintln!(
+            "\nglint: stopping after the tiles in progress to save the image and a checkpoint \
+             (press Ctrl-C again to abort without saving)"
+        );
+    });
+}
+
+/// "every pixel has 4 of 16 samples" or "pixels have 4 to 8 of 16 samples (…)".
+fn samples_summary(state: &RenderState, spp: u32) -> String {
+    let fewest = state.tile_samples.iter().copied().min().unwrap_or(0);
+    let most = state.tile_samples.iter().copied().max().unwrap_or(0);
+    let mut text = if fewest == most {
+        format!("every pixel has {fewest} of {spp} samples")
+    } else {
+        format!("pixels have {fewest} to {most} of {spp} samples, by tile")
+    };
+    let empty = state.tile_samples.iter().filter(|&&s| s == 0).count();
+    if empty > 0 {
+        text.push_str(&format!(
+            "; {empty} of {} tiles had no sample yet and are black",
+            state.tiles.len()
+        ));
+    }
+    text
+}
+
+/// The command line of this run with `--resume CHECKPOINT` in place of any earlier one (and
+/// without the test hook), quoted for a POSIX shell.
+fn resume_command(checkpoint: &Path) -> String {
+    let mut words: Vec<String> = Vec::new();
+    let mut arguments = std::env::args_os().map(|a| a.to_string_lossy().into_owned());
+    while let Some(argument) = arguments.next() {
+        let flag = argument.split('=').next().unwrap_or_default();
+        if flag == "--resume" || flag == "--test-cancel-after" {
+            if !argument.contains('=') {
+                arguments.next(); // its value
+            }
+            continue;
+        }
+        words.push(argument);
+    }
+    words.push("--resume".into());
+    words.push(checkpoint.to_string_lossy().into_owned());
+    words
+        .iter()
+        .map(|w| shell_quote(w))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `word` as one POSIX shell word.
+fn shell_quote(word: &str) -> String {
+    let plain = !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./=:,+@%".contains(c));
+    if plain {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
     }
 }
 

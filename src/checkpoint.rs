@@ -1,0 +1,954 @@
+//! Checkpoints: everything a render has computed so far, in one binary file, so that an
+//! interrupted render continues exactly where it stopped.
+//!
+//! A checkpoint stores the [`RenderState`] (tile layout, samples finished per tile, the film's
+//! exact fixed-point sums and the ray counters) together with a [`RenderIdentity`]: hashes of the
+//! scene's canonical content and of every setting that affects pixels. Because the film sums are
+//! integers and every sample depends only on (seed, pixel, sample index), a resumed render ends
+//! with exactly the bytes an uninterrupted render would have produced. A checkpoint that belongs
+//! to another scene or other settings, or that is damaged, is refused with a
+//! [`CheckpointError`] — never mixed in.
+//!
+//! # File format (version 1, all integers little-endian)
+//!
+//! | field | encoding |
+//! |---|---|
+//! | magic | the 8 bytes `GLINTCKP` |
+//! | format version | `u32` ([`FORMAT_VERSION`]) |
+//! | glint version | `u16` length + UTF-8 bytes |
+//! | scene hash, settings hash | `u64`, `u64` (FNV-1a, see [`RenderIdentity`]) |
+//! | width, height, spp, max_depth | `u32` each |
+//! | seed | `u64` |
+//! | crop | `u8` 0, or `u8` 1 + `x0 y0 x1 y1` as `u32` |
+//! | sample range | `first`, `end` as `u32` |
+//! | tile size | `u32` |
+//! | ray counters | camera, shadow, reflection, refraction as `u64` |
+//! | tiles | `u32` count, then per tile `x0 y0 width height next_sample` as `u32` |
+//! | film | `u32` width, `u32` height, then per pixel (row-major) the sums r, g, b and the weight as zig-zag LEB128 `i128`, and the sample count as LEB128 `u32` |
+//! | checksum | CRC-32 (IEEE) of every byte before it, `u32` |
+//!
+//! Files are written atomically (a temporary file beside the destination, flushed to disk, then
+//! renamed), so a crash or a `SIGKILL` leaves either the previous checkpoint or the new one.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{self, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use crate::film::{Film, PixelSum};
+use crate::image_io::write_atomically;
+use crate::integrator::RayCounters;
+use crate::render::{tiles, Crop, RenderState, Tile, TILE_SIZE};
+use crate::scene::Scene;
+
+/// The first eight bytes of every checkpoint.
+pub const MAGIC: [u8; 8] = *b"GLINTCKP";
+
+/// The version of the file layout this glint writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Extension appended to the output path to name its checkpoint (`OUT.png` → `OUT.png.ckpt`).
+pub const CHECKPOINT_EXTENSION: &str = "ckpt";
+
+/// Bytes of the magic plus the format version, read before anything else.
+const PREAMBLE_BYTES: u64 = 12;
+
+/// The checkpoint that belongs to an output image: the output path with `.ckpt` appended.
+pub fn checkpoint_path_for(output: &Path) -> PathBuf {
+    let mut name = output.as_os_str().to_os_string();
+    name.push(".");
+    name.push(CHECKPOINT_EXTENSION);
+    PathBuf::from(name)
+}
+
+/// Everything a checkpoint must agree on with the render that resumes it.
+///
+/// `scene_hash` covers the scene's canonical content — the camera, materials, lights and objects
+/// as parsed, so comments, formatting and key order in the file do not matter, but every value
+/// does. `settings_hash` covers every render setting (resolution, spp, seed, sampler, filter,
+/// max_depth, background, …), the crop window, the sample range, the tile size and the glint
+/// version. The most common settings are also stored in the clear so that a mismatch can be
+/// explained.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RenderIdentity {
+    /// Version of the glint that wrote the checkpoint (sampling code may change between versions).
+    pub glint_version: String,
+    /// FNV-1a hash of the scene's canonical content.
+    pub scene_hash: u64,
+    /// FNV-1a hash of every setting that affects pixels.
+    pub settings_hash: u64,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Recursion limit.
+    pub max_depth: u32,
+    /// Sampling seed.
+    pub seed: u64,
+    /// The crop window, if any.
+    pub crop: Option<Crop>,
+    /// Samples `[first, end)` of each pixel.
+    pub sample_range: (u32, u32),
+    /// Edge length of a tile in pixels.
+    pub tile_size: u32,
+}
+
+impl RenderIdentity {
+    /// The identity of a render of `scene` over `crop` and `sample_range` (as passed in
+    /// [`crate::render::RenderOptions`]; `None` means the whole image and `[0, spp)`).
+    pub fn of(scene: &Scene, crop: Option<Crop>, sample_range: Option<(u32, u32)>) -> Self {
+        let settings = &scene.settings;
+        let sample_range = sample_range.unwrap_or((0, settings.spp));
+        let mut content = Fnv1a::new();
+        // Debug output of f32 is the shortest text that round-trips, so this is a canonical,
+        // lossless rendering of every value; it is streamed into the hash, never materialised.
+        let _ = write!(
+            content,
+            "{:?}|{:?}|{:?}|{:?}",
+            scene.camera_description,
+            scene.materials,
+            scene.lights,
+            scene.objects()
+        );
+        let mut settings_hash = Fnv1a::new();
+        let _ = write!(
+            settings_hash,
+            "{:?}|{crop:?}|{sample_range:?}|{TILE_SIZE}|{}",
+            settings,
+            env!("CARGO_PKG_VERSION")
+        );
+        RenderIdentity {
+            glint_version: env!("CARGO_PKG_VERSION").to_string(),
+            scene_hash: content.finish(),
+            settings_hash: settings_hash.finish(),
+            width: settings.width,
+            height: settings.height,
+            spp: settings.spp,
+            max_depth: settings.max_depth,
+            seed: settings.seed,
+            crop,
+            sample_range,
+            tile_size: TILE_SIZE,
+        }
+    }
+
+    /// What differs between a checkpoint's identity (`self`) and the current render's, as a
+    /// human-readable list; empty when they agree.
+    pub fn differences(&self, current: &RenderIdentity) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.glint_version != current.glint_version {
+            out.push(format!(
+                "it was written by glint {}, this is glint {}",
+                self.glint_version, current.glint_version
+            ));
+        }
+        if self.scene_hash != current.scene_hash {
+            out.push("the scene's content differs (camera, materials, lights or objects)".into());
+        }
+        let mut setting = |name: &str, theirs: String, ours: String| {
+            if theirs != ours {
+                out.push(format!("{name}: checkpoint {theirs}, this render {ours}"));
+            }
+        };
+        setting("width", self.width.to_string(), current.width.to_string());
+        setting(
+            "height",
+            self.height.to_string(),
+            current.height.to_string(),
+        );
+        setting("spp", self.spp.to_string(), current.spp.to_string());
+        setting(
+            "max_depth",
+            self.max_depth.to_string(),
+            current.max_depth.to_string(),
+        );
+        setting("seed", self.seed.to_string(), current.seed.to_string());
+        setting(
+            "crop",
+            format!("{:?}", self.crop),
+            format!("{:?}", current.crop),
+        );
+        // the sample range follows spp unless it was chosen explicitly
+        if self.sample_range != (0, self.spp) || current.sample_range != (0, current.spp) {
+            setting(
+                "sample range",
+                format!("{:?}", self.sample_range),
+                format!("{:?}", current.sample_range),
+            );
+        }
+        setting(
+            "tile size",
+            self.tile_size.to_string(),
+            current.tile_size.to_string(),
+        );
+        if out.is_empty() && self.settings_hash != current.settings_hash {
+            out.push(
+                "other render settings differ (sampler, filter, background, ambient, glossy samples …)"
+                    .into(),
+            );
+        }
+        out
+    }
+}
+
+/// Why a checkpoint could not be written or was refused.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {problem}", path.display())]
+pub struct CheckpointError {
+    /// The checkpoint file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub problem: CheckpointProblem,
+}
+
+/// What is wrong with a checkpoint.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointProblem {
+    /// The file could not be opened or read.
+    #[error("cannot read the checkpoint: {0}")]
+    Read(io::Error),
+    /// The file could not be written.
+    #[error("cannot write the checkpoint: {0}")]
+    Write(String),
+    /// The file does not start with [`MAGIC`].
+    #[error("not a glint checkpoint (it does not start with the bytes GLINTCKP)")]
+    NotACheckpoint,
+    /// The file has another layout version.
+    #[error(
+        "checkpoint format version {0} cannot be read by this glint (it reads version {FORMAT_VERSION}); \
+         render afresh without --resume"
+    )]
+    UnsupportedVersion(u32),
+    /// Truncated, damaged or internally inconsistent.
+    #[error("the checkpoint is damaged ({0}); it was not used — render afresh without --resume")]
+    Corrupt(String),
+    /// A valid checkpoint of another render.
+    #[error(
+        "the checkpoint belongs to a different render ({0}); it was not used — resume with the same \
+         scene and settings, or render afresh without --resume"
+    )]
+    Mismatch(String),
+}
+
+impl CheckpointProblem {
+    fn at(self, path: &Path) -> CheckpointError {
+        CheckpointError {
+            path: path.to_path_buf(),
+            problem: self,
+        }
+    }
+}
+
+/// Writes `state` with its `identity` to `path` atomically.
+pub fn save(
+    path: &Path,
+    identity: &RenderIdentity,
+    state: &RenderState,
+) -> Result<(), CheckpointError> {
+    write_atomically(path, |temporary| {
+        let file = File::create(temporary).map_err(|e| e.to_string())?;
+        let mut writer = ChecksumWriter::new(BufWriter::with_capacity(1 << 20, file));
+        encode(identity, state, &mut writer).map_err(|e| e.to_string())?;
+        let checksum = writer.checksum();
+        let mut inner = writer.into_inner();
+        inner
+            .write_all(&checksum.to_le_bytes())
+            .map_err(|e| e.to_string())?;
+        let file = inner.into_inner().map_err(|e| e.to_string())?;
+        // on disk before the rename, so that a power loss cannot leave an empty checkpoint
+        file.sync_all().map_err(|e| e.to_string())
+    })
+    .map_err(|e| CheckpointProblem::Write(error_message(&e)).at(path))
+}
+
+/// The message of a write error without the path it already names.
+fn error_message(error: &crate::image_io::ImageError) -> String {
+    match error {
+        crate::image_io::ImageError::Write { message, .. } => message.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The complete checkpoint bytes (including the checksum) of `state`, for tests and tools.
+pub fn to_bytes(identity: &RenderIdentity, state: &RenderState) -> Vec<u8> {
+    let mut writer = ChecksumWriter::new(Vec::new());
+    encode(identity, state, &mut writer).expect("writing to memory cannot fail");
+    let checksum = writer.checksum();
+    let mut bytes = writer.into_inner();
+    bytes.extend_from_slice(&checksum.to_le_bytes());
+    bytes
+}
+
+/// Reads only the identity of the checkpoint at `path` (checking magic and version, not the
+/// checksum): enough to tell which render it belongs to.
+pub fn read_identity(path: &Path) -> Result<RenderIdentity, CheckpointError> {
+    let file = File::open(path).map_err(|e| CheckpointProblem::Read(e).at(path))?;
+    let mut reader = FieldReader::new(BufReader::new(file));
+    read_preamble(&mut reader).map_err(|p| p.at(path))?;
+    read_identity_fields(&mut reader).map_err(|p| p.at(path))
+}
+
+/// Loads the checkpoint at `path` for a render whose identity is `expected`.
+///
+/// Refuses a file that is not a checkpoint, has another format version, fails its checksum
+/// (truncated or damaged), belongs to another render, or whose contents are inconsistent with
+/// the render's tile layout.
+pub fn load(path: &Path, expected: &RenderIdentity) -> Result<RenderState, CheckpointError> {
+    let open = || File::open(path).map_err(|e| CheckpointProblem::Read(e).at(path));
+    let length = open()?
+        .metadata()
+        .map_err(|e| CheckpointProblem::Read(e).at(path))?
+        .len();
+    // the preamble first, so that another kind of file gets the plainest message
+    let mut reader = FieldReader::new(BufReader::new(open()?));
+    read_preamble(&mut reader).map_err(|p| p.at(path))?;
+    let upper_bound = maximum_size(expected);
+    if length > upper_bound {
+        return Err(CheckpointProblem::Corrupt(format!(
+            "{length} bytes is more than a checkpoint of this render can hold ({upper_bound})"
+        ))
+        .at(path));
+    }
+    verify_checksum(BufReader::new(open()?), length).map_err(|p| p.at(path))?;
+    let mut reader = FieldReader::new(BufReader::new(open()?).take(length - 4));
+    decode_after_checksum(&mut reader, expected).map_err(|p| p.at(path))
+}
+
+/// Decodes checkpoint bytes (as written by [`save`] or [`to_bytes`]) for a render whose identity
+/// is `expected`; the same checks as [`load`].
+pub fn decode(bytes: &[u8], expected: &RenderIdentity) -> Result<RenderState, CheckpointProblem> {
+    read_preamble(&mut FieldReader::new(bytes))?;
+    if bytes.len() as u64 > maximum_size(expected) {
+        return Err(CheckpointProblem::Corrupt(
+            "more bytes than a checkpoint of this render can hold".into(),
+        ));
+    }
+    verify_checksum(bytes, bytes.len() as u64)?;
+    decode_after_checksum(&mut FieldReader::new(&bytes[..bytes.len() - 4]), expected)
+}
+
+/// Largest possible checkpoint of a render (every varint at its longest), so that a hostile
+/// length is refused before anything is read.
+fn maximum_size(expected: &RenderIdentity) -> u64 {
+    let pixels = expected.width as u64 * expected.height as u64;
+    let tiles = tiles(expected.width, expected.height, expected.crop).len() as u64;
+    4096 + tiles * 20 + pixels * (4 * MAX_I128_VARINT_BYTES as u64 + 5)
+}
+
+fn read_preamble<R: Read>(reader: &mut FieldReader<R>) -> Result<(), CheckpointProblem> {
+    let mut magic = [0u8; 8];
+    let got = reader.read_up_to(&mut magic)?;
+    if got < magic.len() || magic != MAGIC {
+        return Err(
+            if got < magic.len() && magic[..got] == MAGIC[..got] && got > 0 {
+                CheckpointProblem::Corrupt(format!("truncated after {got} bytes"))
+            } else {
+                CheckpointProblem::NotACheckpoint
+            },
+        );
+    }
+    let version = reader.u32()?;
+    if version != FORMAT_VERSION {
+        return Err(CheckpointProblem::UnsupportedVersion(version));
+    }
+    Ok(())
+}
+
+fn verify_checksum(source: impl Read, length: u64) -> Result<(), CheckpointProblem> {
+    if length < PREAMBLE_BYTES + 4 {
+        return Err(CheckpointProblem::Corrupt(format!(
+            "truncated: only {length} bytes"
+        )));
+    }
+    let mut hasher = crc32fast::Hasher::new();
+    let mut body = source.take(length - 4);
+    let mut buffer = vec![0u8; 1 << 16];
+    loop {
+        let n = body
+            .read(&mut buffer)
+            .map_err(|e| CheckpointProblem::Corrupt(e.to_string()))?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buffer[..n]);
+    }
+    let mut stored = [0u8; 4];
+    body.into_inner()
+        .read_exact(&mut stored)
+        .map_err(|_| CheckpointProblem::Corrupt("truncated before the checksum".into()))?;
+    if hasher.finalize() != u32::from_le_bytes(stored) {
+        return Err(CheckpointProblem::Corrupt(
+            "checksum mismatch: the file is truncated or was modified".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The whole checkpoint except its checksum, once the checksum is known to be right: the
+/// identity must match, then the state must fit the render's tile layout exactly.
+fn decode_after_checksum<R: Read>(
+    reader: &mut FieldReader<R>,
+    expected: &RenderIdentity,
+) -> Result<RenderState, CheckpointProblem> {
+    read_preamble(reader)?;
+    let identity = read_identity_fields(reader)?;
+    let differences = identity.differences(expected);
+    if !differences.is_empty() {
+        return Err(CheckpointProblem::Mismatch(differences.join("; ")));
+    }
+    let corrupt = |what: String| CheckpointProblem::Corrupt(what);
+    let counters = RayCounters {
+        camera: reader.u64()?,
+        shadow: reader.u64()?,
+        reflection: reader.u64()?,
+        refraction: reader.u64()?,
+    };
+    let expected_tiles = tiles(expected.width, expected.height, expected.crop);
+    let tile_count = reader.u32()? as usize;
+    if tile_count != expected_tiles.len() {
+        return Err(corrupt(format!(
+            "{tile_count} tiles, but this render has {}",
+            expected_tiles.len()
+        )));
+    }
+    let (first, end) = expected.sample_range;
+    let mut tile_samples = Vec::with_capacity(tile_count);
+    for expected_tile in &expected_tiles {
+        let tile = Tile {
+            x0: reader.u32()?,
+            y0: reader.u32()?,
+            width: reader.u32()?,
+            height: reader.u32()?,
+        };
+        if tile != *expected_tile {
+            return Err(corrupt(format!(
+                "tile {tile:?} does not match the layout {expected_tile:?}"
+            )));
+        }
+        let next = reader.u32()?;
+        if !(first..=end).contains(&next) {
+            return Err(corrupt(format!(
+                "a tile is at sample {next}, outside the sample range [{first}, {end}]"
+            )));
+        }
+        tile_samples.push(next);
+    }
+    let (width, height) = (reader.u32()?, reader.u32()?);
+    if (width, height) != (expected.width, expected.height) {
+        return Err(corrupt(format!(
+            "the film is {width}x{height}, the render {}x{}",
+            expected.width, expected.height
+        )));
+    }
+    let mut film = Film::new(width, height);
+    for pixel in film.pixels_mut() {
+        *pixel = PixelSum {
+            rgb: [reader.i128()?, reader.i128()?, reader.i128()?],
+            weight: reader.i128()?,
+            count: reader.varint_u32()?,
+        };
+    }
+    if reader.read_up_to(&mut [0u8; 1])? != 0 {
+        return Err(corrupt("unexpected bytes after the film".into()));
+    }
+    // every pixel must hold exactly the samples its tile claims: catches a checkpoint whose
+    // film and tile table disagree even though the checksum is right
+    let mut covered = vec![false; width as usize * height as usize];
+    for (tile, &next) in expected_tiles.iter().zip(&tile_samples) {
+        for y in tile.y0..tile.y0 + tile.height {
+            for x in tile.x0..tile.x0 + tile.width {
+                covered[(y * width + x) as usize] = true;
+                let count = film.pixel(x, y).count;
+                if count != next - first {
+                    return Err(corrupt(format!(
+                        "pixel ({x}, {y}) holds {count} samples, its tile claims {}",
+                        next - first
+                    )));
+                }
+            }
+        }
+    }
+    if let Some(i) = film
+        .pixels()
+        .iter()
+        .zip(&covered)
+        .position(|(p, &inside)| !inside && *p != PixelSum::default())
+    {
+        return Err(corrupt(format!(
+            "pixel ({}, {}) lies outside the rendered window but holds samples",
+            i as u32 % width,
+            i as u32 / width
+        )));
+    }
+    Ok(RenderState {
+        film,
+        tiles: expected_tiles,
+        tile_samples,
+        counters,
+    })
+}
+
+fn read_identity_fields<R: Read>(
+    reader: &mut FieldReader<R>,
+) -> Result<RenderIdentity, CheckpointProblem> {
+    let version_length = reader.u16()? as usize;
+    let mut version = vec![0u8; version_length];
+    reader.exact(&mut version)?;
+    let glint_version = String::from_utf8(version)
+        .map_err(|_| CheckpointProblem::Corrupt("the glint version is not UTF-8".into()))?;
+    let scene_hash = reader.u64()?;
+    let settings_hash = reader.u64()?;
+    let (width, height, spp, max_depth) =
+        (reader.u32()?, reader.u32()?, reader.u32()?, reader.u32()?);
+    let seed = reader.u64()?;
+    let crop = match reader.u8()? {
+        0 => None,
+        1 => Some(Crop {
+            x0: reader.u32()?,
+            y0: reader.u32()?,
+            x1: reader.u32()?,
+            y1: reader.u32()?,
+        }),
+        other => {
+            return Err(CheckpointProblem::Corrupt(format!(
+                "invalid crop flag {other}"
+            )))
+        }
+    };
+    let sample_range = (reader.u32()?, reader.u32()?);
+    let tile_size = reader.u32()?;
+    Ok(RenderIdentity {
+        glint_version,
+        scene_hash,
+        settings_hash,
+        width,
+        height,
+        spp,
+        max_depth,
+        seed,
+        crop,
+        sample_range,
+        tile_size,
+    })
+}
+
+fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) -> io::Result<()> {
+    out.write_all(&MAGIC)?;
+    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+    let version = identity.glint_version.as_bytes();
+    let version = &version[..version.len().min(u16::MAX as usize)];
+    out.write_all(&(version.len() as u16).to_le_bytes())?;
+    out.write_all(version)?;
+    out.write_all(&identity.scene_hash.to_le_bytes())?;
+    out.write_all(&identity.settings_hash.to_le_bytes())?;
+    for v in [
+        identity.width,
+        identity.height,
+        identity.spp,
+        identity.max_depth,
+    ] {
+        out.write_all(&v.to_le_bytes())?;
+    }
+    out.write_all(&identity.seed.to_le_bytes())?;
+    match identity.crop {
+        None => out.write_all(&[0])?,
+        Some(c) => {
+            out.write_all(&[1])?;
+            for v in [c.x0, c.y0, c.x1, c.y1] {
+                out.write_all(&v.to_le_bytes())?;
+            }
+        }
+    }
+    for v in [
+        identity.sample_range.0,
+        identity.sample_range.1,
+        identity.tile_size,
+    ] {
+        out.write_all(&v.to_le_bytes())?;
+    }
+    let c = &state.counters;
+    for v in [c.camera, c.shadow, c.reflection, c.refraction] {
+        out.write_all(&v.to_le_bytes())?;
+    }
+    out.write_all(&(state.tiles.len() as u32).to_le_bytes())?;
+    for (tile, &next) in state.tiles.iter().zip(&state.tile_samples) {
+        for v in [tile.x0, tile.y0, tile.width, tile.height, next] {
+            out.write_all(&v.to_le_bytes())?;
+        }
+    }
+    out.write_all(&state.film.width().to_le_bytes())?;
+    out.write_all(&state.film.height().to_le_bytes())?;
+    let mut scratch = Vec::with_capacity(4 * MAX_I128_VARINT_BYTES + 5);
+    for pixel in state.film.pixels() {
+        scratch.clear();
+        for v in [pixel.rgb[0], pixel.rgb[1], pixel.rgb[2], pixel.weight] {
+            push_varint(&mut scratch, zigzag(v));
+        }
+        push_varint(&mut scratch, pixel.count as u128);
+        out.write_all(&scratch)?;
+    }
+    Ok(())
+}
+
+/// Longest LEB128 encoding of a 128-bit value: ⌈128 / 7⌉ bytes.
+const MAX_I128_VARINT_BYTES: usize = 19;
+
+/// Maps signed to unsigned so that small magnitudes of either sign get short varints.
+fn zigzag(v: i128) -> u128 {
+    ((v << 1) ^ (v >> 127)) as u128
+}
+
+fn unzigzag(v: u128) -> i128 {
+    ((v >> 1) as i128) ^ -((v & 1) as i128)
+}
+
+fn push_varint(out: &mut Vec<u8>, mut v: u128) {
+    loop {
+        let byte = (v & 0x7f) as u8;
+        v >>= 7;
+        if v == 0 {
+            out.push(byte);
+            return;
+        }
+        out.push(byte | 0x80);
+    }
+}
+
+/// Reads fixed-size fields and varints, turning a short read into a "truncated" problem.
+struct FieldReader<R> {
+    inner: R,
+}
+
+impl<R: Read> FieldReader<R> {
+    fn new(inner: R) -> Self {
+        FieldReader { inner }
+    }
+
+    /// Reads as many bytes as are available up to `buffer.len()`; returns how many.
+    fn read_up_to(&mut self, buffer: &mut [u8]) -> Result<usize, CheckpointProblem> {
+        let mut filled = 0;
+        while filled < buffer.len() {
+            match self.inner.read(&mut buffer[filled..]) {
+                Ok(0) => break,
+                Ok(n) => filled += n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(CheckpointProblem::Read(e)),
+            }
+        }
+        Ok(filled)
+    }
+
+    fn exact(&mut self, buffer: &mut [u8]) -> Result<(), CheckpointProblem> {
+        if self.read_up_to(buffer)? < buffer.len() {
+            return Err(CheckpointProblem::Corrupt("truncated".into()));
+        }
+        Ok(())
+    }
+
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], CheckpointProblem> {
+        let mut bytes = [0u8; N];
+        self.exact(&mut bytes)?;
+        Ok(bytes)
+    }
+
+    fn u8(&mut self) -> Result<u8, CheckpointProblem> {
+        Ok(self.array::<1>()?[0])
+    }
+
+    fn u16(&mut self) -> Result<u16, CheckpointProblem> {
+        Ok(u16::from_le_bytes(self.array()?))
+    }
+
+    fn u32(&mut self) -> Result<u32, CheckpointProblem> {
+        Ok(u32::from_le_bytes(self.array()?))
+    }
+
+    fn u64(&mut self) -> Result<u64, CheckpointProblem> {
+        Ok(u64::from_le_bytes(self.array()?))
+    }
+
+    fn varint(&mut self) -> Result<u128, CheckpointProblem> {
+        let mut value = 0u128;
+        for i in 0..MAX_I128_VARINT_BYTES {
+            let byte = self.u8()?;
+            let bits = (byte & 0x7f) as u128;
+            // the 19th byte may only carry the top two bits of 128
+            if i == MAX_I128_VARINT_BYTES - 1 && bits > 0b11 {
+                break;
+            }
+            value |= bits << (7 * i);
+            if byte & 0x80 == 0 {
+                return Ok(value);
+            }
+        }
+        Err(CheckpointProblem::Corrupt("an over-long number".into()))
+    }
+
+    fn i128(&mut self) -> Result<i128, CheckpointProblem> {
+        Ok(unzigzag(self.varint()?))
+    }
+
+    fn varint_u32(&mut self) -> Result<u32, CheckpointProblem> {
+        u32::try_from(self.varint()?)
+            .map_err(|_| CheckpointProblem::Corrupt("a sample count out of range".into()))
+    }
+}
+
+/// A writer that computes the CRC-32 of everything written through it.
+struct ChecksumWriter<W> {
+    inner: W,
+    hasher: crc32fast::Hasher,
+}
+
+impl<W: Write> ChecksumWriter<W> {
+    fn new(inner: W) -> Self {
+        ChecksumWriter {
+            inner,
+            hasher: crc32fast::Hasher::new(),
+        }
+    }
+
+    fn checksum(&self) -> u32 {
+        self.hasher.clone().finalize()
+    }
+
+    fn into_inner(self) -> W {
+        self.inner
+    }
+}
+
+impl<W: Write> Write for ChecksumWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// 64-bit FNV-1a over text written into it: a small, stable, well-specified hash. It only has to
+/// tell renders apart, not resist an adversary (the checksum guards against damage).
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    const OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+
+    fn new() -> Self {
+        Fnv1a(Self::OFFSET_BASIS)
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl std::fmt::Write for Fnv1a {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for &byte in s.as_bytes() {
+            self.0 = (self.0 ^ byte as u64).wrapping_mul(Self::PRIME);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::Color;
+    use crate::scene_file::parse_scene;
+
+    const SCENE: &str = r#"
+        [render]
+        width = 20
+        height = 17
+        spp = 3
+        [camera]
+        position = [0, 0, 5]
+        look_at = [0, 0, 0]
+        [[lights]]
+        type = "point"
+        position = [0, 4, 4]
+        intensity = 20
+        [[objects]]
+        type = "sphere"
+        center = [0, 0, 0]
+        radius = 1
+    "#;
+
+    fn scene(text: &str) -> Scene {
+        parse_scene(text, Path::new("test.toml")).unwrap()
+    }
+
+    /// A state whose pixels hold the samples their tiles claim, with awkward values.
+    fn partial_state(scene: &Scene) -> RenderState {
+        let mut state = RenderState::new(scene, None, 0);
+        for (i, tile) in state.tiles.clone().iter().enumerate() {
+            let samples = (i % 4) as u32; // 0 to 3 of the scene's 3 spp
+            state.tile_samples[i] = samples;
+            for y in tile.y0..tile.y0 + tile.height {
+                for x in tile.x0..tile.x0 + tile.width {
+                    let p = state.film.pixel_mut(x, y);
+                    for s in 0..samples {
+                        p.add_sample(Color::new(x as f32 * 0.1, -(y as f32), 1e9), 0.5 + s as f32);
+                    }
+                }
+            }
+        }
+        state.counters = RayCounters {
+            camera: 1,
+            shadow: u64::MAX,
+            reflection: 3,
+            refraction: 4,
+        };
+        state
+    }
+
+    #[test]
+    fn a_checkpoint_round_trips_exactly() {
+        let scene = scene(SCENE);
+        let identity = RenderIdentity::of(&scene, None, None);
+        let state = partial_state(&scene);
+        let bytes = to_bytes(&identity, &state);
+        assert_eq!(&bytes[..8], b"GLINTCKP");
+        assert_eq!(decode(&bytes, &identity).unwrap(), state);
+        // and through a file
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.png.ckpt");
+        save(&path, &identity, &state).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), bytes);
+        assert_eq!(load(&path, &identity).unwrap(), state);
+        assert_eq!(read_identity(&path).unwrap(), identity);
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+    }
+
+    #[test]
+    fn varints_round_trip_at_the_extremes() {
+        for v in [
+            0i128,
+            1,
+            -1,
+            63,
+            -64,
+            64,
+            i64::MAX as i128,
+            i128::MAX,
+            i128::MIN,
+        ] {
+            let mut bytes = Vec::new();
+            push_varint(&mut bytes, zigzag(v));
+            assert!(bytes.len() <= MAX_I128_VARINT_BYTES);
+            let mut reader = FieldReader::new(bytes.as_slice());
+            assert_eq!(reader.i128().unwrap(), v);
+        }
+        // 19 bytes of continuation are over-long
+        let mut reader = FieldReader::new([0xffu8; 20].as_slice());
+        assert!(matches!(
+            reader.varint(),
+            Err(CheckpointProblem::Corrupt(_))
+        ));
+    }
+
+    #[test]
+    fn every_truncation_and_every_bit_flip_is_refused() {
+        let scene = scene(SCENE);
+        let identity = RenderIdentity::of(&scene, None, None);
+        let bytes = to_bytes(&identity, &partial_state(&scene));
+        for length in (0..bytes.len()).step_by(7).chain([bytes.len() - 1]) {
+            assert!(
+                decode(&bytes[..length], &identity).is_err(),
+                "truncated to {length} bytes"
+            );
+        }
+        for position in (0..bytes.len()).step_by(5) {
+            let mut damaged = bytes.clone();
+            damaged[position] ^= 0x10;
+            assert!(decode(&damaged, &identity).is_err(), "flip at {position}");
+        }
+        let mut damaged = bytes.clone();
+        damaged[0] = b'X';
+        assert!(matches!(
+            decode(&damaged, &identity),
+            Err(CheckpointProblem::NotACheckpoint)
+        ));
+        let mut other_version = bytes.clone();
+        other_version[8] = 9;
+        assert!(matches!(
+            decode(&other_version, &identity),
+            Err(CheckpointProblem::UnsupportedVersion(9))
+        ));
+        assert!(matches!(
+            decode(b"", &identity),
+            Err(CheckpointProblem::NotACheckpoint)
+        ));
+    }
+
+    #[test]
+    fn another_scene_or_other_settings_are_a_mismatch_that_names_the_difference() {
+        let scene_a = scene(SCENE);
+        let identity = RenderIdentity::of(&scene_a, None, None);
+        let bytes = to_bytes(&identity, &partial_state(&scene_a));
+        let refused = |other: &RenderIdentity| match decode(&bytes, other) {
+            Err(CheckpointProblem::Mismatch(m)) => m,
+            other => panic!("expected a mismatch, got {other:?}"),
+        };
+        let moved = scene(&SCENE.replace("radius = 1", "radius = 1.0001"));
+        assert!(refused(&RenderIdentity::of(&moved, None, None)).contains("scene's content"));
+        let mut more_samples = scene_a.clone();
+        more_samples.settings.spp = 4;
+        assert!(refused(&RenderIdentity::of(&more_samples, None, None))
+            .contains("spp: checkpoint 3, this render 4"));
+        let mut other_sampler = scene_a.clone();
+        other_sampler.settings.sampler = crate::sampler::SamplerKind::Independent;
+        if other_sampler.settings.sampler != scene_a.settings.sampler {
+            assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
+                .contains("other render settings"));
+        }
+        let cropped = Crop {
+            x0: 0,
+            y0: 0,
+            x1: 5,
+            y1: 5,
+        };
+        assert!(refused(&RenderIdentity::of(&scene_a, Some(cropped), None)).contains("crop"));
+        // formatting and comments do not change the identity
+        let reformatted = scene(&format!("# a comment\n{}", SCENE.replace("= ", "=  ")));
+        assert_eq!(RenderIdentity::of(&reformatted, None, None), identity);
+    }
+
+    #[test]
+    fn a_state_inconsistent_with_its_tiles_is_refused_even_with_a_good_checksum() {
+        let scene = scene(SCENE);
+        let identity = RenderIdentity::of(&scene, None, None);
+        let mut state = partial_state(&scene);
+        state.film.pixel_mut(0, 0).count += 1;
+        let bytes = to_bytes(&identity, &state);
+        match decode(&bytes, &identity) {
+            Err(CheckpointProblem::Corrupt(m)) => assert!(m.contains("pixel (0, 0)"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        let mut beyond = partial_state(&scene);
+        beyond.tile_samples[0] = 4;
+        assert!(matches!(
+            decode(&to_bytes(&identity, &beyond), &identity),
+            Err(CheckpointProblem::Corrupt(_))
+        ));
+    }
+
+    #[test]
+    fn the_checkpoint_path_appends_the_extension() {
+        assert_eq!(
+            checkpoint_path_for(Path::new("out/a.png")),
+            PathBuf::from("out/a.png.ckpt")
+        );
+    }
+}
