@@ -6,8 +6,11 @@
 //! name the file, the line and column or the key path, and what is expected.
 
 mod schema;
+mod strict;
 
 use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
 
 use schema::{LightTable, ObjectTable, SceneFile, TextureValue, Triple};
 
@@ -60,7 +63,10 @@ pub fn parse_scene(source: &str, path: &Path) -> Result<Scene> {
 
 /// Like [`parse_scene`], but stops before building acceleration structures.
 pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneBuilder> {
-    let file: SceneFile = toml::from_str(source).map_err(|e| {
+    // Strict: an array with more elements than the schema reads is an error, not truncated
+    let file = toml::Deserializer::parse(source)
+        .and_then(|document| SceneFile::deserialize(strict::Strict(document)));
+    let file = file.map_err(|e| {
         let (line, column) = e.span().map_or((1, 1), |s| line_column(source, s.start));
         SceneError::Parse {
             path: path.to_path_buf(),

@@ -1,0 +1,183 @@
+//! The bad-input corpus (`tests/bad-input/cases.toml`): every broken or hostile input gets its
+//! documented exit status and one clear message, never a panic, and no output file appears.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde::Deserialize;
+
+const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Manifest {
+    /// The scene that references a mesh case's file as `{mesh}`.
+    mesh_scene: String,
+    case: Vec<Case>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Case {
+    file: String,
+    status: i32,
+    message: String,
+    #[serde(default)]
+    args: Vec<String>,
+    #[serde(default)]
+    env: BTreeMap<String, String>,
+    #[serde(default)]
+    render_only: bool,
+    #[serde(default)]
+    multi_line: bool,
+    #[serde(default)]
+    mesh: bool,
+    skip: Option<String>,
+}
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-input")
+}
+
+fn manifest() -> Manifest {
+    let path = corpus().join("cases.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// What is wrong with one run, if anything.
+fn judge(case: &Case, what: &str, output: &Output, out_dir: &Path) -> Option<String> {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let mut problems = Vec::new();
+    if output.status.code() != Some(case.status) {
+        problems.push(format!(
+            "exit status {:?}, expected {}",
+            output.status.code(),
+            case.status
+        ));
+    }
+    if !stderr.contains(&case.message) {
+        problems.push(format!("the message lacks `{}`", case.message));
+    }
+    if stderr.contains("panicked") || stderr.contains("RUST_BACKTRACE") {
+        problems.push("it panicked".into());
+    }
+    if !case.multi_line && stderr.trim_end().lines().count() != 1 {
+        problems.push("the message is not one line".into());
+    }
+    let left: Vec<String> = std::fs::read_dir(out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    if !left.is_empty() {
+        problems.push(format!("it left files behind: {left:?}"));
+    }
+    (!problems.is_empty()).then(|| {
+        format!(
+            "{} ({what}): {}\n    stderr: {}",
+            case.file,
+            problems.join("; "),
+            stderr.trim_end().replace('\n', "\n            ")
+        )
+    })
+}
+
+#[test]
+fn every_bad_input_gets_its_status_and_message_and_writes_nothing() {
+    let manifest = manifest();
+    let corpus = corpus();
+    let mut failures = Vec::new();
+    let mut skipped = BTreeMap::<&str, usize>::new();
+    let mut ran = 0;
+    for case in &manifest.case {
+        if let Some(reason) = &case.skip {
+            *skipped.entry(reason).or_default() += 1;
+            continue;
+        }
+        let out_dir = tempfile::tempdir().unwrap();
+        let scene_dir = tempfile::tempdir().unwrap();
+        let file = corpus.join(&case.file);
+        let scene = if case.mesh {
+            let wrapper = scene_dir.path().join("mesh-scene.toml");
+            let text = manifest
+                .mesh_scene
+                .replace("{mesh}", &file.to_string_lossy().replace('\\', "\\\\"));
+            std::fs::write(&wrapper, text).unwrap();
+            wrapper
+        } else {
+            file
+        };
+        let args: Vec<String> = case
+            .args
+            .iter()
+            .map(|a| {
+                a.replace("{corpus}", &corpus.to_string_lossy())
+                    .replace("{out}", &out_dir.path().to_string_lossy())
+            })
+            .collect();
+        let mut render = Command::new(GLINT);
+        render.arg("render").arg(&scene);
+        if !args.iter().any(|a| a == "-o") {
+            render.arg("-o").arg(out_dir.path().join("out.png"));
+        }
+        render
+            .arg("--quiet")
+            .args(&args)
+            .envs(&case.env)
+            .current_dir(out_dir.path());
+        let output = render.output().unwrap();
+        failures.extend(judge(case, "render", &output, out_dir.path()));
+        ran += 1;
+
+        if case.args.is_empty() && case.env.is_empty() && !case.render_only {
+            let output = Command::new(GLINT)
+                .arg("check")
+                .arg(&scene)
+                .current_dir(out_dir.path())
+                .output()
+                .unwrap();
+            failures.extend(judge(case, "check", &output, out_dir.path()));
+        }
+    }
+    for (reason, count) in &skipped {
+        eprintln!("note: skipped {count} bad-input cases: {reason}");
+    }
+    assert!(ran >= 60, "only {ran} cases ran");
+    assert!(
+        failures.is_empty(),
+        "{} of {ran} bad-input cases failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_corpus_has_no_orphan_files_and_covers_every_format() {
+    let manifest = manifest();
+    let listed: BTreeSet<&str> = manifest.case.iter().map(|c| c.file.as_str()).collect();
+    let mut orphans = Vec::new();
+    let mut formats = BTreeSet::new();
+    for folder in ["scene", "obj", "ply", "checkpoint"] {
+        for entry in std::fs::read_dir(corpus().join(folder)).unwrap() {
+            let name = format!("{folder}/{}", entry.unwrap().file_name().to_string_lossy());
+            let referenced = listed.contains(name.as_str())
+                || manifest
+                    .case
+                    .iter()
+                    .any(|c| c.args.iter().any(|a| a.ends_with(&name)));
+            if referenced {
+                formats.insert(folder);
+            } else {
+                orphans.push(name);
+            }
+        }
+    }
+    assert!(orphans.is_empty(), "files no case uses: {orphans:?}");
+    assert_eq!(
+        formats.len(),
+        4,
+        "cases for scenes, OBJ, PLY and checkpoints"
+    );
+    assert!(manifest.case.len() >= 60);
+}
