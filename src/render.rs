@@ -133,6 +133,9 @@ pub enum Outcome {
     TimeLimit,
 }
 
+/// A callback that saves a render state (a checkpoint).
+pub type CheckpointFn<'a> = &'a (dyn Fn(&RenderState) + Sync);
+
 /// Options of one render call.
 #[derive(Default)]
 pub struct RenderOptions<'a> {
@@ -149,7 +152,7 @@ pub struct RenderOptions<'a> {
     /// Called after each finished tile-pass.
     pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
     /// Called with the state every `interval` (from a worker thread, between tiles).
-    pub checkpoint: Option<(Duration, &'a (dyn Fn(&RenderState) + Sync))>,
+    pub checkpoint: Option<(Duration, CheckpointFn<'a>)>,
 }
 
 /// The result of [`render`].

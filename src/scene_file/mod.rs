@@ -480,7 +480,7 @@ impl Loader<'_> {
                     p[i] = self.point(span.clone(), &format!("{key}.vertices[{i}]"), *vertex)?;
                 }
                 let triangle = Triangle { vertices: p };
-                if !(triangle.double_area() > 0.0) {
+                if triangle.double_area().is_nan() || triangle.double_area() <= 0.0 {
                     return Err(self.invalid(
                         span,
                         k("vertices"),
@@ -524,7 +524,7 @@ impl Loader<'_> {
                     edge1: self.vector(span.clone(), &k("edge1"), *edge1)?,
                     edge2: self.vector(span.clone(), &k("edge2"), *edge2)?,
                 };
-                if !(q.area() > 0.0) {
+                if q.area().is_nan() || q.area() <= 0.0 {
                     return Err(self.invalid(
                         span,
                         k("edge2"),

@@ -1,0 +1,60 @@
+//! Helpers shared by the end-to-end tests.
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use glint::color::Color;
+use glint::integrator::{Integrator, RayCounters};
+use glint::math::{Ray, Vec3};
+use glint::sampler::Sampler;
+use glint::scene::Scene;
+
+/// Parses scene text (panicking with the loader's message on error).
+pub fn scene(toml: &str) -> Scene {
+    glint::scene_file::parse_scene(toml, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Radiance along the ray from `from` towards `to`, as `ComputeShading` returns it for a camera ray.
+pub fn radiance_between(scene: &Scene, from: Vec3, to: Vec3) -> Color {
+    radiance(scene, Ray::new(from, (to - from).normalize()))
+}
+
+/// Radiance along a camera ray, with the scene's sampler at pixel (0, 0), sample 0.
+pub fn radiance(scene: &Scene, ray: Ray) -> Color {
+    radiance_sample(scene, ray, 0)
+}
+
+/// Radiance along a camera ray for pixel sample `index` of pixel (0, 0).
+pub fn radiance_sample(scene: &Scene, ray: Ray, index: u32) -> Color {
+    let s = &scene.settings;
+    let sampler = Sampler::new(s.sampler, s.seed, s.spp);
+    let mut stream = sampler.pixel_sample(0, 0, index);
+    let mut counters = RayCounters::default();
+    Integrator::new(scene).camera_radiance(&ray, &mut stream, &mut counters)
+}
+
+/// Asserts that two colours agree within a relative tolerance (plus a tiny absolute one).
+#[track_caller]
+pub fn assert_close(actual: Color, expected: Color, relative: f32) {
+    let tolerance = expected.abs().max_element() * relative + 1e-6;
+    assert!((actual - expected).abs().max_element() <= tolerance, "got {actual:?}, expected {expected:?} (±{tolerance})");
+}
+
+/// Renders through the binary and returns the linear pixels of the EXR it wrote.
+pub fn render_exr(scene_toml: &str, extra_args: &[&str]) -> (u32, u32, Vec<Color>) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, scene_toml).unwrap();
+    let out = dir.path().join("out.exr");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .args(extra_args)
+        .status()
+        .unwrap();
+    assert!(status.success(), "glint render failed: {status}");
+    glint::image_io::read_exr(&out).unwrap()
+}

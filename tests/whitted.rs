@@ -1,0 +1,262 @@
+//! End-to-end checks of the Whitted core against values derived by hand.
+
+mod common;
+
+use common::{assert_close, radiance_between, render_exr, scene};
+use glint::color::Color;
+use glint::math::Vec3;
+
+/// A Lambertian plane `kd = 0.5` under a point light of intensity 8 at height 2, ambient 0.1.
+const LAMBERT: &str = r#"
+[render]
+ambient = [0.1, 0.1, 0.1]
+[camera]
+position = [0, 3, 3]
+look_at = [0, 0, 0]
+[materials.white]
+kd = [0.5, 0.5, 0.5]
+[[lights]]
+type = "point"
+position = [0, 2, 0]
+intensity = 8
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "white"
+"#;
+
+#[test]
+fn lambert_plane_under_a_point_light() {
+    let s = scene(LAMBERT);
+    let eye = Vec3::new(0.0, 3.0, 3.0);
+    for p in [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.5), Vec3::new(-2.0, 0.0, -1.5)] {
+        // kd·I·cosθ/r² + ka·ambient, with ka = kd
+        let to_light = Vec3::new(0.0, 2.0, 0.0) - p;
+        let r2 = to_light.length_squared();
+        let cos = to_light.y / r2.sqrt();
+        let expected = 0.5 * 8.0 * cos / r2 + 0.5 * 0.1;
+        assert_close(radiance_between(&s, eye, p), Color::splat(expected), 1e-4);
+    }
+}
+
+#[test]
+fn lambert_plane_through_the_binary() {
+    // the centre pixel of an odd-sized image looks at the origin: 0.5·8·1/4 + 0.05 = 1.05
+    let (w, h, pixels) = render_exr(LAMBERT, &["--width", "33", "--height", "33", "--spp", "16"]);
+    let centre = pixels[(h / 2 * w + w / 2) as usize];
+    // the pixel footprint spans ±0.005 rad around the centre, where the value varies by < 0.2%
+    assert_close(centre, Color::splat(1.05), 3e-3);
+}
+
+#[test]
+fn a_point_in_a_spheres_shadow_gets_ambient_only() {
+    let s = scene(&format!(
+        "{LAMBERT}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.5\nmaterial = \"white\"\n"
+    ));
+    let eye = Vec3::new(0.0, 3.0, 3.0);
+    assert_close(radiance_between(&s, eye, Vec3::new(0.1, 0.0, 0.1)), Color::splat(0.05), 1e-5);
+    // outside the shadow the full Lambert value comes back
+    let p = Vec3::new(1.5, 0.0, 0.0);
+    let r2 = 1.5f32 * 1.5 + 4.0;
+    assert_close(radiance_between(&s, eye, p), Color::splat(0.5 * 8.0 * (2.0 / r2.sqrt()) / r2 + 0.05), 1e-4);
+}
+
+#[test]
+fn a_mirror_shows_the_background_scaled_by_km() {
+    let s = scene(
+        r#"
+[render]
+background = [0.2, 0.4, 0.8]
+ambient = [1, 1, 1]
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+[materials.mirror]
+km = [0.9, 0.5, 0.25]
+[[objects]]
+type = "quad"
+corner = [-1, -1, 0]
+edge1 = [2, 0, 0]
+edge2 = [0, 2, 0]
+material = "mirror"
+"#,
+    );
+    // the reflected ray leaves towards +z and sees the background; ka = kd = 0
+    let got = radiance_between(&s, Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.3, 0.2, 0.0));
+    assert_close(got, Color::new(0.9 * 0.2, 0.5 * 0.4, 0.25 * 0.8), 1e-6);
+}
+
+#[test]
+fn blinn_phong_highlight_peaks_at_the_mirror_direction() {
+    let s = scene(
+        r#"
+[camera]
+position = [1, 1, 0]
+look_at = [0, 0, 0]
+[materials.shiny]
+ks = [0.6, 0.6, 0.6]
+shininess = 50
+[[lights]]
+type = "point"
+position = [-1, 1, 0]
+intensity = 4
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "shiny"
+"#,
+    );
+    let eye = Vec3::new(1.0, 1.0, 0.0);
+    // at the origin h = n: ks·I/r²·1 = 0.6·4/2
+    let peak = radiance_between(&s, eye, Vec3::ZERO);
+    assert_close(peak, Color::splat(1.2), 1e-4);
+    // away from it (n·h)^50 falls off
+    let p = Vec3::new(0.2, 0.0, 0.0);
+    let l = (Vec3::new(-1.0, 1.0, 0.0) - p).normalize();
+    let v = (eye - p).normalize();
+    let nh = (l + v).normalize().y;
+    let r2 = (Vec3::new(-1.0, 1.0, 0.0) - p).length_squared();
+    assert_close(radiance_between(&s, eye, p), Color::splat(0.6 * 4.0 / r2 * nh.powf(50.0)), 1e-3);
+    assert!(radiance_between(&s, eye, p).x < 0.9 * peak.x);
+}
+
+#[test]
+fn glass_sphere_at_normal_incidence_splits_by_fresnel_at_both_surfaces() {
+    let s = scene(
+        r#"
+[render]
+background = [1, 1, 1]
+max_depth = 2
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+[materials.glass]
+kt = [1, 1, 1]
+ior = 1.5
+[[objects]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "glass"
+"#,
+    );
+    // front: R·B + (1−R)·L_back; back (depth 1): its reflection reaches depth 2 and stops (0),
+    // its refraction sees B. With R = 0.04: B·(R + (1 − R)²) = 0.9616.
+    let got = radiance_between(&s, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO);
+    assert_close(got, Color::splat(0.04 + 0.96 * 0.96), 1e-4);
+}
+
+#[test]
+fn total_internal_reflection_sends_everything_back() {
+    // A ray inside a glass box hits the top face at 60° from the normal (past the critical angle
+    // 41.8°): all of it is reflected, down to the floor face, which sees the background from
+    // below at 60° too and is reflected again... with max_depth 1 the chain stops at the second
+    // face, so the radiance is exactly 0, whereas a (wrong) refraction would see the background.
+    let s = scene(
+        r#"
+[render]
+background = [1, 1, 1]
+max_depth = 1
+[camera]
+position = [0, 0, 0]
+look_at = [1, 0, 0]
+[materials.glass]
+kt = [1, 1, 1]
+ior = 1.5
+[[objects]]
+type = "box"
+min = [-10, -1, -10]
+max = [10, 1, 10]
+material = "glass"
+"#,
+    );
+    let dir = Vec3::new(60f32.to_radians().sin(), 60f32.to_radians().cos(), 0.0);
+    let got = radiance_between(&s, Vec3::ZERO, dir);
+    assert_eq!(got, Color::ZERO);
+    // at 30° (below critical) refraction escapes: (1 − R)·B with Schlick's R at the exit cosine
+    let dir = Vec3::new(30f32.to_radians().sin(), 30f32.to_radians().cos(), 0.0);
+    let cos_t = (1.0f32 - (1.5f32 * 0.5).powi(2)).sqrt();
+    let r = glint::material::schlick_reflectance(cos_t, 1.5);
+    assert_close(radiance_between(&s, Vec3::ZERO, dir), Color::splat(1.0 - r), 1e-4);
+}
+
+#[test]
+fn no_acne_and_no_lost_contact_shadows_at_any_scale() {
+    for scale in [1e-3f32, 1.0, 1e4] {
+        let toml = format!(
+            r#"
+[render]
+ambient = [0.1, 0.1, 0.1]
+[camera]
+position = [0, {cam_y}, {cam_z}]
+look_at = [0, 0, 0]
+[materials.white]
+kd = [0.5, 0.5, 0.5]
+[[lights]]
+type = "point"
+position = [{lx}, {ly}, 0]
+intensity = {intensity}
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "white"
+[[objects]]
+type = "sphere"
+center = [0, {r}, 0]
+radius = {r}
+material = "white"
+"#,
+            cam_y = 3.0 * scale,
+            cam_z = 3.0 * scale,
+            lx = 2.0 * scale,
+            ly = 2.0 * scale,
+            // radiance is scale-free when intensity grows with scale²
+            intensity = 8.0 * scale * scale,
+            r = 0.5 * scale,
+        );
+        let s = scene(&toml);
+        let eye = Vec3::new(0.0, 3.0, 3.0) * scale;
+        let light = Vec3::new(2.0, 2.0, 0.0) * scale;
+        let lit = |p: Vec3, n: Vec3| {
+            let d = light - p;
+            0.5 * 8.0 * scale * scale * n.dot(d.normalize()).max(0.0) / d.length_squared() + 0.05
+        };
+        // open floor far from the sphere: exactly the Lambert value (acne would darken it)
+        for p in [Vec3::new(1.0, 0.0, 1.0), Vec3::new(-1.0, 0.0, 1.5), Vec3::new(1.2, 0.0, -0.6)] {
+            let p = p * scale;
+            assert_close(radiance_between(&s, eye, p), Color::splat(lit(p, Vec3::Y)), 1e-3);
+        }
+        // the sphere's lit side, sampled all over its upper hemisphere facing the light and eye
+        for (theta, phi) in [(0.4f32, 0.3f32), (0.8, 0.1), (0.6, 0.6), (1.0, 0.4)] {
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let p = (Vec3::new(0.0, 0.5, 0.0) + n * 0.5) * scale;
+            assert_close(radiance_between(&s, eye, p), Color::splat(lit(p, n)), 2e-3);
+        }
+        // a floor point right beside the contact point, on the side away from the light: in shadow
+        let contact = Vec3::new(-0.02, 0.0, 0.0) * scale;
+        assert_close(radiance_between(&s, eye, contact), Color::splat(0.05), 1e-4);
+    }
+}
+
+#[test]
+fn one_thread_and_two_threads_give_identical_bytes() {
+    let whitted = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/whitted.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("w.toml");
+    std::fs::write(&scene, whitted).unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("w{threads}.png"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+            .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet", "--width", "96", "--height", "72", "--spp", "3"])
+            .args(["--threads", threads])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        outputs.push(std::fs::read(out).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1]);
+}
