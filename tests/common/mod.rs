@@ -58,3 +58,13 @@ pub fn render_exr(scene_toml: &str, extra_args: &[&str]) -> (u32, u32, Vec<Color
     assert!(status.success(), "glint render failed: {status}");
     glint::image_io::read_exr(&out).unwrap()
 }
+
+/// Mean radiance along one ray over pixel samples `0..count` (so area lights and glossy lobes are
+/// integrated by the sampler).
+pub fn mean_radiance(scene: &Scene, ray: Ray, count: u32) -> Color {
+    let mut sum = glam::DVec3::ZERO;
+    for i in 0..count {
+        sum += radiance_sample(scene, ray, i).as_dvec3();
+    }
+    (sum / count as f64).as_vec3()
+}
