@@ -20,7 +20,10 @@
 //!
 //! With `gloss > 0`, reflected and refracted directions are drawn from a lobe around the ideal
 //! ones ([`crate::optics::glossy_direction`]); at the first glossy event along a camera path
-//! `glossy_samples` rays are averaged, later glossy events send one.
+//! `glossy_samples` rays are averaged, later glossy events send one, and a glossy dielectric past
+//! the first glossy event follows the reflected branch with probability `R` and the refracted one
+//! otherwise (the same expectation as the weighted sum, without doubling the rays at every bounce).
+//! Area lights send their `samples` shadow rays from camera-ray hits and one from deeper hits.
 
 use crate::color::Color;
 use crate::material::schlick_reflectance;
@@ -55,6 +58,29 @@ impl RayCounters {
     pub fn total(&self) -> u64 {
         self.camera + self.shadow + self.reflection + self.refraction
     }
+}
+
+/// Which counter a secondary ray goes to.
+#[derive(Clone, Copy)]
+enum RayKind {
+    Reflection,
+    Refraction,
+}
+
+/// What the secondary rays leaving one hit share.
+struct Bounce {
+    point: Vec3,
+    /// Geometric normal on the incoming side.
+    ng: Vec3,
+    error: f32,
+    time: f32,
+    depth: u32,
+    /// Glossy lobe exponent (infinite: perfectly specular).
+    exponent: f32,
+    /// Rays per lobe.
+    count: u32,
+    /// Whether the next glossy event may still send several rays.
+    may_split: bool,
 }
 
 /// Whitted-style shading with distribution effects over a [`Scene`].
@@ -124,6 +150,7 @@ impl<'a> Integrator<'a> {
                 surface.error,
                 d,
                 ray.time,
+                depth == 0,
                 kd,
                 material.ks,
                 material.shininess,
@@ -136,31 +163,33 @@ impl<'a> Integrator<'a> {
             return color;
         }
         let exponent = gloss_exponent(material.gloss);
-        let splits = if may_split && exponent.is_finite() {
-            settings.glossy_samples.max(1)
-        } else {
-            1
+        let glossy = exponent.is_finite();
+        let bounce = Bounce {
+            point,
+            ng,
+            error: surface.error,
+            time: ray.time,
+            depth,
+            exponent,
+            count: if may_split && glossy {
+                settings.glossy_samples.max(1)
+            } else {
+                1
+            },
+            may_split: may_split && !glossy,
         };
-        let next_split = may_split && !exponent.is_finite();
         let reflected_dir = reflect(d, n);
 
         if material.km != Color::ZERO {
-            let reflected = self.lobe(
-                point,
-                ng,
-                surface.error,
-                reflected_dir,
-                ng,
-                exponent,
-                splits,
-                ray.time,
-                depth,
-                next_split,
-                stream,
-                counters,
-                true,
-            );
-            color += material.km * reflected;
+            color += material.km
+                * self.lobe(
+                    &bounce,
+                    reflected_dir,
+                    ng,
+                    RayKind::Reflection,
+                    stream,
+                    counters,
+                );
         }
 
         if material.kt != Color::ZERO {
@@ -170,56 +199,47 @@ impl<'a> Integrator<'a> {
                 (material.ior, 1.0)
             };
             let transmitted = match refract(d, n, eta_i, eta_t) {
+                // total internal reflection: all of kt goes to the reflected ray
                 None => self.lobe(
-                    point,
-                    ng,
-                    surface.error,
+                    &bounce,
                     reflected_dir,
                     ng,
-                    exponent,
-                    splits,
-                    ray.time,
-                    depth,
-                    next_split,
+                    RayKind::Reflection,
                     stream,
                     counters,
-                    true,
                 ),
                 Some(t) => {
                     // Schlick's cosine on the less dense side keeps R continuous up to the critical angle
                     let cosine = if eta_i <= eta_t { -d.dot(n) } else { -t.dot(n) };
                     let r = schlick_reflectance(cosine, material.ior);
-                    let refl = self.lobe(
-                        point,
-                        ng,
-                        surface.error,
-                        reflected_dir,
-                        ng,
-                        exponent,
-                        splits,
-                        ray.time,
-                        depth,
-                        next_split,
-                        stream,
-                        counters,
-                        true,
-                    );
-                    let refr = self.lobe(
-                        point,
-                        ng,
-                        surface.error,
-                        t,
-                        -ng,
-                        exponent,
-                        splits,
-                        ray.time,
-                        depth,
-                        next_split,
-                        stream,
-                        counters,
-                        false,
-                    );
-                    refl * r + refr * (1.0 - r)
+                    if glossy && !may_split {
+                        // past the first glossy event, follow one branch with probability R: the
+                        // same expectation without doubling the rays at every bounce
+                        if stream.next_1d() < r {
+                            self.lobe(
+                                &bounce,
+                                reflected_dir,
+                                ng,
+                                RayKind::Reflection,
+                                stream,
+                                counters,
+                            )
+                        } else {
+                            self.lobe(&bounce, t, -ng, RayKind::Refraction, stream, counters)
+                        }
+                    } else {
+                        let reflected = self.lobe(
+                            &bounce,
+                            reflected_dir,
+                            ng,
+                            RayKind::Reflection,
+                            stream,
+                            counters,
+                        );
+                        let refracted =
+                            self.lobe(&bounce, t, -ng, RayKind::Refraction, stream, counters);
+                        reflected * r + refracted * (1.0 - r)
+                    }
                 }
             };
             color += material.kt * transmitted;
@@ -227,50 +247,44 @@ impl<'a> Integrator<'a> {
         color
     }
 
-    /// The average radiance over `count` rays in the lobe around `ideal` on the `side` of the surface.
-    #[allow(clippy::too_many_arguments)]
+    /// The average radiance over `bounce.count` rays in the lobe around `ideal`, kept on the side
+    /// of the surface that `side` points to.
     #[inline]
     fn lobe(
         &self,
-        point: Vec3,
-        ng: Vec3,
-        error: f32,
+        bounce: &Bounce,
         ideal: Vec3,
         side: Vec3,
-        exponent: f32,
-        count: u32,
-        time: f32,
-        depth: u32,
-        may_split: bool,
+        kind: RayKind,
         stream: &mut SampleStream,
         counters: &mut RayCounters,
-        is_reflection: bool,
     ) -> Color {
-        let trace = |direction: Vec3, stream: &mut SampleStream, counters: &mut RayCounters| {
-            if is_reflection {
-                counters.reflection += 1;
-            } else {
-                counters.refraction += 1;
+        let mut trace = |direction: Vec3, stream: &mut SampleStream| {
+            match kind {
+                RayKind::Reflection => counters.reflection += 1,
+                RayKind::Refraction => counters.refraction += 1,
             }
-            let origin = offset_ray_origin(point, ng, error, direction);
+            let origin = offset_ray_origin(bounce.point, bounce.ng, bounce.error, direction);
             self.radiance(
-                &Ray::with_time(origin, direction, time),
-                depth + 1,
-                may_split,
+                &Ray::with_time(origin, direction, bounce.time),
+                bounce.depth + 1,
+                bounce.may_split,
                 stream,
                 counters,
             )
         };
-        if !exponent.is_finite() {
-            return trace(ideal, stream, counters);
+        if !bounce.exponent.is_finite() {
+            return trace(ideal, stream);
         }
-        let set = stream.next_2d_set(count);
+        let set = stream.next_2d_set(bounce.count);
         let mut sum = Color::ZERO;
-        for j in 0..count {
-            let direction = glossy_direction(ideal, exponent, side, set.point(j));
-            sum += trace(direction, stream, counters);
+        for j in 0..bounce.count {
+            sum += trace(
+                glossy_direction(ideal, bounce.exponent, side, set.point(j)),
+                stream,
+            );
         }
-        sum / count as f32
+        sum / bounce.count as f32
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -283,6 +297,7 @@ impl<'a> Integrator<'a> {
         error: f32,
         d: Vec3,
         time: f32,
+        all_samples: bool,
         kd: Color,
         ks: Color,
         shininess: f32,
@@ -291,7 +306,7 @@ impl<'a> Integrator<'a> {
     ) -> Color {
         let mut total = Color::ZERO;
         for light in &self.scene.lights {
-            let count = light.sample_count();
+            let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;
             for j in 0..count {

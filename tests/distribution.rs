@@ -66,7 +66,11 @@ fn disk_light_irradiance_on_its_axis() {
     // E = π L R² / (R² + h²)
     let s = floor_under("[[lights]]\ntype = \"disk\"\ncenter = [0, 2, 0]\nnormal = [0, -1, 0]\nradius = 0.75\nradiance = [2, 2, 2]\nsamples = 16\n");
     let expected = std::f32::consts::PI * 2.0 * 0.5625 / (0.5625 + 4.0);
-    assert_close(mean_radiance(&s, ray_to(Vec3::ZERO), 512), Color::splat(expected), 0.01);
+    assert_close(
+        mean_radiance(&s, ray_to(Vec3::ZERO), 512),
+        Color::splat(expected),
+        0.01,
+    );
 }
 
 #[test]
@@ -74,12 +78,20 @@ fn sphere_light_irradiance_below_it() {
     // a sphere light fully above the horizon: E = π L (r/d)² cosθ
     let s = floor_under("[[lights]]\ntype = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nradiance = [4, 4, 4]\nsamples = 8\n");
     let expected = std::f32::consts::PI * 4.0 * (0.5f32 / 2.0).powi(2);
-    assert_close(mean_radiance(&s, ray_to(Vec3::ZERO), 256), Color::splat(expected), 0.01);
+    assert_close(
+        mean_radiance(&s, ray_to(Vec3::ZERO), 256),
+        Color::splat(expected),
+        0.01,
+    );
     // off-axis: the cosine and distance change
     let p = Vec3::new(1.0, 0.0, 0.5);
     let d = Vec3::new(0.0, 2.0, 0.0) - p;
     let expected = std::f32::consts::PI * 4.0 * 0.25 / d.length_squared() * (d.y / d.length());
-    assert_close(mean_radiance(&s, ray_to(p), 256), Color::splat(expected), 0.01);
+    assert_close(
+        mean_radiance(&s, ray_to(p), 256),
+        Color::splat(expected),
+        0.01,
+    );
 }
 
 #[test]
@@ -88,7 +100,10 @@ fn a_point_light_is_the_limit_of_a_small_area_light() {
     let (radius, radiance) = (0.01f32, 1000.0f32);
     let area = std::f32::consts::PI * radius * radius;
     let disk = floor_under(&format!("[[lights]]\ntype = \"disk\"\ncenter = [0, 2, 0]\nnormal = [0, -1, 0]\nradius = {radius}\nradiance = [{radiance}, {radiance}, {radiance}]\nsamples = 4\n"));
-    let point = floor_under(&format!("[[lights]]\ntype = \"point\"\nposition = [0, 2, 0]\nintensity = {}\n", radiance * area));
+    let point = floor_under(&format!(
+        "[[lights]]\ntype = \"point\"\nposition = [0, 2, 0]\nintensity = {}\n",
+        radiance * area
+    ));
     for p in [Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0)] {
         // a disk's intensity falls with cosθ_light, a point's does not: compare the disk to I·cos
         let cos_light = 2.0 / (Vec3::new(0.0, 2.0, 0.0) - p).length();
@@ -125,8 +140,19 @@ material = "brushed"
 "#
             ));
             // grazing on the plane, and on the sphere
-            for target in [Vec3::new(0.0, 0.0, -30.0), Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.3, 1.2, 0.4)] {
-                let got = mean_radiance(&s, Ray::new(Vec3::new(0.0, 1.0, 4.0), (target - Vec3::new(0.0, 1.0, 4.0)).normalize()), 64);
+            for target in [
+                Vec3::new(0.0, 0.0, -30.0),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.3, 1.2, 0.4),
+            ] {
+                let got = mean_radiance(
+                    &s,
+                    Ray::new(
+                        Vec3::new(0.0, 1.0, 4.0),
+                        (target - Vec3::new(0.0, 1.0, 4.0)).normalize(),
+                    ),
+                    64,
+                );
                 // rays from the plane may hit the sphere, which reflects to the background too
                 assert_close(got, Color::new(0.3, 0.6, 0.9), 1e-4);
             }
@@ -166,7 +192,10 @@ material = "brushed"
 "#
         ))
     };
-    let ray = Ray::new(Vec3::new(0.0, 1.0, 4.0), (Vec3::new(0.1, 0.5, 0.45) - Vec3::new(0.0, 1.0, 4.0)).normalize());
+    let ray = Ray::new(
+        Vec3::new(0.0, 1.0, 4.0),
+        (Vec3::new(0.1, 0.5, 0.45) - Vec3::new(0.0, 1.0, 4.0)).normalize(),
+    );
     let one = mean_radiance(&make(1), ray, 4096);
     let many = mean_radiance(&make(16), ray, 256);
     assert_close(many, one, 0.02);
@@ -174,7 +203,11 @@ material = "brushed"
 
 #[test]
 fn an_aperture_of_zero_is_exactly_the_pinhole() {
-    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/whitted.toml")).unwrap();
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/whitted.toml"
+    ))
+    .unwrap();
     let mut pinhole = scene(&base);
     let mut lens = scene(&base.replace("fov = 38", "fov = 38\naperture = 0\nfocus_distance = 3"));
     pinhole.set_resolution(40, 30);
@@ -232,20 +265,42 @@ samples = 1
     let tan_half = (10f64).to_radians().tan();
     for depth in [5.0f32, 2.5, 10.0] {
         let lens = make(depth, 1.0);
-        let (cx, cy, rms_lens) = spot(65, &render(&lens, &RenderOptions::default(), None).state.film.to_rgb());
-        let (_, _, rms_pinhole) = spot(65, &render(&make(depth, 0.0), &RenderOptions::default(), None).state.film.to_rgb());
-        assert!((cx - 32.5).abs() < 0.3 && (cy - 32.5).abs() < 0.3, "centred: {cx} {cy}");
+        let (cx, cy, rms_lens) = spot(
+            65,
+            &render(&lens, &RenderOptions::default(), None)
+                .state
+                .film
+                .to_rgb(),
+        );
+        let (_, _, rms_pinhole) = spot(
+            65,
+            &render(&make(depth, 0.0), &RenderOptions::default(), None)
+                .state
+                .film
+                .to_rgb(),
+        );
+        assert!(
+            (cx - 32.5).abs() < 0.3 && (cy - 32.5).abs() < 0.3,
+            "centred: {cx} {cy}"
+        );
         // predicted blur radius in pixels: R·|z − f| / (z·f) on the unit image plane
-        let radius = 0.5 * (depth as f64 - 5.0).abs() / (depth as f64 * 5.0) * 65.0 / (2.0 * tan_half);
+        let radius =
+            0.5 * (depth as f64 - 5.0).abs() / (depth as f64 * 5.0) * 65.0 / (2.0 * tan_half);
         let predicted = lens.camera.circle_of_confusion(depth) as f64 * 65.0;
-        assert!((radius - predicted).abs() < 1e-3 * radius.max(1.0), "camera's own prediction agrees: {radius} vs {predicted}");
+        assert!(
+            (radius - predicted).abs() < 1e-3 * radius.max(1.0),
+            "camera's own prediction agrees: {radius} vs {predicted}"
+        );
         if depth == 5.0 {
             assert!((rms_lens - rms_pinhole).abs() < 0.05, "in focus the lens image is as sharp as the pinhole's: {rms_lens} vs {rms_pinhole} px");
         } else {
             // blurring convolves the pinhole image with a uniform disk of radius ρ, adding ρ²/2 to
             // the second moment
             let measured = (2.0 * (rms_lens * rms_lens - rms_pinhole * rms_pinhole)).sqrt();
-            assert!((measured - radius).abs() < 0.04 * radius, "blur radius {measured} px, predicted {radius}");
+            assert!(
+                (measured - radius).abs() < 0.04 * radius,
+                "blur radius {measured} px, predicted {radius}"
+            );
         }
     }
 }
@@ -275,15 +330,37 @@ velocity = [4, 0, 0]
     let n = 4000;
     let mut covered = 0.0;
     for i in 0..n {
-        let ray = Ray::with_time(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, (i as f32 + 0.5) / n as f32);
+        let ray = Ray::with_time(
+            Vec3::new(0.0, 0.0, 5.0),
+            -Vec3::Z,
+            (i as f32 + 0.5) / n as f32,
+        );
         covered += common::radiance(&s, ray).x as f64;
     }
-    assert!((covered / n as f64 - 0.25).abs() < 1e-3, "{}", covered / n as f64);
+    assert!(
+        (covered / n as f64 - 0.25).abs() < 1e-3,
+        "{}",
+        covered / n as f64
+    );
     // and the camera samples the shutter uniformly: the rendered centre pixel converges too
     let mut small = s.clone();
     small.set_resolution(9, 9);
     small.settings.spp = 1024;
-    let film = render(&small, &RenderOptions { crop: Some(Crop { x0: 4, y0: 4, x1: 5, y1: 5 }), ..Default::default() }, None).state.film;
+    let film = render(
+        &small,
+        &RenderOptions {
+            crop: Some(Crop {
+                x0: 4,
+                y0: 4,
+                x1: 5,
+                y1: 5,
+            }),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
     let centre = film.pixel(4, 4).value().x;
     assert!((centre - 0.25).abs() < 0.02, "{centre}");
 }
@@ -310,17 +387,39 @@ material = "flat"
     );
     s.set_resolution(32, 32);
     // pixels across the silhouette on the middle row, right side
-    let crop = Crop { x0: 16, y0: 13, x1: 32, y1: 14 };
-    let film = render(&s, &RenderOptions { crop: Some(crop), ..Default::default() }, None).state.film;
-    let sphere = glint::geometry::Sphere { center: Vec3::ZERO, radius: 1.0 };
+    let crop = Crop {
+        x0: 16,
+        y0: 13,
+        x1: 32,
+        y1: 14,
+    };
+    let film = render(
+        &s,
+        &RenderOptions {
+            crop: Some(crop),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
+    let sphere = glint::geometry::Sphere {
+        center: Vec3::ZERO,
+        radius: 1.0,
+    };
     let mut straddling = 0;
     for x in crop.x0..crop.x1 {
         // brute-force coverage on a 64 × 64 grid of camera rays through the pixel box
         let mut hits = 0;
         for j in 0..64 {
             for i in 0..64 {
-                let film_pos = glint::math::Vec2::new((x as f32 + (i as f32 + 0.5) / 64.0) / 32.0, (13.0 + (j as f32 + 0.5) / 64.0) / 32.0);
-                let ray = s.camera.generate_ray(film_pos, glint::math::Vec2::ZERO, 0.0);
+                let film_pos = glint::math::Vec2::new(
+                    (x as f32 + (i as f32 + 0.5) / 64.0) / 32.0,
+                    (13.0 + (j as f32 + 0.5) / 64.0) / 32.0,
+                );
+                let ray = s
+                    .camera
+                    .generate_ray(film_pos, glint::math::Vec2::ZERO, 0.0);
                 hits += sphere.intersect(&ray, f32::INFINITY).is_some() as u32;
             }
         }
@@ -329,24 +428,78 @@ material = "flat"
             straddling += 1;
         }
         let got = film.pixel(x, 13).value().x;
-        assert!((got - coverage).abs() < 0.02, "pixel {x}: {got} vs covered fraction {coverage}");
+        assert!(
+            (got - coverage).abs() < 0.02,
+            "pixel {x}: {got} vs covered fraction {coverage}"
+        );
     }
     assert!(straddling >= 1, "the row crosses the silhouette");
 }
 
 #[test]
 fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
-    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/whitted.toml")).unwrap();
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/whitted.toml"
+    ))
+    .unwrap();
     let mut s = scene(&base);
     s.set_resolution(48, 36);
     s.settings.spp = 6;
     let full = render(&s, &RenderOptions::default(), None).state.film;
-    let left = render(&s, &RenderOptions { crop: Some(Crop { x0: 0, y0: 0, x1: 20, y1: 36 }), ..Default::default() }, None).state.film;
-    let mut right = render(&s, &RenderOptions { crop: Some(Crop { x0: 20, y0: 0, x1: 48, y1: 36 }), threads: Some(1), ..Default::default() }, None).state.film;
+    let left = render(
+        &s,
+        &RenderOptions {
+            crop: Some(Crop {
+                x0: 0,
+                y0: 0,
+                x1: 20,
+                y1: 36,
+            }),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
+    let mut right = render(
+        &s,
+        &RenderOptions {
+            crop: Some(Crop {
+                x0: 20,
+                y0: 0,
+                x1: 48,
+                y1: 36,
+            }),
+            threads: Some(1),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
     right.merge(&left);
     assert_eq!(right, full, "two crop windows");
-    let first = render(&s, &RenderOptions { sample_range: Some((0, 2)), ..Default::default() }, None).state.film;
-    let mut second = render(&s, &RenderOptions { sample_range: Some((2, 6)), ..Default::default() }, None).state.film;
+    let first = render(
+        &s,
+        &RenderOptions {
+            sample_range: Some((0, 2)),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
+    let mut second = render(
+        &s,
+        &RenderOptions {
+            sample_range: Some((2, 6)),
+            ..Default::default()
+        },
+        None,
+    )
+    .state
+    .film;
     second.merge(&first);
     assert_eq!(second, full, "two sample ranges");
 }

@@ -25,9 +25,15 @@ fn error_of(text: &str) -> String {
 #[track_caller]
 fn assert_mentions(message: &str, parts: &[&str]) {
     for part in parts {
-        assert!(message.contains(part), "message {message:?} does not mention {part:?}");
+        assert!(
+            message.contains(part),
+            "message {message:?} does not mention {part:?}"
+        );
     }
-    assert!(!message.contains('\n') || message.lines().count() <= 3, "one clear message, got {message:?}");
+    assert!(
+        !message.contains('\n') || message.lines().count() <= 3,
+        "one clear message, got {message:?}"
+    );
 }
 
 #[test]
@@ -60,7 +66,15 @@ fn wrong_type_names_the_expected_type() {
 #[test]
 fn unknown_material_lists_the_defined_ones() {
     let m = error_of(&GOOD.replace("material = \"red\"", "material = \"blue\""));
-    assert_mentions(&m, &["scenes/bad.toml:", "objects[0].material", "unknown material `blue`", "red"]);
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:",
+            "objects[0].material",
+            "unknown material `blue`",
+            "red",
+        ],
+    );
 }
 
 #[test]
@@ -80,7 +94,10 @@ fn negative_radius_and_zero_normal_and_non_finite_numbers() {
 #[test]
 fn field_of_view_must_be_inside_0_180() {
     for fov in ["0", "180", "-10", "400"] {
-        let m = error_of(&GOOD.replace("look_at = [0, 1, 0]", &format!("look_at = [0, 1, 0]\nfov = {fov}")));
+        let m = error_of(&GOOD.replace(
+            "look_at = [0, 1, 0]",
+            &format!("look_at = [0, 1, 0]\nfov = {fov}"),
+        ));
         assert_mentions(&m, &["scenes/bad.toml:", "camera.fov", "(0, 180)"]);
     }
 }
@@ -90,7 +107,10 @@ fn zero_size_objects_are_rejected() {
     let m = error_of(&GOOD.replace("radius = 1", "radius = 0"));
     assert_mentions(&m, &["objects[0].radius"]);
     let tri = "[[objects]]\ntype = \"triangle\"\nvertices = [[0, 0, 0], [1, 1, 1], [2, 2, 2]]\n";
-    assert_mentions(&error_of(&format!("{GOOD}\n{tri}")), &["objects[1].vertices", "degenerate"]);
+    assert_mentions(
+        &error_of(&format!("{GOOD}\n{tri}")),
+        &["objects[1].vertices", "degenerate"],
+    );
     let bx = "[[objects]]\ntype = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n";
     assert_mentions(&error_of(&format!("{GOOD}\n{bx}")), &["objects[1].max"]);
 }
@@ -103,7 +123,9 @@ fn unknown_object_type_lists_the_known_ones() {
 
 #[test]
 fn a_missing_file_names_the_file() {
-    let e = glint::scene_file::load_scene(Path::new("/no/such/scene.toml")).unwrap_err().to_string();
+    let e = glint::scene_file::load_scene(Path::new("/no/such/scene.toml"))
+        .unwrap_err()
+        .to_string();
     assert_mentions(&e, &["/no/such/scene.toml", "cannot read"]);
 }
 

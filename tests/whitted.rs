@@ -30,7 +30,11 @@ material = "white"
 fn lambert_plane_under_a_point_light() {
     let s = scene(LAMBERT);
     let eye = Vec3::new(0.0, 3.0, 3.0);
-    for p in [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.5), Vec3::new(-2.0, 0.0, -1.5)] {
+    for p in [
+        Vec3::ZERO,
+        Vec3::new(1.0, 0.0, 0.5),
+        Vec3::new(-2.0, 0.0, -1.5),
+    ] {
         // kd·I·cosθ/r² + ka·ambient, with ka = kd
         let to_light = Vec3::new(0.0, 2.0, 0.0) - p;
         let r2 = to_light.length_squared();
@@ -55,11 +59,19 @@ fn a_point_in_a_spheres_shadow_gets_ambient_only() {
         "{LAMBERT}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.5\nmaterial = \"white\"\n"
     ));
     let eye = Vec3::new(0.0, 3.0, 3.0);
-    assert_close(radiance_between(&s, eye, Vec3::new(0.1, 0.0, 0.1)), Color::splat(0.05), 1e-5);
+    assert_close(
+        radiance_between(&s, eye, Vec3::new(0.1, 0.0, 0.1)),
+        Color::splat(0.05),
+        1e-5,
+    );
     // outside the shadow the full Lambert value comes back
     let p = Vec3::new(1.5, 0.0, 0.0);
     let r2 = 1.5f32 * 1.5 + 4.0;
-    assert_close(radiance_between(&s, eye, p), Color::splat(0.5 * 8.0 * (2.0 / r2.sqrt()) / r2 + 0.05), 1e-4);
+    assert_close(
+        radiance_between(&s, eye, p),
+        Color::splat(0.5 * 8.0 * (2.0 / r2.sqrt()) / r2 + 0.05),
+        1e-4,
+    );
 }
 
 #[test]
@@ -118,7 +130,11 @@ material = "shiny"
     let v = (eye - p).normalize();
     let nh = (l + v).normalize().y;
     let r2 = (Vec3::new(-1.0, 1.0, 0.0) - p).length_squared();
-    assert_close(radiance_between(&s, eye, p), Color::splat(0.6 * 4.0 / r2 * nh.powf(50.0)), 1e-3);
+    assert_close(
+        radiance_between(&s, eye, p),
+        Color::splat(0.6 * 4.0 / r2 * nh.powf(50.0)),
+        1e-3,
+    );
     assert!(radiance_between(&s, eye, p).x < 0.9 * peak.x);
 }
 
@@ -179,7 +195,11 @@ material = "glass"
     let dir = Vec3::new(30f32.to_radians().sin(), 30f32.to_radians().cos(), 0.0);
     let cos_t = (1.0f32 - (1.5f32 * 0.5).powi(2)).sqrt();
     let r = glint::material::schlick_reflectance(cos_t, 1.5);
-    assert_close(radiance_between(&s, Vec3::ZERO, dir), Color::splat(1.0 - r), 1e-4);
+    assert_close(
+        radiance_between(&s, Vec3::ZERO, dir),
+        Color::splat(1.0 - r),
+        1e-4,
+    );
 }
 
 #[test]
@@ -225,13 +245,25 @@ material = "white"
             0.5 * 8.0 * scale * scale * n.dot(d.normalize()).max(0.0) / d.length_squared() + 0.05
         };
         // open floor far from the sphere: exactly the Lambert value (acne would darken it)
-        for p in [Vec3::new(1.0, 0.0, 1.0), Vec3::new(-1.0, 0.0, 1.5), Vec3::new(1.2, 0.0, -0.6)] {
+        for p in [
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(-1.0, 0.0, 1.5),
+            Vec3::new(1.2, 0.0, -0.6),
+        ] {
             let p = p * scale;
-            assert_close(radiance_between(&s, eye, p), Color::splat(lit(p, Vec3::Y)), 1e-3);
+            assert_close(
+                radiance_between(&s, eye, p),
+                Color::splat(lit(p, Vec3::Y)),
+                1e-3,
+            );
         }
         // the sphere's lit side, sampled all over its upper hemisphere facing the light and eye
         for (theta, phi) in [(0.4f32, 0.3f32), (0.8, 0.1), (0.6, 0.6), (1.0, 0.4)] {
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
             let p = (Vec3::new(0.0, 0.5, 0.0) + n * 0.5) * scale;
             assert_close(radiance_between(&s, eye, p), Color::splat(lit(p, n)), 2e-3);
         }
@@ -243,7 +275,11 @@ material = "white"
 
 #[test]
 fn one_thread_and_two_threads_give_identical_bytes() {
-    let whitted = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/whitted.toml")).unwrap();
+    let whitted = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/whitted.toml"
+    ))
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("w.toml");
     std::fs::write(&scene, whitted).unwrap();
@@ -251,7 +287,19 @@ fn one_thread_and_two_threads_give_identical_bytes() {
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("w{threads}.png"));
         let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-            .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet", "--width", "96", "--height", "72", "--spp", "3"])
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--width",
+                "96",
+                "--height",
+                "72",
+                "--spp",
+                "3",
+            ])
             .args(["--threads", threads])
             .status()
             .unwrap();

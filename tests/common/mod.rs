@@ -37,7 +37,10 @@ pub fn radiance_sample(scene: &Scene, ray: Ray, index: u32) -> Color {
 #[track_caller]
 pub fn assert_close(actual: Color, expected: Color, relative: f32) {
     let tolerance = expected.abs().max_element() * relative + 1e-6;
-    assert!((actual - expected).abs().max_element() <= tolerance, "got {actual:?}, expected {expected:?} (±{tolerance})");
+    assert!(
+        (actual - expected).abs().max_element() <= tolerance,
+        "got {actual:?}, expected {expected:?} (±{tolerance})"
+    );
 }
 
 /// Renders through the binary and returns the linear pixels of the EXR it wrote.
