@@ -687,6 +687,57 @@ mod tests {
         }
     }
 
+    /// Loads a fetched asset (see `scripts/fetch-assets.sh`), printing counts and the load time.
+    fn load_asset(name: &str, options: &LoadOptions) -> LoadedMesh {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join(name);
+        assert!(
+            path.exists(),
+            "{} is missing: run scripts/fetch-assets.sh",
+            path.display()
+        );
+        let start = std::time::Instant::now();
+        let loaded = load_mesh(&path, options).unwrap();
+        println!(
+            "{name}: {} vertices, {} triangles, {} degenerate skipped, loaded in {:.3} s \
+             (smooth = {})",
+            loaded.mesh.positions.len(),
+            loaded.mesh.triangles.len(),
+            loaded.degenerate_triangles_skipped,
+            start.elapsed().as_secs_f64(),
+            options.smooth,
+        );
+        for warning in &loaded.warnings {
+            println!("  warning: {warning}");
+        }
+        loaded
+    }
+
+    #[test]
+    #[ignore = "needs scripts/fetch-assets.sh"]
+    fn standard_assets_load_with_the_expected_counts() {
+        let bunny = load_asset("bunny.ply", &LoadOptions { smooth: true });
+        assert_eq!(bunny.mesh.positions.len(), 1839);
+        assert_eq!(
+            bunny.mesh.triangles.len() + bunny.degenerate_triangles_skipped,
+            3674
+        );
+        let teapot = load_asset("teapot.ply", &LoadOptions { smooth: true });
+        assert_eq!(teapot.mesh.positions.len(), 792);
+        assert_eq!(
+            teapot.mesh.triangles.len() + teapot.degenerate_triangles_skipped,
+            992
+        );
+        let dragon = load_asset("dragon.ply.gz", &LoadOptions::default());
+        assert_eq!(dragon.mesh.positions.len(), 437_645);
+        // The header lists 871,414 faces, 108 of which are degenerate.
+        assert_eq!(dragon.mesh.triangles.len(), 871_306);
+        assert_eq!(dragon.degenerate_triangles_skipped, 108);
+        let smooth_dragon = load_asset("dragon.ply.gz", &LoadOptions { smooth: true });
+        assert_eq!(smooth_dragon.mesh.triangles, dragon.mesh.triangles);
+    }
+
     #[test]
     fn octahedron_obj_with_smooth_normals() {
         let (positions, triangles) = octahedron();
