@@ -17,3 +17,6 @@ pub struct TriangleMesh {
     /// outside (the geometric normal is `(p1 − p0) × (p2 − p0)`).
     pub triangles: Vec<[u32; 3]>,
 }
+
+/// The acceleration structure of a mesh and its hit record (defined in [`crate::accel`]).
+pub use crate::accel::{MeshAccel, TriangleHit};

@@ -1,0 +1,474 @@
+//! Binned surface-area-heuristic construction of a binary BVH, shared by [`super::Bvh`] and
+//! [`super::MeshAccel`].
+//!
+//! The builder works on [`PrimRef`]s (a primitive's box and index) that it reorders in place, and
+//! writes nodes into a preallocated arena: a node over `k` primitives owns the `2k − 1` slots starting
+//! at its own index, its left child sits right after it and its right child `2·k_left` slots later.
+//! Disjoint subtrees therefore write disjoint slices, so the two halves of a large node are built in
+//! parallel (`rayon::join`) without locks or merging; unused slots (under leaves holding more than one
+//! primitive) are left as holes that the final flattening passes skip.
+//!
+//! Depth is bounded by construction: once `depth + ⌈log₂ count⌉` would reach [`MAX_DEPTH`] the
+//! builder stops trusting SAH and splits at the object median, which halves the count at every level,
+//! so no path is ever longer than `MAX_DEPTH` nodes and fixed traversal stacks cannot overflow.
+
+use super::Aabb;
+use crate::math::Vec3;
+
+/// No root-to-leaf path of a built tree has more than this many inner nodes.
+pub(crate) const MAX_DEPTH: usize = 64;
+
+/// Nodes with more primitives than this build their two subtrees on separate rayon tasks.
+const PARALLEL_THRESHOLD: usize = 4096;
+
+/// Most bins any build may ask for.
+pub(crate) const MAX_BINS: usize = 32;
+
+/// A primitive as the builder sees it: its box and its index in the caller's list.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PrimRef {
+    /// Lower corner of the primitive's box.
+    pub min: [f32; 3],
+    /// The primitive's index in the caller's list.
+    pub index: u32,
+    /// Upper corner of the primitive's box.
+    pub max: [f32; 3],
+    _pad: u32,
+}
+
+impl PrimRef {
+    /// A reference to primitive `index` with box `bounds`.
+    pub fn new(bounds: &Aabb, index: u32) -> Self {
+        PrimRef {
+            min: bounds.min.to_array(),
+            index,
+            max: bounds.max.to_array(),
+            _pad: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn bounds(&self) -> Aabb {
+        Aabb::new(Vec3::from_array(self.min), Vec3::from_array(self.max))
+    }
+
+    /// Twice the centroid: the factor ½ cancels out of every binning computation.
+    #[inline(always)]
+    fn doubled_centroid(&self) -> Vec3 {
+        Vec3::from_array(self.min) + Vec3::from_array(self.max)
+    }
+}
+
+/// Tuning of the binned SAH build.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuildOptions {
+    /// Bins per axis for the SAH sweep (clamped to 2..=32).
+    pub bins: usize,
+    /// Leaves never hold more primitives than this (at least 1).
+    pub max_leaf_size: usize,
+    /// Primitives are intersected in groups of `2^block_shift` (the SIMD width of the leaf test), so
+    /// the cost of a leaf is counted in groups: a 4-wide triangle test costs the same for 1 or 4.
+    pub block_shift: u32,
+    /// Cost of visiting a node relative to intersecting one group of primitives.
+    pub traversal_cost: f32,
+}
+
+impl BuildOptions {
+    /// The default for scene-level objects: 16 bins, leaves of at most 4 primitives tested one by one.
+    pub const OBJECTS: BuildOptions = BuildOptions {
+        bins: 16,
+        max_leaf_size: 4,
+        block_shift: 0,
+        traversal_cost: 1.0,
+    };
+}
+
+/// A node of the binary build tree. Inner when `count == 0` (left child at `self + 1`, right child
+/// at `right_or_first`), otherwise a leaf over `count` references starting at `right_or_first`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BuildNode {
+    pub bounds: Aabb,
+    pub right_or_first: u32,
+    pub count: u32,
+}
+
+impl BuildNode {
+    const HOLE: BuildNode = BuildNode {
+        bounds: Aabb::EMPTY,
+        right_or_first: 0,
+        count: 0,
+    };
+
+    /// True for a leaf.
+    #[inline]
+    pub fn is_leaf(&self) -> bool {
+        self.count > 0
+    }
+}
+
+/// The result of a build: the node arena (root at 0, with holes) and the references in leaf order.
+pub(crate) struct BinaryTree {
+    pub nodes: Vec<BuildNode>,
+    pub prims: Vec<PrimRef>,
+}
+
+/// Builds a binary tree over `prims` (reordered in place and returned in leaf order). An empty input
+/// gives an empty arena.
+pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> BinaryTree {
+    let options = BuildOptions {
+        bins: options.bins.clamp(2, MAX_BINS),
+        max_leaf_size: options.max_leaf_size.max(1),
+        ..*options
+    };
+    if prims.is_empty() {
+        return BinaryTree {
+            nodes: Vec::new(),
+            prims,
+        };
+    }
+    let mut nodes = vec![BuildNode::HOLE; 2 * prims.len() - 1];
+    let (bounds, centroid_bounds) = bounds_of(&prims);
+    let task = Task {
+        bounds,
+        centroid_bounds,
+        depth: 0,
+        first: 0,
+    };
+    build_node(&options, &mut prims, &mut nodes, 0, task);
+    BinaryTree { nodes, prims }
+}
+
+/// What a node needs from its parent.
+#[derive(Clone, Copy)]
+struct Task {
+    bounds: Aabb,
+    /// Bounds of the doubled centroids.
+    centroid_bounds: Aabb,
+    depth: usize,
+    /// Position of the node's first reference in the full reference list.
+    first: usize,
+}
+
+fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
+    prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
+        (b.union(&p.bounds()), c.grow(p.doubled_centroid()))
+    })
+}
+
+/// A chosen split: references with `key < threshold` go left.
+#[derive(Clone, Copy)]
+enum Split {
+    /// SAH over bins on `axis`: a reference goes left when its bin index is below `bin`.
+    Binned { axis: usize, bin: usize },
+    /// Object median on `axis` (or just halves when every centroid coincides).
+    Median { axis: usize },
+    /// Make a leaf.
+    Leaf,
+}
+
+#[derive(Clone, Copy)]
+struct Binning {
+    origin: Vec3,
+    scale: Vec3,
+    bins: usize,
+}
+
+impl Binning {
+    #[inline(always)]
+    fn bin(&self, doubled_centroid: Vec3, axis: usize) -> usize {
+        // Truncation towards zero, clamped: float rounding may put the maximum at `bins`.
+        let k = ((doubled_centroid[axis] - self.origin[axis]) * self.scale[axis]) as usize;
+        k.min(self.bins - 1)
+    }
+}
+
+fn blocks(count: usize, shift: u32) -> f32 {
+    ((count + (1 << shift) - 1) >> shift) as f32
+}
+
+fn ceil_log2(n: usize) -> usize {
+    (usize::BITS - (n.max(1) - 1).leading_zeros()) as usize
+}
+
+fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Split, Binning) {
+    let count = prims.len();
+    let extent = task.centroid_bounds.extent();
+    let bins = options.bins;
+    let scale = Vec3::select(
+        extent.cmpgt(Vec3::ZERO),
+        Vec3::splat(bins as f32 * (1.0 - 1e-6)) / extent,
+        Vec3::ZERO,
+    );
+    let binning = Binning {
+        origin: task.centroid_bounds.min,
+        scale,
+        bins,
+    };
+    let median = Split::Median {
+        axis: task.centroid_bounds.longest_axis(),
+    };
+    if count == 1 {
+        return (Split::Leaf, binning);
+    }
+    if extent.max_element() <= 0.0 {
+        // All centroids coincide: no plane separates them; split the list in halves so leaves stay small.
+        return (
+            if count <= options.max_leaf_size {
+                Split::Leaf
+            } else {
+                median
+            },
+            binning,
+        );
+    }
+    if task.depth + ceil_log2(count) >= MAX_DEPTH {
+        return (median, binning);
+    }
+
+    let mut bin_bounds = [[Aabb::EMPTY; MAX_BINS]; 3];
+    let mut bin_counts = [[0usize; MAX_BINS]; 3];
+    for p in prims {
+        let c = p.doubled_centroid();
+        let b = p.bounds();
+        for axis in 0..3 {
+            let k = binning.bin(c, axis);
+            bin_bounds[axis][k] = bin_bounds[axis][k].union(&b);
+            bin_counts[axis][k] += 1;
+        }
+    }
+
+    let mut best_cost = f32::INFINITY;
+    let mut best = Split::Leaf;
+    let mut right_area = [0.0f32; MAX_BINS];
+    let mut right_count = [0usize; MAX_BINS];
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        for k in (1..bins).rev() {
+            acc = acc.union(&bin_bounds[axis][k]);
+            n += bin_counts[axis][k];
+            right_area[k] = acc.surface_area();
+            right_count[k] = n;
+        }
+        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        for k in 1..bins {
+            acc = acc.union(&bin_bounds[axis][k - 1]);
+            n += bin_counts[axis][k - 1];
+            if n == 0 || right_count[k] == 0 {
+                continue;
+            }
+            let cost = acc.surface_area() * blocks(n, options.block_shift)
+                + right_area[k] * blocks(right_count[k], options.block_shift);
+            if cost < best_cost {
+                best_cost = cost;
+                best = Split::Binned { axis, bin: k };
+            }
+        }
+    }
+    let area = task.bounds.surface_area();
+    let leaf_cost = area * blocks(count, options.block_shift);
+    let split_cost = options.traversal_cost * area + best_cost;
+    match best {
+        Split::Leaf => (
+            if count <= options.max_leaf_size {
+                Split::Leaf
+            } else {
+                median
+            },
+            binning,
+        ),
+        _ if count <= options.max_leaf_size && leaf_cost <= split_cost => (Split::Leaf, binning),
+        split => (split, binning),
+    }
+}
+
+/// Reorders `prims` so the left side comes first; returns the left count and both sides' tasks.
+fn partition(
+    prims: &mut [PrimRef],
+    split: Split,
+    binning: &Binning,
+    task: &Task,
+) -> (usize, Task, Task) {
+    let mid = match split {
+        Split::Binned { axis, bin } => {
+            let (mut i, mut j) = (0, prims.len());
+            while i < j {
+                if binning.bin(prims[i].doubled_centroid(), axis) < bin {
+                    i += 1;
+                } else {
+                    j -= 1;
+                    prims.swap(i, j);
+                }
+            }
+            i
+        }
+        Split::Median { axis } => {
+            let mid = prims.len() / 2;
+            prims.select_nth_unstable_by(mid, |a, b| {
+                a.doubled_centroid()[axis].total_cmp(&b.doubled_centroid()[axis])
+            });
+            mid
+        }
+        Split::Leaf => unreachable!("leaves are not partitioned"),
+    };
+    let (left, right) = prims.split_at(mid);
+    let (lb, lc) = bounds_of(left);
+    let (rb, rc) = bounds_of(right);
+    let depth = task.depth + 1;
+    (
+        mid,
+        Task {
+            bounds: lb,
+            centroid_bounds: lc,
+            depth,
+            first: task.first,
+        },
+        Task {
+            bounds: rb,
+            centroid_bounds: rc,
+            depth,
+            first: task.first + mid,
+        },
+    )
+}
+
+/// Builds the subtree over `prims` into `nodes` (its `2·len − 1` slots); `index` is the absolute
+/// arena index of `nodes[0]`.
+fn build_node(
+    options: &BuildOptions,
+    prims: &mut [PrimRef],
+    nodes: &mut [BuildNode],
+    index: usize,
+    task: Task,
+) {
+    let (split, binning) = choose_split(options, prims, &task);
+    if let Split::Leaf = split {
+        nodes[0] = BuildNode {
+            bounds: task.bounds,
+            right_or_first: task.first as u32,
+            count: prims.len() as u32,
+        };
+        return;
+    }
+    let (mid, left_task, right_task) = partition(prims, split, &binning, &task);
+    let right_index = index + 2 * mid;
+    nodes[0] = BuildNode {
+        bounds: task.bounds,
+        right_or_first: right_index as u32,
+        count: 0,
+    };
+    let parallel = prims.len() > PARALLEL_THRESHOLD;
+    let (left_prims, right_prims) = prims.split_at_mut(mid);
+    let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
+    if parallel {
+        rayon::join(
+            || build_node(options, left_prims, left_nodes, index + 1, left_task),
+            || build_node(options, right_prims, right_nodes, right_index, right_task),
+        );
+    } else {
+        build_node(options, left_prims, left_nodes, index + 1, left_task);
+        build_node(options, right_prims, right_nodes, right_index, right_task);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth_and_leaves(
+        tree: &BinaryTree,
+        node: usize,
+        depth: usize,
+        out: &mut Vec<(usize, u32, u32)>,
+    ) {
+        let n = tree.nodes[node];
+        if n.is_leaf() {
+            out.push((depth, n.right_or_first, n.count));
+        } else {
+            depth_and_leaves(tree, node + 1, depth + 1, out);
+            depth_and_leaves(tree, n.right_or_first as usize, depth + 1, out);
+        }
+    }
+
+    fn leaves(tree: &BinaryTree) -> Vec<(usize, u32, u32)> {
+        let mut out = Vec::new();
+        if !tree.nodes.is_empty() {
+            depth_and_leaves(tree, 0, 0, &mut out);
+        }
+        out
+    }
+
+    #[test]
+    fn leaves_partition_the_references_and_respect_the_size_limit() {
+        let prims: Vec<PrimRef> = (0..1000)
+            .map(|i| {
+                let c = Vec3::new((i * 37 % 101) as f32, (i * 11 % 53) as f32, (i % 7) as f32);
+                PrimRef::new(&Aabb::new(c, c + 0.5), i)
+            })
+            .collect();
+        let tree = build_binary(prims, &BuildOptions::OBJECTS);
+        let mut covered = 0;
+        for (_, first, count) in leaves(&tree) {
+            assert_eq!(
+                first as usize, covered,
+                "leaves are contiguous and in order"
+            );
+            assert!((1..=4).contains(&count));
+            covered += count as usize;
+        }
+        assert_eq!(covered, 1000);
+        let mut seen: Vec<u32> = tree.prims.iter().map(|p| p.index).collect();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..1000).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn coincident_centroids_still_give_small_leaves() {
+        let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        let tree = build_binary(
+            (0..100).map(|i| PrimRef::new(&b, i)).collect(),
+            &BuildOptions::OBJECTS,
+        );
+        let leaves = leaves(&tree);
+        assert!(leaves.iter().all(|&(_, _, c)| c <= 4));
+        assert_eq!(leaves.iter().map(|l| l.2).sum::<u32>(), 100);
+    }
+
+    #[test]
+    fn depth_stays_bounded_for_exponentially_spaced_primitives() {
+        // Centroids at 2^i: SAH likes peeling one primitive per level, which would give depth n.
+        let prims: Vec<PrimRef> = (0..120)
+            .map(|i| {
+                let x = 2f32.powi(i - 60);
+                PrimRef::new(
+                    &Aabb::new(Vec3::new(x, 0.0, 0.0), Vec3::new(x * 1.5, 1.0, 1.0)),
+                    i as u32,
+                )
+            })
+            .collect();
+        let tree = build_binary(
+            prims,
+            &BuildOptions {
+                max_leaf_size: 1,
+                ..BuildOptions::OBJECTS
+            },
+        );
+        let leaves = leaves(&tree);
+        assert_eq!(leaves.len(), 120);
+        assert!(
+            leaves.iter().all(|&(d, _, _)| d <= MAX_DEPTH),
+            "max depth {}",
+            leaves.iter().map(|l| l.0).max().unwrap()
+        );
+    }
+
+    #[test]
+    fn ceil_log2_values() {
+        assert_eq!(
+            [1, 2, 3, 4, 5, 1024, 1025].map(ceil_log2),
+            [0, 1, 2, 2, 3, 10, 11]
+        );
+    }
+}

@@ -1,0 +1,962 @@
+//! The bottom-level acceleration structure of a triangle mesh: an 8-wide BVH over packs of four
+//! triangles, traversed nearest-child-first with a watertight triangle test.
+//!
+//! Build: a binned-SAH binary tree (see [`super::build`], parallel in its upper levels) whose leaf
+//! cost counts triangles in packs of four, collapsed into 8-wide nodes by repeatedly opening the
+//! child with the largest surface area. Nodes store their children's boxes as structure-of-arrays
+//! planes (`[min x; 8], [max x; 8], …`), so one ray meets all eight boxes in a few 8-lane operations;
+//! leaves point at contiguous runs of [`TrianglePack`]s holding the vertex positions themselves
+//! (not indices), so intersection never chases pointers into the mesh.
+//!
+//! Traversal is written once over fixed-size arrays, a form the compiler vectorises, and compiled
+//! twice: with AVX2 and FMA enabled (chosen at run time when the CPU has them) and for the baseline
+//! target. Both give bit-identical answers.
+
+use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef, MAX_DEPTH};
+use super::watertight::{RayShear, ScalarHit};
+use super::Aabb;
+use crate::geometry::TriangleMesh;
+use crate::math::{Ray, Vec3};
+use rayon::prelude::*;
+use std::mem::MaybeUninit;
+
+/// Children per node.
+const WIDTH: usize = 8;
+/// Triangles per pack.
+const PACK: usize = 4;
+/// A child reference with this bit set is a leaf.
+const LEAF_BIT: u32 = 1 << 31;
+/// A leaf's first pack index lives in the low bits, its pack count minus one above them.
+const LEAF_COUNT_SHIFT: u32 = 28;
+const LEAF_FIRST_MASK: u32 = (1 << LEAF_COUNT_SHIFT) - 1;
+/// Most packs in one leaf (three bits of count).
+const MAX_LEAF_PACKS: usize = 8;
+/// Every root-to-leaf path has at most `MAX_DEPTH` wide nodes, each of which pushes at most seven
+/// siblings before descending into the eighth.
+const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
+/// `1 + 2γ₃`: widening the far distance of a box by this much keeps the slab test conservative under
+/// rounding (pbrt's robust box test), so a ray through the plane shared by two sibling boxes enters
+/// both and the watertight triangle test has the final word.
+const ROBUST_FAR_SCALE: f32 =
+    1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// The build options used for meshes by default: 16 bins, leaves of at most 8 triangles, costs counted
+/// in packs of 4.
+pub const MESH_BUILD_OPTIONS: BuildOptions = BuildOptions {
+    bins: 16,
+    max_leaf_size: 8,
+    block_shift: 2,
+    traversal_cost: 1.0,
+};
+
+/// The closest hit of a ray with a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// Ray parameter of the hit (a distance when the direction is unit length).
+    pub t: f32,
+    /// Index of the triangle in `TriangleMesh::triangles`.
+    pub triangle: u32,
+    /// Barycentric weight of the triangle's vertex 1.
+    pub u: f32,
+    /// Barycentric weight of the triangle's vertex 2 (vertex 0 has `1 − u − v`).
+    pub v: f32,
+}
+
+/// An 8-wide node: the boxes of up to eight children as planes, and the children's references
+/// (a node index, or a leaf's run of packs). Unused slots have empty boxes, which no ray enters.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct WideNode {
+    /// `planes[2·axis]` holds the children's minima on `axis`, `planes[2·axis + 1]` their maxima.
+    planes: [[f32; WIDTH]; 6],
+    children: [u32; WIDTH],
+}
+
+impl WideNode {
+    const EMPTY: WideNode = WideNode {
+        planes: [
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+        ],
+        children: [0; WIDTH],
+    };
+
+    fn set_child(&mut self, slot: usize, bounds: &Aabb, reference: u32) {
+        for axis in 0..3 {
+            self.planes[2 * axis][slot] = bounds.min[axis];
+            self.planes[2 * axis + 1][slot] = bounds.max[axis];
+        }
+        self.children[slot] = reference;
+    }
+}
+
+/// Four triangles, structure of arrays: `vertices[k][axis][lane]` is coordinate `axis` of vertex `k`
+/// of the triangle in `lane`. A pack that is not full repeats its last triangle (a repeated hit at
+/// the same distance changes nothing).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct TrianglePack {
+    vertices: [[[f32; PACK]; 3]; 3],
+    triangles: [u32; PACK],
+}
+
+/// The acceleration structure of one triangle mesh: an 8-wide SAH BVH with the triangles copied into
+/// packs in leaf order. It does not borrow the mesh; hits name triangles by their index in it.
+#[derive(Clone, Debug)]
+pub struct MeshAccel {
+    nodes: Vec<WideNode>,
+    packs: Vec<TrianglePack>,
+    bounds: Aabb,
+    triangle_count: usize,
+    use_avx2: bool,
+}
+
+/// The per-ray constants of traversal.
+struct TraversalRay {
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    /// Index into `WideNode::planes` of the plane a ray meets first on each axis, and last.
+    near_plane: [usize; 3],
+    far_plane: [usize; 3],
+    shear: RayShear,
+}
+
+impl TraversalRay {
+    #[inline(always)]
+    fn new(ray: &Ray) -> Self {
+        let inv = ray.direction.recip();
+        let negative = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
+        TraversalRay {
+            origin: ray.origin.to_array(),
+            inv_dir: inv.to_array(),
+            near_plane: [0, 1, 2].map(|axis| 2 * axis + negative[axis] as usize),
+            far_plane: [0, 1, 2].map(|axis| 2 * axis + 1 - negative[axis] as usize),
+            shear: RayShear::new(ray),
+        }
+    }
+}
+
+/// `max` and `min` as plain selects, which map to single vector instructions (`maxps`/`minps` have
+/// exactly these semantics): when `a` is NaN the result is `b`.
+#[inline(always)]
+fn max_f32(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn min_f32(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Slab test of a ray against the eight child boxes of `node`: returns the bit mask of children
+/// entered within `[0, t_max]` and writes their entry distances to `entry`.
+///
+/// An axis-parallel ray has an infinite reciprocal, and a box plane through its origin gives
+/// `0 · ∞ = NaN` for that plane. Every NaN-capable value is the *first* operand of [`max_f32`] and
+/// [`min_f32`], which then return the second: a NaN plane is ignored, which is right because the ray
+/// lies in that plane and so within the slab for every `t`.
+#[inline(always)]
+fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+    let mut near = [[0.0f32; WIDTH]; 3];
+    let mut far = [[0.0f32; WIDTH]; 3];
+    for axis in 0..3 {
+        let (o, inv) = (ray.origin[axis], ray.inv_dir[axis]);
+        let near_plane = &node.planes[ray.near_plane[axis]];
+        let far_plane = &node.planes[ray.far_plane[axis]];
+        for lane in 0..WIDTH {
+            near[axis][lane] = (near_plane[lane] - o) * inv;
+            far[axis][lane] = (far_plane[lane] - o) * inv;
+        }
+    }
+    let mut mask = 0u32;
+    for lane in 0..WIDTH {
+        let t_near = max_f32(
+            near[0][lane],
+            max_f32(near[1][lane], max_f32(near[2][lane], 0.0)),
+        );
+        // Widening t_max along with the box distances only makes the test more conservative.
+        let t_far = min_f32(
+            far[0][lane],
+            min_f32(far[1][lane], min_f32(far[2][lane], t_max)),
+        ) * ROBUST_FAR_SCALE;
+        entry[lane] = t_near;
+        mask |= ((t_near <= t_far) as u32) << lane;
+    }
+    mask
+}
+
+/// The four-lane watertight test of a pack (see [`super::watertight`] for the scalar original, which
+/// this follows operation for operation). Returns the lane of the nearest hit with `0 < t < t_max`.
+#[inline(always)]
+fn intersect_pack(
+    pack: &TrianglePack,
+    ray: &TraversalRay,
+    t_max: f32,
+) -> Option<(usize, ScalarHit)> {
+    let s = &ray.shear;
+    let mut sheared = [[[0.0f32; PACK]; 3]; 3];
+    for (vertex, out) in pack.vertices.iter().zip(sheared.iter_mut()) {
+        for lane in 0..PACK {
+            let z = vertex[s.kz][lane] - s.origin[2];
+            out[0][lane] = (vertex[s.kx][lane] - s.origin[0]) - s.sx * z;
+            out[1][lane] = (vertex[s.ky][lane] - s.origin[1]) - s.sy * z;
+            out[2][lane] = z;
+        }
+    }
+    let [a, b, c] = &sheared;
+    let mut u = [0.0f32; PACK];
+    let mut v = [0.0f32; PACK];
+    let mut w = [0.0f32; PACK];
+    let mut any_zero = false;
+    for lane in 0..PACK {
+        u[lane] = c[0][lane] * b[1][lane] - c[1][lane] * b[0][lane];
+        v[lane] = a[0][lane] * c[1][lane] - a[1][lane] * c[0][lane];
+        w[lane] = b[0][lane] * a[1][lane] - b[1][lane] * a[0][lane];
+        any_zero |= (u[lane] == 0.0) | (v[lane] == 0.0) | (w[lane] == 0.0);
+    }
+    if any_zero {
+        // Rare: an edge function rounded to zero; decide its sign exactly.
+        for lane in 0..PACK {
+            u[lane] =
+                super::watertight::edge_function(c[0][lane], c[1][lane], b[0][lane], b[1][lane]);
+            v[lane] =
+                super::watertight::edge_function(a[0][lane], a[1][lane], c[0][lane], c[1][lane]);
+            w[lane] =
+                super::watertight::edge_function(b[0][lane], b[1][lane], a[0][lane], a[1][lane]);
+        }
+    }
+    let mut valid = 0u32;
+    let mut t_scaled = [0.0f32; PACK];
+    let mut det = [0.0f32; PACK];
+    for lane in 0..PACK {
+        let negative = (u[lane] < 0.0) | (v[lane] < 0.0) | (w[lane] < 0.0);
+        let positive = (u[lane] > 0.0) | (v[lane] > 0.0) | (w[lane] > 0.0);
+        det[lane] = u[lane] + v[lane] + w[lane];
+        t_scaled[lane] = u[lane] * (s.sz * a[2][lane])
+            + v[lane] * (s.sz * b[2][lane])
+            + w[lane] * (s.sz * c[2][lane]);
+        let sign = det[lane].to_bits() & 0x8000_0000;
+        let t_signed = f32::from_bits(t_scaled[lane].to_bits() ^ sign);
+        let det_abs = f32::from_bits(det[lane].to_bits() & 0x7fff_ffff);
+        let inside = !(negative & positive) & (det[lane] != 0.0);
+        let in_range = (t_signed > 0.0) & (t_signed < t_max * det_abs);
+        valid |= ((inside & in_range) as u32) << lane;
+    }
+    if valid == 0 {
+        return None;
+    }
+    let mut best_lane = valid.trailing_zeros() as usize;
+    let mut best_t = t_scaled[best_lane] / det[best_lane];
+    let mut rest = valid & (valid - 1);
+    while rest != 0 {
+        let lane = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        let t = t_scaled[lane] / det[lane];
+        if t < best_t {
+            best_t = t;
+            best_lane = lane;
+        }
+    }
+    let inv_det = 1.0 / det[best_lane];
+    Some((
+        best_lane,
+        ScalarHit {
+            t: best_t,
+            u: v[best_lane] * inv_det,
+            v: w[best_lane] * inv_det,
+        },
+    ))
+}
+
+/// The packs of a leaf reference.
+#[inline(always)]
+fn leaf_packs(packs: &[TrianglePack], reference: u32) -> &[TrianglePack] {
+    let first = (reference & LEAF_FIRST_MASK) as usize;
+    let count = ((reference & !LEAF_BIT) >> LEAF_COUNT_SHIFT) as usize + 1;
+    &packs[first..first + count]
+}
+
+/// A stack entry: entry distance in the high half (non-negative floats order like their bits), the
+/// child reference in the low half, so sorting entries sorts by distance.
+#[inline(always)]
+fn stack_entry(distance: f32, reference: u32) -> u64 {
+    ((distance.to_bits() as u64) << 32) | reference as u64
+}
+
+impl MeshAccel {
+    /// Builds the structure with [`MESH_BUILD_OPTIONS`]. Triangles with a non-finite vertex are left
+    /// out (no ray can hit them). Panics if a triangle's index is out of range of `positions`.
+    pub fn build(mesh: &TriangleMesh) -> MeshAccel {
+        Self::build_with(mesh, &MESH_BUILD_OPTIONS)
+    }
+
+    /// [`MeshAccel::build`] with explicit options (`max_leaf_size` is capped at 32 triangles, the
+    /// most a leaf reference can name).
+    pub fn build_with(mesh: &TriangleMesh, options: &BuildOptions) -> MeshAccel {
+        let options = BuildOptions {
+            max_leaf_size: options.max_leaf_size.min(PACK * MAX_LEAF_PACKS),
+            ..*options
+        };
+        let positions = &mesh.positions;
+        let prims: Vec<PrimRef> = mesh
+            .triangles
+            .par_iter()
+            .enumerate()
+            .filter_map(|(i, tri)| {
+                let bounds = Aabb::from_points(tri.map(|k| positions[k as usize]));
+                (bounds.min.is_finite() && bounds.max.is_finite())
+                    .then(|| PrimRef::new(&bounds, i as u32))
+            })
+            .collect();
+        let tree = build_binary(prims, &options);
+        let mut accel = MeshAccel {
+            nodes: Vec::new(),
+            packs: Vec::new(),
+            bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
+            triangle_count: mesh.triangles.len(),
+            use_avx2: avx2_available(),
+        };
+        if tree.nodes.is_empty() {
+            return accel;
+        }
+        accel.nodes.reserve(tree.prims.len() / 8 + 1);
+        accel.packs.reserve(tree.prims.len() / 2 + 1);
+        let mut collapse = Collapse {
+            tree: &tree,
+            mesh,
+            nodes: &mut accel.nodes,
+            packs: &mut accel.packs,
+        };
+        if tree.nodes[0].is_leaf() {
+            // A tiny mesh: the root is still a wide node, with one leaf child.
+            collapse.nodes.push(WideNode::EMPTY);
+            let leaf = collapse.leaf(0);
+            collapse.nodes[0].set_child(0, &tree.nodes[0].bounds, leaf);
+        } else {
+            collapse.node(0);
+        }
+        accel
+    }
+
+    /// The box around every triangle (empty for an empty mesh).
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// Bytes held by the nodes and triangle packs.
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<WideNode>()
+            + self.packs.len() * std::mem::size_of::<TrianglePack>()
+    }
+
+    /// Number of triangles of the mesh this was built from (including any left out as non-finite).
+    pub fn triangle_count(&self) -> usize {
+        self.triangle_count
+    }
+
+    /// Makes traversal use the portable kernels even where AVX2 is available, to compare the two
+    /// (their answers are identical) or measure what the vector path gains.
+    pub fn use_portable_kernels(&mut self) {
+        self.use_avx2 = false;
+    }
+
+    /// The closest hit with `0 < t < t_max`, if any.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { self.intersect_avx2(ray, t_max) };
+        }
+        self.intersect_kernel(ray, t_max)
+    }
+
+    /// True when anything blocks the ray within `0 < t < t_max`; stops at the first blocker found.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { self.occluded_avx2(ray, t_max) };
+        }
+        self.occluded_kernel(ray, t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn intersect_avx2(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        self.intersect_kernel(ray, t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn occluded_avx2(&self, ray: &Ray, t_max: f32) -> bool {
+        self.occluded_kernel(ray, t_max)
+    }
+
+    #[inline(always)]
+    fn intersect_kernel(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let r = TraversalRay::new(ray);
+        let mut best = TriangleHit {
+            t: t_max,
+            triangle: u32::MAX,
+            u: 0.0,
+            v: 0.0,
+        };
+        let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
+        let mut top = 0usize;
+        let mut reference = 0u32;
+        let mut entry = [0.0f32; WIDTH];
+        'visit: loop {
+            if reference & LEAF_BIT == 0 {
+                let node = &self.nodes[reference as usize];
+                let mask = hit_children(node, &r, best.t, &mut entry);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    if mask & (mask - 1) == 0 {
+                        reference = node.children[first];
+                        continue 'visit;
+                    }
+                    // Push every entered child keeping the run sorted, farthest deepest, then take
+                    // the nearest from the top.
+                    let base = top;
+                    let mut remaining = mask;
+                    while remaining != 0 {
+                        let lane = remaining.trailing_zeros() as usize;
+                        remaining &= remaining - 1;
+                        let item = stack_entry(entry[lane], node.children[lane]);
+                        let mut slot = top;
+                        // SAFETY: slots base..top were written in this loop.
+                        while slot > base && unsafe { stack[slot - 1].assume_init() } < item {
+                            stack[slot] = stack[slot - 1];
+                            slot -= 1;
+                        }
+                        stack[slot] = MaybeUninit::new(item);
+                        top += 1;
+                    }
+                    top -= 1;
+                    // SAFETY: written just above.
+                    reference = unsafe { stack[top].assume_init() } as u32;
+                    continue 'visit;
+                }
+            } else {
+                for pack in leaf_packs(&self.packs, reference) {
+                    if let Some((lane, hit)) = intersect_pack(pack, &r, best.t) {
+                        best = TriangleHit {
+                            t: hit.t,
+                            triangle: pack.triangles[lane],
+                            u: hit.u,
+                            v: hit.v,
+                        };
+                    }
+                }
+            }
+            loop {
+                if top == 0 {
+                    break 'visit;
+                }
+                top -= 1;
+                // SAFETY: every slot below `top` has been written.
+                let item = unsafe { stack[top].assume_init() };
+                if f32::from_bits((item >> 32) as u32) <= best.t {
+                    reference = item as u32;
+                    continue 'visit;
+                }
+            }
+        }
+        (best.triangle != u32::MAX).then_some(best)
+    }
+
+    #[inline(always)]
+    fn occluded_kernel(&self, ray: &Ray, t_max: f32) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let r = TraversalRay::new(ray);
+        let mut stack = [MaybeUninit::<u32>::uninit(); STACK_SIZE];
+        let mut top = 0usize;
+        let mut reference = 0u32;
+        let mut entry = [0.0f32; WIDTH];
+        loop {
+            if reference & LEAF_BIT == 0 {
+                let node = &self.nodes[reference as usize];
+                let mut mask = hit_children(node, &r, t_max, &mut entry);
+                if mask != 0 {
+                    // No ordering: any blocker will do. Descend into the first, stack the others.
+                    reference = node.children[mask.trailing_zeros() as usize];
+                    mask &= mask - 1;
+                    while mask != 0 {
+                        stack[top] =
+                            MaybeUninit::new(node.children[mask.trailing_zeros() as usize]);
+                        top += 1;
+                        mask &= mask - 1;
+                    }
+                    continue;
+                }
+            } else {
+                for pack in leaf_packs(&self.packs, reference) {
+                    if intersect_pack(pack, &r, t_max).is_some() {
+                        return true;
+                    }
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            // SAFETY: every slot below `top` has been written.
+            reference = unsafe { stack[top].assume_init() };
+        }
+    }
+}
+
+fn avx2_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The binary-to-wide conversion, appending nodes and packs depth first.
+struct Collapse<'a> {
+    tree: &'a BinaryTree,
+    mesh: &'a TriangleMesh,
+    nodes: &'a mut Vec<WideNode>,
+    packs: &'a mut Vec<TrianglePack>,
+}
+
+impl Collapse<'_> {
+    /// Converts the inner binary node at arena index `at`; returns its wide node's index.
+    fn node(&mut self, at: usize) -> u32 {
+        let arena = &self.tree.nodes;
+        let index = self.nodes.len();
+        self.nodes.push(WideNode::EMPTY);
+        let mut children = [0usize; WIDTH];
+        children[0] = at + 1;
+        children[1] = arena[at].right_or_first as usize;
+        let mut count = 2;
+        // Open the largest inner child until there are eight: big boxes are the ones most rays enter.
+        while count < WIDTH {
+            let widest = (0..count)
+                .filter(|&k| !arena[children[k]].is_leaf())
+                .max_by(|&a, &b| {
+                    arena[children[a]]
+                        .bounds
+                        .surface_area()
+                        .total_cmp(&arena[children[b]].bounds.surface_area())
+                });
+            let Some(k) = widest else { break };
+            let opened = children[k];
+            children[k] = opened + 1;
+            children[count] = arena[opened].right_or_first as usize;
+            count += 1;
+        }
+        for (slot, &child) in children[..count].iter().enumerate() {
+            let reference = if arena[child].is_leaf() {
+                self.leaf(child)
+            } else {
+                self.node(child)
+            };
+            self.nodes[index].set_child(slot, &arena[child].bounds, reference);
+        }
+        index as u32
+    }
+
+    /// Packs the triangles of the binary leaf at `at`; returns the leaf reference.
+    fn leaf(&mut self, at: usize) -> u32 {
+        let leaf = self.tree.nodes[at];
+        let refs = &self.tree.prims[leaf.right_or_first as usize..][..leaf.count as usize];
+        let first = self.packs.len();
+        assert!(
+            first + refs.len().div_ceil(PACK) <= LEAF_FIRST_MASK as usize,
+            "mesh too large for MeshAccel"
+        );
+        for group in refs.chunks(PACK) {
+            let mut pack = TrianglePack {
+                vertices: [[[0.0; PACK]; 3]; 3],
+                triangles: [0; PACK],
+            };
+            for lane in 0..PACK {
+                let triangle = group[lane.min(group.len() - 1)].index;
+                let corners = self.mesh.triangles[triangle as usize];
+                for (k, &corner) in corners.iter().enumerate() {
+                    let p: Vec3 = self.mesh.positions[corner as usize];
+                    for axis in 0..3 {
+                        pack.vertices[k][axis][lane] = p[axis];
+                    }
+                }
+                pack.triangles[lane] = triangle;
+            }
+            self.packs.push(pack);
+        }
+        let count = self.packs.len() - first;
+        LEAF_BIT | ((count as u32 - 1) << LEAF_COUNT_SHIFT) | first as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::{grid_mesh, random_ray, triangle_soup, TestRng};
+    use super::super::watertight::intersect_triangle;
+    use super::*;
+
+    /// Build presets every test runs through: the default, extreme bin counts and leaf sizes.
+    const PRESETS: [BuildOptions; 4] = [
+        MESH_BUILD_OPTIONS,
+        BuildOptions {
+            bins: 2,
+            max_leaf_size: 1,
+            block_shift: 0,
+            traversal_cost: 1.0,
+        },
+        BuildOptions {
+            bins: 32,
+            max_leaf_size: 32,
+            block_shift: 2,
+            traversal_cost: 4.0,
+        },
+        BuildOptions {
+            bins: 7,
+            max_leaf_size: 3,
+            block_shift: 0,
+            traversal_cost: 0.25,
+        },
+    ];
+
+    /// Every build preset, each with the vector kernels (where the CPU has them) and the portable ones.
+    fn accels(mesh: &TriangleMesh) -> Vec<MeshAccel> {
+        PRESETS
+            .iter()
+            .flat_map(|options| {
+                let fast = MeshAccel::build_with(mesh, options);
+                let mut portable = fast.clone();
+                portable.use_portable_kernels();
+                [fast, portable]
+            })
+            .collect()
+    }
+
+    fn brute_force(mesh: &TriangleMesh, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        let shear = RayShear::new(ray);
+        let mut best: Option<TriangleHit> = None;
+        for (i, tri) in mesh.triangles.iter().enumerate() {
+            let p = tri.map(|k| mesh.positions[k as usize]);
+            let limit = best.map_or(t_max, |b| b.t);
+            if let Some(hit) = intersect_triangle(&shear, p, limit) {
+                best = Some(TriangleHit {
+                    t: hit.t,
+                    triangle: i as u32,
+                    u: hit.u,
+                    v: hit.v,
+                });
+            }
+        }
+        best
+    }
+
+    fn assert_agrees(mesh: &TriangleMesh, accel: &MeshAccel, ray: &Ray, t_max: f32) {
+        let expected = brute_force(mesh, ray, t_max);
+        let found = accel.intersect(ray, t_max);
+        match (expected, found) {
+            (None, None) => {}
+            (Some(e), Some(f)) => {
+                assert_eq!(e.t, f.t, "distance for {ray:?}");
+                if e.triangle != f.triangle {
+                    // a tie: the other triangle must be hit at exactly the same distance
+                    let p = mesh.triangles[f.triangle as usize].map(|k| mesh.positions[k as usize]);
+                    let again = intersect_triangle(&RayShear::new(ray), p, f32::INFINITY)
+                        .expect("reported triangle is hit");
+                    assert_eq!(again.t, f.t);
+                } else {
+                    assert_eq!((e.u, e.v), (f.u, f.v));
+                }
+            }
+            (e, f) => panic!("brute force {e:?} but accel {f:?} for {ray:?}"),
+        }
+        assert_eq!(
+            accel.occluded(ray, t_max),
+            expected.is_some(),
+            "occlusion for {ray:?}"
+        );
+    }
+
+    #[test]
+    fn agrees_with_brute_force_on_random_soups() {
+        let mut rng = TestRng::new(7);
+        for (count, size) in [(1, 0.5), (5, 0.3), (100, 0.2), (2000, 0.05)] {
+            let mesh = triangle_soup(&mut rng, count, size);
+            for accel in accels(&mesh) {
+                assert_eq!(accel.triangle_count(), count);
+                for _ in 0..300 {
+                    let ray = random_ray(&mut rng);
+                    let t_max = if rng.next_f32() < 0.3 {
+                        rng.range(0.0, 3.0)
+                    } else {
+                        f32::INFINITY
+                    };
+                    assert_agrees(&mesh, &accel, &ray, t_max);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn vector_and_portable_kernels_answer_bit_for_bit_alike() {
+        let mut rng = TestRng::new(11);
+        let mesh = triangle_soup(&mut rng, 5000, 0.04);
+        let fast = MeshAccel::build(&mesh);
+        let mut portable = fast.clone();
+        portable.use_portable_kernels();
+        for _ in 0..5000 {
+            let ray = random_ray(&mut rng);
+            assert_eq!(
+                fast.intersect(&ray, f32::INFINITY),
+                portable.intersect(&ray, f32::INFINITY)
+            );
+            assert_eq!(fast.occluded(&ray, 1.0), portable.occluded(&ray, 1.0));
+        }
+    }
+
+    /// Rays at shared vertices and at points on shared edges of a grid must always hit: any miss is a
+    /// crack. (On the bumpy grids the rays stay within 22° of vertical, steeper than any facet, so no
+    /// shared edge is a silhouette that a ray could legitimately graze past.)
+    #[test]
+    fn rays_through_shared_edges_and_vertices_never_slip_through() {
+        let mut rng = TestRng::new(3);
+        let bumpy = |i: u32, j: u32| ((i * 7 + j * 13) % 5) as f32 * 0.3;
+        let flat = |_, _| 0.0f32;
+        for (offset, height, spread) in [
+            (0.0f32, &flat as &dyn Fn(u32, u32) -> f32, 1.0),
+            (-4.0, &bumpy, 0.4),
+            (1000.0, &bumpy, 0.4),
+        ] {
+            let n = 8;
+            let mesh = grid_mesh(n, offset, height);
+            for accel in accels(&mesh) {
+                let mut targets = Vec::new();
+                for j in 1..n {
+                    for i in 1..n {
+                        // interior vertex, and points along the edges leaving it
+                        let at = (j * (n + 1) + i) as usize;
+                        targets.push(mesh.positions[at]);
+                        // diagonals alternate with the cell parity: only even vertices have one
+                        let diagonal = if (i + j) % 2 == 0 {
+                            at + n as usize + 2
+                        } else {
+                            at + 1
+                        };
+                        for neighbour in [at + 1, at + (n + 1) as usize, diagonal] {
+                            let s = rng.range(0.0, 1.0);
+                            targets.push(mesh.positions[at].lerp(mesh.positions[neighbour], s));
+                        }
+                    }
+                }
+                for target in targets {
+                    for _ in 0..4 {
+                        let height = rng.range(2.0, 30.0);
+                        let lateral = spread * height;
+                        let above = Vec3::new(
+                            rng.range(-lateral, lateral),
+                            rng.range(-lateral, lateral),
+                            height,
+                        );
+                        let origin = target + if rng.next_f32() < 0.5 { above } else { -above };
+                        let ray = Ray::new(origin, target - origin);
+                        assert!(
+                            accel.intersect(&ray, f32::INFINITY).is_some(),
+                            "crack at {target:?} from {origin:?}"
+                        );
+                        assert!(accel.occluded(&ray, f32::INFINITY));
+                    }
+                    // straight down, axis-parallel
+                    let ray = Ray::new(target + Vec3::Z * 5.0, -Vec3::Z);
+                    let hit = accel
+                        .intersect(&ray, f32::INFINITY)
+                        .expect("vertical ray hits");
+                    assert!((hit.t - 5.0).abs() < 1e-3 * (1.0 + offset.abs()), "{hit:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn axis_parallel_rays_agree_with_brute_force() {
+        let mut rng = TestRng::new(5);
+        // An axis-aligned grid puts many box planes exactly where rays start.
+        let mesh = grid_mesh(6, 0.0, |i, j| ((i + j) % 2) as f32);
+        let soup = triangle_soup(&mut rng, 300, 0.3);
+        for mesh in [mesh, soup] {
+            for accel in accels(&mesh) {
+                for _ in 0..200 {
+                    let axis = (rng.next_u64() % 3) as usize;
+                    let mut direction = Vec3::ZERO;
+                    direction[axis] = if rng.next_f32() < 0.5 { -1.0 } else { 1.0 };
+                    if rng.next_f32() < 0.3 {
+                        direction = -direction; // also tests -0.0 components after negation
+                    }
+                    // origins on grid lines and vertices (exactly on box planes) or random
+                    let mut origin = rng.point_in(Vec3::splat(-1.0), Vec3::splat(7.0));
+                    if rng.next_f32() < 0.5 {
+                        origin = origin.round();
+                    }
+                    origin[axis] = if direction[axis] > 0.0 { -3.0 } else { 10.0 };
+                    assert_agrees(&mesh, &accel, &Ray::new(origin, direction), f32::INFINITY);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn empty_mesh_has_no_hits_and_empty_bounds() {
+        let accel = MeshAccel::build(&TriangleMesh::default());
+        let ray = Ray::new(Vec3::ZERO, Vec3::X);
+        assert!(accel.intersect(&ray, f32::INFINITY).is_none());
+        assert!(!accel.occluded(&ray, f32::INFINITY));
+        assert!(accel.bounds().is_empty());
+        assert_eq!((accel.triangle_count(), accel.memory_bytes()), (0, 0));
+    }
+
+    #[test]
+    fn single_triangle_hit_has_the_analytic_distance_and_barycentrics() {
+        let mesh = TriangleMesh {
+            positions: vec![
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(2.0, 0.0, 1.0),
+                Vec3::new(0.0, 2.0, 1.0),
+            ],
+            triangles: vec![[0, 1, 2]],
+            ..Default::default()
+        };
+        for accel in accels(&mesh) {
+            let ray = Ray::new(Vec3::new(0.5, 1.0, -1.0), Vec3::new(0.0, 0.0, 4.0));
+            let hit = accel.intersect(&ray, f32::INFINITY).unwrap();
+            assert_eq!((hit.t, hit.triangle), (0.5, 0));
+            assert!(
+                (hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6,
+                "{hit:?}"
+            );
+            assert!(accel.intersect(&ray, 0.5).is_none(), "t_max is exclusive");
+            assert!(accel.occluded(&ray, 0.6) && !accel.occluded(&ray, 0.4));
+            assert_eq!(
+                accel.bounds(),
+                Aabb::new(Vec3::new(0.0, 0.0, 1.0), Vec3::new(2.0, 2.0, 1.0))
+            );
+        }
+    }
+
+    #[test]
+    fn coincident_triangles_build_and_are_found() {
+        let mut positions = Vec::new();
+        for _ in 0..1000 {
+            positions.extend([
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ]);
+        }
+        let triangles = (0..1000u32)
+            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect();
+        let mesh = TriangleMesh {
+            positions,
+            triangles,
+            ..Default::default()
+        };
+        for accel in accels(&mesh) {
+            let ray = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+            let hit = accel.intersect(&ray, f32::INFINITY).unwrap();
+            assert_eq!(hit.t, 1.0);
+            assert!(accel.occluded(&ray, 2.0));
+            assert_agrees(
+                &mesh,
+                &accel,
+                &Ray::new(Vec3::new(0.7, 0.7, 1.0), -Vec3::Z),
+                f32::INFINITY,
+            );
+        }
+    }
+
+    #[test]
+    fn non_finite_triangles_are_left_out() {
+        let mesh = TriangleMesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(f32::NAN, 0.0, 0.0)],
+            triangles: vec![[0, 1, 3], [0, 1, 2]],
+            ..Default::default()
+        };
+        let accel = MeshAccel::build(&mesh);
+        let hit = accel
+            .intersect(&Ray::new(Vec3::new(0.1, 0.1, 1.0), -Vec3::Z), f32::INFINITY)
+            .unwrap();
+        assert_eq!(hit.triangle, 1);
+        assert_eq!(accel.triangle_count(), 2);
+    }
+
+    fn wide_depth(accel: &MeshAccel, node: u32) -> usize {
+        1 + accel.nodes[node as usize]
+            .children
+            .iter()
+            .zip(0..)
+            .filter(|(_, slot)| accel.nodes[node as usize].planes[0][*slot] != f32::INFINITY)
+            .map(|(&child, _)| {
+                if child & LEAF_BIT != 0 {
+                    0
+                } else {
+                    wide_depth(accel, child)
+                }
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Exponentially spaced slivers tempt SAH into peeling one triangle per level; the depth bound
+    /// must hold and traversal must stay correct (a deeper tree would overflow the fixed stack).
+    #[test]
+    fn deep_pathological_mesh_stays_within_the_stack_bound() {
+        let count = 200_000u32;
+        let mut positions = Vec::new();
+        for i in 0..count {
+            let x = 1.0001f32.powi(i as i32) - 1.0;
+            positions.extend([
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(x, 1.0, 0.0),
+                Vec3::new(x, 0.0, 1.0),
+            ]);
+        }
+        let triangles = (0..count).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let mesh = TriangleMesh {
+            positions,
+            triangles,
+            ..Default::default()
+        };
+        let accel = MeshAccel::build(&mesh);
+        assert!(wide_depth(&accel, 0) <= MAX_DEPTH);
+        let mut rng = TestRng::new(9);
+        for _ in 0..20 {
+            let origin = Vec3::new(-1.0, rng.range(0.0, 0.4), rng.range(0.0, 0.4));
+            let ray = Ray::new(
+                origin,
+                Vec3::new(1.0, rng.range(-0.01, 0.01), rng.range(-0.01, 0.01)),
+            );
+            assert_agrees(&mesh, &accel, &ray, f32::INFINITY);
+        }
+    }
+}

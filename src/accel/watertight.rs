@@ -1,0 +1,161 @@
+//! Watertight ray–triangle intersection (Woop, Benthin and Wald, "Watertight Ray/Triangle
+//! Intersection", JCGT 2013).
+//!
+//! The ray is turned into the +z axis by a permutation and a shear that depend on the ray only; the
+//! triangle's vertices are moved into that space (each vertex the same way whichever triangle it
+//! belongs to) and the three 2D edge functions decide coverage. A shared edge gives exactly opposite
+//! edge-function values to its two triangles (products are formed in the same order, the difference
+//! is antisymmetric, no fused multiply-add), and an edge function that rounds to zero is recomputed
+//! in `f64`, where the products of `f32`s are exact. So a ray through an edge or a vertex always
+//! hits at least one of the triangles sharing it: no cracks.
+
+use crate::math::Ray;
+#[cfg(test)]
+use crate::math::Vec3;
+
+/// The per-ray constants of the watertight test.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayShear {
+    /// The axis of the largest direction component, which the shear maps to the ray direction.
+    pub kz: usize,
+    /// The two other axes, ordered so the permutation keeps the triangle winding.
+    pub kx: usize,
+    /// See `kx`.
+    pub ky: usize,
+    /// Shear constants `d[kx]/d[kz]`, `d[ky]/d[kz]` and `1/d[kz]`.
+    pub sx: f32,
+    /// See `sx`.
+    pub sy: f32,
+    /// See `sx`.
+    pub sz: f32,
+    /// The origin's coordinates permuted as `[kx, ky, kz]`.
+    pub origin: [f32; 3],
+}
+
+impl RayShear {
+    /// The constants for `ray`, whose direction must not be zero.
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> Self {
+        let d = ray.direction;
+        let kz = d.abs().max_position();
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let o = ray.origin;
+        RayShear {
+            kz,
+            kx,
+            ky,
+            sx: d[kx] / d[kz],
+            sy: d[ky] / d[kz],
+            sz: 1.0 / d[kz],
+            origin: [o[kx], o[ky], o[kz]],
+        }
+    }
+
+    /// A vertex in sheared ray space: `(x, y)` in the plane across the ray and `z` along it
+    /// (not yet scaled by `sz`).
+    #[cfg(test)]
+    pub fn transform(&self, x: f32, y: f32, z: f32) -> (f32, f32, f32) {
+        let (ax, ay, az) = (x - self.origin[0], y - self.origin[1], z - self.origin[2]);
+        (ax - self.sx * az, ay - self.sy * az, az)
+    }
+}
+
+/// The edge function `ax·by − ay·bx`, redone in `f64` when it rounds to zero in `f32` (the exact
+/// sign then decides, as the paper prescribes).
+#[inline(always)]
+pub(crate) fn edge_function(ax: f32, ay: f32, bx: f32, by: f32) -> f32 {
+    let e = ax * by - ay * bx;
+    if e == 0.0 {
+        (ax as f64 * by as f64 - ay as f64 * bx as f64) as f32
+    } else {
+        e
+    }
+}
+
+/// A hit by the watertight test: distance and the barycentric weights of vertices 1 and 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ScalarHit {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+}
+
+/// The watertight test of one triangle, two-sided; a hit needs `0 < t < t_max`. The scalar reference
+/// that the vectorised pack test of `MeshAccel` follows operation for operation (tests compare them
+/// bit for bit).
+#[cfg(test)]
+pub(crate) fn intersect_triangle(shear: &RayShear, p: [Vec3; 3], t_max: f32) -> Option<ScalarHit> {
+    let (kx, ky, kz) = (shear.kx, shear.ky, shear.kz);
+    let (ax, ay, az) = shear.transform(p[0][kx], p[0][ky], p[0][kz]);
+    let (bx, by, bz) = shear.transform(p[1][kx], p[1][ky], p[1][kz]);
+    let (cx, cy, cz) = shear.transform(p[2][kx], p[2][ky], p[2][kz]);
+    // U weighs vertex 0 (edge 1→2), V vertex 1 (edge 2→0), W vertex 2 (edge 0→1).
+    let u = edge_function(cx, cy, bx, by);
+    let v = edge_function(ax, ay, cx, cy);
+    let w = edge_function(bx, by, ax, ay);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t_scaled = u * (shear.sz * az) + v * (shear.sz * bz) + w * (shear.sz * cz);
+    // Compare t = t_scaled / det with 0 and t_max without dividing: flip both signs to det's.
+    let sign = det.to_bits() & 0x8000_0000;
+    let t_signed = f32::from_bits(t_scaled.to_bits() ^ sign);
+    let det_abs = det.abs();
+    if t_signed <= 0.0 || t_signed >= t_max * det_abs {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    Some(ScalarHit {
+        t: t_scaled / det,
+        u: v * inv_det,
+        v: w * inv_det,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hits_a_triangle_head_on_with_the_analytic_distance_and_weights() {
+        let tri = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let ray = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        let hit = intersect_triangle(&RayShear::new(&ray), tri, f32::INFINITY).unwrap();
+        assert_eq!(hit.t, 2.0);
+        assert!(
+            (hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6,
+            "{hit:?}"
+        );
+        // beyond t_max, behind the origin, and outside the triangle
+        assert!(intersect_triangle(&RayShear::new(&ray), tri, 1.5).is_none());
+        let behind = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, 1.0));
+        assert!(intersect_triangle(&RayShear::new(&behind), tri, f32::INFINITY).is_none());
+        let outside = Ray::new(Vec3::new(0.75, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        assert!(intersect_triangle(&RayShear::new(&outside), tri, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn back_faces_are_hit_too() {
+        let tri = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+        ];
+        let ray = Ray::new(Vec3::new(0.25, 0.25, -3.0), Vec3::new(0.0, 0.0, 2.0));
+        let hit = intersect_triangle(&RayShear::new(&ray), tri, f32::INFINITY).unwrap();
+        assert_eq!(hit.t, 1.5);
+        assert!((hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.25).abs() < 1e-6);
+    }
+}
