@@ -16,6 +16,7 @@ pub mod film;
 pub mod filter;
 pub mod geometry;
 pub mod image_io;
+pub mod instance;
 pub mod integrator;
 pub mod light;
 pub mod material;

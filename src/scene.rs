@@ -1,15 +1,21 @@
-//! The render-ready world: settings, camera, materials, lights and objects behind a BVH.
+//! The render-ready world: settings, camera, materials, lights, and objects behind a two-level BVH.
+//!
+//! Objects are analytic shapes, meshes, or instances of named geometry (a shape, a mesh or a group
+//! of objects, which may itself hold instances). Each mesh has its own bottom-level BVH; each
+//! group and the scene's top level have a BVH over their objects. An instance stores only its
+//! transform and a geometry index, so placing a mesh many times costs one copy of the mesh.
 //!
 //! Built by [`crate::scene_file`] from a description, or directly through [`SceneBuilder`].
 
-use crate::accel::{Aabb, Bvh};
+use crate::accel::{Aabb, Bvh, MeshAccel, TriangleHit};
 use crate::camera::{Camera, CameraDescription};
 use crate::color::Color;
 use crate::filter::FilterKind;
-use crate::geometry::{Quad, Shape, ShapeHit, SurfaceHit};
+use crate::geometry::{Disk, Quad, Shape, ShapeHit, Sphere, SurfaceHit, TriangleMesh};
+use crate::instance::Transform;
 use crate::light::Light;
 use crate::material::{Material, MaterialId};
-use crate::math::{Ray, Vec3};
+use crate::math::{Ray, Vec2, Vec3};
 use crate::sampler::SamplerKind;
 
 /// Image and sampling settings (the scene file's `[render]` table).
@@ -57,13 +63,85 @@ impl Default for RenderSettings {
     }
 }
 
-/// One placed shape with its material and motion.
+/// Index of a geometry (a mesh, shape or group that instances place).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GeometryId(pub u32);
+
+/// A triangle mesh with its bottom-level BVH.
+#[derive(Debug)]
+pub struct Mesh {
+    /// The vertex and index data.
+    pub data: TriangleMesh,
+    /// Its acceleration structure.
+    pub accel: MeshAccel,
+}
+
+impl Mesh {
+    /// Builds the BVH of a mesh.
+    pub fn new(data: TriangleMesh) -> Self {
+        let accel = MeshAccel::build(&data);
+        Mesh { data, accel }
+    }
+
+    /// Surface details of a hit on triangle `hit.triangle` (object space).
+    fn surface(&self, hit: &TriangleHit) -> SurfaceHit {
+        let [i0, i1, i2] = self.data.triangles[hit.triangle as usize].map(|i| i as usize);
+        let p = &self.data.positions;
+        let (u, v, w) = (hit.u, hit.v, 1.0 - hit.u - hit.v);
+        let point = p[i0] * w + p[i1] * u + p[i2] * v;
+        let geometric_normal = (p[i1] - p[i0]).cross(p[i2] - p[i0]).normalize_or_zero();
+        let shading_normal = match &self.data.normals {
+            Some(n) => {
+                let s = (n[i0] * w + n[i1] * u + n[i2] * v).normalize_or_zero();
+                // keep the interpolated normal on the geometric side
+                if s == Vec3::ZERO {
+                    geometric_normal
+                } else if s.dot(geometric_normal) < 0.0 {
+                    -s
+                } else {
+                    s
+                }
+            }
+            None => geometric_normal,
+        };
+        let uv = match &self.data.uvs {
+            Some(t) => t[i0] * w + t[i1] * u + t[i2] * v,
+            None => Vec2::new(u, v),
+        };
+        let magnitude = p[i0].abs().max(p[i1].abs()).max(p[i2].abs()).max_element();
+        SurfaceHit {
+            point,
+            geometric_normal,
+            shading_normal,
+            uv,
+            error: magnitude * 8.0 * f32::EPSILON,
+        }
+    }
+}
+
+/// What an object is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObjectKind {
+    /// An analytic shape.
+    Shape(Shape),
+    /// A mesh geometry placed as it is.
+    Mesh(GeometryId),
+    /// A geometry placed under a transform.
+    Instance {
+        /// What is placed.
+        geometry: GeometryId,
+        /// Object to world.
+        transform: Transform,
+    },
+}
+
+/// One placed thing with its material and motion.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
-    /// The shape at shutter time 0.
-    pub shape: Shape,
-    /// Its material.
-    pub material: MaterialId,
+    /// What it is.
+    pub kind: ObjectKind,
+    /// Its material; for an instance, an override of everything inside it (`None`: keep theirs).
+    pub material: Option<MaterialId>,
     /// Linear velocity in scene units per unit of shutter time.
     pub velocity: Vec3,
     /// Emitted radiance, for the visible surface of an area light (zero for other objects).
@@ -71,41 +149,66 @@ pub struct Object {
 }
 
 impl Object {
-    /// The ray in the object's frame at the ray's time (moving objects move the ray the other way).
-    #[inline]
-    fn local_ray(&self, ray: &Ray) -> Ray {
-        if self.velocity == Vec3::ZERO {
-            *ray
-        } else {
-            Ray {
-                origin: ray.origin - self.velocity * ray.time,
-                ..*ray
-            }
+    /// A shape with a material.
+    pub fn shape(shape: Shape, material: MaterialId) -> Self {
+        Object {
+            kind: ObjectKind::Shape(shape),
+            material: Some(material),
+            velocity: Vec3::ZERO,
+            emission: Color::ZERO,
         }
-    }
-
-    /// Bounds over the shutter interval.
-    fn swept_bounds(&self, shutter: [f32; 2]) -> Option<Aabb> {
-        let b = self.shape.bounds()?;
-        if self.velocity == Vec3::ZERO {
-            return Some(b);
-        }
-        let at = |t: f32| Aabb::new(b.min + self.velocity * t, b.max + self.velocity * t);
-        Some(at(shutter[0]).union(&at(shutter[1])))
     }
 }
 
-/// The closest hit: which object, and the shape's cheap hit record.
+/// A set of objects with a BVH over the bounded ones (the scene's top level, or a group).
+#[derive(Debug, Default)]
+pub struct ObjectSet {
+    objects: Vec<Object>,
+    bounded: Vec<u32>,
+    unbounded: Vec<u32>,
+    bvh: Bvh,
+    bounds: Option<Aabb>,
+}
+
+/// A named piece of geometry that instances place.
+#[derive(Debug)]
+pub enum Geometry {
+    /// An analytic shape (with an optional material of its own).
+    Shape(Shape, Option<MaterialId>),
+    /// A triangle mesh (with an optional material of its own).
+    Mesh(Box<Mesh>, Option<MaterialId>),
+    /// A group of objects.
+    Group(ObjectSet),
+}
+
+/// Where the closest hit is, in enough detail to finish the surface later.
 #[derive(Clone, Copy, Debug)]
-pub struct Hit {
-    /// Index of the object.
-    pub object: u32,
-    /// The shape's record.
-    pub shape_hit: ShapeHit,
+pub struct Hit<'a> {
+    /// Ray parameter (world and object space agree).
+    pub t: f32,
+    leaf: Leaf<'a>,
+    local_ray: Ray,
+    transform: Transform,
+    /// The material at the hit.
+    pub material: MaterialId,
+    /// Emitted radiance of the surface hit.
+    pub emission: Color,
 }
+
+#[derive(Clone, Copy, Debug)]
+enum Leaf<'a> {
+    Shape(&'a Shape, ShapeHit),
+    Mesh(&'a Mesh, TriangleHit),
+}
+
+/// The default material for objects that name none: index 0 of every scene's material list.
+pub const DEFAULT_MATERIAL: MaterialId = MaterialId(0);
+
+/// The deepest nesting of instances in groups.
+pub const MAX_INSTANCE_DEPTH: usize = 32;
 
 /// A scene ready to render.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Scene {
     /// Image and sampling settings.
     pub settings: RenderSettings,
@@ -113,30 +216,65 @@ pub struct Scene {
     pub camera_description: CameraDescription,
     /// The camera for `settings.width × settings.height`.
     pub camera: Camera,
-    /// Materials, indexed by [`MaterialId`].
+    /// Materials, indexed by [`MaterialId`]; index 0 is the default grey.
     pub materials: Vec<Material>,
     /// Lights.
     pub lights: Vec<Light>,
-    objects: Vec<Object>,
-    bounded: Vec<u32>,
-    unbounded: Vec<u32>,
-    bvh: Bvh,
+    geometries: Vec<Geometry>,
+    top: ObjectSet,
     build_seconds: f64,
+    /// Non-fatal problems found while loading.
+    pub warnings: Vec<String>,
 }
 
-/// Collects objects, lights and materials, then builds the acceleration structure.
-#[derive(Clone, Debug, Default)]
+/// Collects objects, geometry, lights and materials, then builds the acceleration structures.
+#[derive(Debug)]
 pub struct SceneBuilder {
     /// Settings.
     pub settings: RenderSettings,
     /// Camera.
     pub camera: Option<CameraDescription>,
-    /// Materials.
+    /// Materials (index 0: the default grey).
     pub materials: Vec<Material>,
     /// Lights.
     pub lights: Vec<Light>,
-    /// Objects.
+    /// Top-level objects.
     pub objects: Vec<Object>,
+    /// Geometry for instances, with the ids handed out by [`SceneBuilder::add_geometry`].
+    geometries: Vec<GeometryDraft>,
+    /// Non-fatal problems found while loading (e.g. degenerate mesh triangles skipped).
+    pub warnings: Vec<String>,
+}
+
+/// Geometry waiting for its acceleration structure.
+#[derive(Debug)]
+pub enum GeometryDraft {
+    /// An analytic shape.
+    Shape(Shape, Option<MaterialId>),
+    /// A mesh.
+    Mesh(TriangleMesh, Option<MaterialId>),
+    /// A group of objects.
+    Group(Vec<Object>),
+}
+
+impl Default for SceneBuilder {
+    fn default() -> Self {
+        let grey = Material {
+            name: "<default>".into(),
+            kd: crate::material::Texture::Constant(Color::splat(0.8)),
+            ka: crate::material::Texture::Constant(Color::splat(0.8)),
+            ..Material::default()
+        };
+        SceneBuilder {
+            settings: RenderSettings::default(),
+            camera: None,
+            materials: vec![grey],
+            lights: Vec::new(),
+            objects: Vec::new(),
+            geometries: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
 }
 
 impl SceneBuilder {
@@ -146,14 +284,15 @@ impl SceneBuilder {
         MaterialId(self.materials.len() as u32 - 1)
     }
 
-    /// Adds a shape with a material.
+    /// Adds a top-level shape with a material.
     pub fn add_shape(&mut self, shape: Shape, material: MaterialId) {
-        self.objects.push(Object {
-            shape,
-            material,
-            velocity: Vec3::ZERO,
-            emission: Color::ZERO,
-        });
+        self.objects.push(Object::shape(shape, material));
+    }
+
+    /// Adds geometry for instances; groups may refer only to geometry added before them.
+    pub fn add_geometry(&mut self, geometry: GeometryDraft) -> GeometryId {
+        self.geometries.push(geometry);
+        GeometryId(self.geometries.len() as u32 - 1)
     }
 
     /// Adds a light; area lights also become visible emitting objects.
@@ -180,7 +319,7 @@ impl SceneBuilder {
                 radiance,
                 ..
             } => Some((
-                Shape::Disk(crate::geometry::Disk {
+                Shape::Disk(Disk {
                     center,
                     normal,
                     radius,
@@ -192,17 +331,13 @@ impl SceneBuilder {
                 radius,
                 radiance,
                 ..
-            } => Some((
-                Shape::Sphere(crate::geometry::Sphere { center, radius }),
-                radiance,
-            )),
+            } => Some((Shape::Sphere(Sphere { center, radius }), radiance)),
             Light::Point { .. } | Light::Directional { .. } => None,
         };
         if let Some((shape, radiance)) = emitter {
-            let black = self.black_material();
             self.objects.push(Object {
-                shape,
-                material: black,
+                kind: ObjectKind::Shape(shape),
+                material: Some(DEFAULT_MATERIAL),
                 velocity: Vec3::ZERO,
                 emission: radiance,
             });
@@ -210,18 +345,7 @@ impl SceneBuilder {
         self.lights.push(light);
     }
 
-    fn black_material(&mut self) -> MaterialId {
-        const NAME: &str = "<emitter>";
-        if let Some(i) = self.materials.iter().position(|m| m.name == NAME) {
-            return MaterialId(i as u32);
-        }
-        self.add_material(Material {
-            name: NAME.into(),
-            ..Material::default()
-        })
-    }
-
-    /// Builds the BVH and the camera.
+    /// Builds the BVHs and the camera.
     pub fn build(self) -> Scene {
         let start = std::time::Instant::now();
         let camera_description = self.camera.unwrap_or(CameraDescription {
@@ -234,19 +358,18 @@ impl SceneBuilder {
             shutter: [0.0, 0.0],
         });
         let shutter = camera_description.shutter;
-        let mut bounded = Vec::new();
-        let mut unbounded = Vec::new();
-        let mut boxes = Vec::new();
-        for (i, object) in self.objects.iter().enumerate() {
-            match object.swept_bounds(shutter) {
-                Some(b) => {
-                    bounded.push(i as u32);
-                    boxes.push(b);
+        let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
+        for draft in self.geometries {
+            let built = match draft {
+                GeometryDraft::Shape(s, m) => Geometry::Shape(s, m),
+                GeometryDraft::Mesh(data, m) => Geometry::Mesh(Box::new(Mesh::new(data)), m),
+                GeometryDraft::Group(objects) => {
+                    Geometry::Group(ObjectSet::new(objects, &geometries, shutter))
                 }
-                None => unbounded.push(i as u32),
-            }
+            };
+            geometries.push(built);
         }
-        let bvh = Bvh::build(&boxes);
+        let top = ObjectSet::new(self.objects, &geometries, shutter);
         let camera = Camera::new(
             &camera_description,
             self.settings.width,
@@ -258,19 +381,338 @@ impl SceneBuilder {
             camera,
             materials: self.materials,
             lights: self.lights,
-            objects: self.objects,
-            bounded,
-            unbounded,
-            bvh,
+            geometries,
+            top,
             build_seconds: start.elapsed().as_secs_f64(),
+            warnings: self.warnings,
         }
     }
 }
 
+fn geometry_bounds(geometry: &Geometry) -> Option<Aabb> {
+    match geometry {
+        Geometry::Shape(s, _) => s.bounds(),
+        Geometry::Mesh(m, _) => Some(m.accel.bounds()),
+        Geometry::Group(set) => set.bounds,
+    }
+}
+
+impl ObjectSet {
+    fn new(objects: Vec<Object>, geometries: &[Geometry], shutter: [f32; 2]) -> Self {
+        let mut bounded = Vec::new();
+        let mut unbounded = Vec::new();
+        let mut boxes = Vec::new();
+        for (i, object) in objects.iter().enumerate() {
+            let local = match &object.kind {
+                ObjectKind::Shape(s) => s.bounds(),
+                ObjectKind::Mesh(g) => geometry_bounds(&geometries[g.0 as usize]),
+                ObjectKind::Instance {
+                    geometry,
+                    transform,
+                } => geometry_bounds(&geometries[geometry.0 as usize])
+                    .map(|b| transform.bounds_to_world(&b)),
+            };
+            match local {
+                Some(b) => {
+                    let swept = if object.velocity == Vec3::ZERO {
+                        b
+                    } else {
+                        let at = |t: f32| {
+                            Aabb::new(b.min + object.velocity * t, b.max + object.velocity * t)
+                        };
+                        at(shutter[0]).union(&at(shutter[1]))
+                    };
+                    bounded.push(i as u32);
+                    boxes.push(swept);
+                }
+                None => unbounded.push(i as u32),
+            }
+        }
+        let bvh = Bvh::build(&boxes);
+        let bounds = unbounded
+            .is_empty()
+            .then(|| boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)));
+        ObjectSet {
+            objects,
+            bounded,
+            unbounded,
+            bvh,
+            bounds,
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.bvh.memory_bytes() + (self.bounded.len() + self.unbounded.len()) * 4
+    }
+
+    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`.
+    #[inline]
+    fn intersect<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        ray: &Ray,
+        t_max: f32,
+        material: Option<MaterialId>,
+        best: &mut Option<Hit<'a>>,
+    ) -> f32 {
+        let mut closest = t_max;
+        for &index in &self.unbounded {
+            closest = self.objects[index as usize].intersect(scene, ray, closest, material, best);
+        }
+        self.bvh.closest_hit(ray, closest, |prim, t_max| {
+            let object = &self.objects[self.bounded[prim as usize] as usize];
+            let t = object.intersect(scene, ray, t_max, material, best);
+            (t < t_max).then_some(t)
+        })
+    }
+
+    #[inline]
+    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32) -> bool {
+        self.unbounded
+            .iter()
+            .any(|&index| self.objects[index as usize].occluded(scene, ray, t_max))
+            || self.bvh.any_hit(ray, t_max, |prim, t_max| {
+                self.objects[self.bounded[prim as usize] as usize].occluded(scene, ray, t_max)
+            })
+    }
+}
+
+impl Object {
+    /// The ray in the object's parent frame at the ray's time (a moving object moves the ray the
+    /// other way).
+    #[inline]
+    fn unmoved_ray(&self, ray: &Ray) -> Ray {
+        if self.velocity == Vec3::ZERO {
+            *ray
+        } else {
+            Ray {
+                origin: ray.origin - self.velocity * ray.time,
+                ..*ray
+            }
+        }
+    }
+
+    #[inline]
+    fn motion(&self, time: f32) -> Transform {
+        if self.velocity == Vec3::ZERO {
+            Transform::IDENTITY
+        } else {
+            Transform::translation(self.velocity * time)
+        }
+    }
+
+    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`. `outer` is the
+    /// material override of an enclosing instance, which wins over everything inside it.
+    #[inline]
+    fn intersect<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        ray: &Ray,
+        t_max: f32,
+        outer: Option<MaterialId>,
+        best: &mut Option<Hit<'a>>,
+    ) -> f32 {
+        let local = self.unmoved_ray(ray);
+        let found = match &self.kind {
+            ObjectKind::Shape(shape) => match shape.intersect(&local, t_max) {
+                Some(h) => {
+                    *best = Some(Hit {
+                        t: h.t,
+                        leaf: Leaf::Shape(shape, h),
+                        local_ray: local,
+                        transform: Transform::IDENTITY,
+                        material: outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
+                        emission: self.emission,
+                    });
+                    h.t
+                }
+                None => return t_max,
+            },
+            ObjectKind::Mesh(g) => {
+                let t = intersect_geometry(scene, *g, &local, t_max, outer.or(self.material), best);
+                if t >= t_max {
+                    return t_max;
+                }
+                t
+            }
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => {
+                let object_ray = transform.ray_to_object(&local);
+                let t = intersect_geometry(
+                    scene,
+                    *geometry,
+                    &object_ray,
+                    t_max,
+                    outer.or(self.material),
+                    best,
+                );
+                if t >= t_max {
+                    return t_max;
+                }
+                if let Some(hit) = best.as_mut() {
+                    hit.transform = transform.then_inner(&hit.transform);
+                }
+                t
+            }
+        };
+        if self.velocity != Vec3::ZERO {
+            if let Some(hit) = best.as_mut() {
+                hit.transform = self.motion(ray.time).then_inner(&hit.transform);
+            }
+        }
+        found
+    }
+
+    #[inline]
+    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32) -> bool {
+        let local = self.unmoved_ray(ray);
+        match &self.kind {
+            ObjectKind::Shape(shape) => shape.intersect(&local, t_max).is_some(),
+            ObjectKind::Mesh(g) => occluded_geometry(scene, *g, &local, t_max),
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => occluded_geometry(scene, *geometry, &transform.ray_to_object(&local), t_max),
+        }
+    }
+}
+
+#[inline]
+fn intersect_geometry<'a>(
+    scene: &'a [Geometry],
+    id: GeometryId,
+    ray: &Ray,
+    t_max: f32,
+    outer: Option<MaterialId>,
+    best: &mut Option<Hit<'a>>,
+) -> f32 {
+    match &scene[id.0 as usize] {
+        Geometry::Shape(shape, own) => match shape.intersect(ray, t_max) {
+            Some(h) => {
+                *best = Some(Hit {
+                    t: h.t,
+                    leaf: Leaf::Shape(shape, h),
+                    local_ray: *ray,
+                    transform: Transform::IDENTITY,
+                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    emission: Color::ZERO,
+                });
+                h.t
+            }
+            None => t_max,
+        },
+        Geometry::Mesh(mesh, own) => match mesh.accel.intersect(ray, t_max) {
+            Some(h) => {
+                *best = Some(Hit {
+                    t: h.t,
+                    leaf: Leaf::Mesh(mesh, h),
+                    local_ray: *ray,
+                    transform: Transform::IDENTITY,
+                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    emission: Color::ZERO,
+                });
+                h.t
+            }
+            None => t_max,
+        },
+        Geometry::Group(set) => set.intersect(scene, ray, t_max, outer, best),
+    }
+}
+
+#[inline]
+fn occluded_geometry(scene: &[Geometry], id: GeometryId, ray: &Ray, t_max: f32) -> bool {
+    match &scene[id.0 as usize] {
+        Geometry::Shape(shape, _) => shape.intersect(ray, t_max).is_some(),
+        Geometry::Mesh(mesh, _) => mesh.accel.occluded(ray, t_max),
+        Geometry::Group(set) => set.occluded(scene, ray, t_max),
+    }
+}
+
+impl Hit<'_> {
+    /// Full surface details in world space.
+    #[inline]
+    pub fn surface(&self) -> SurfaceHit {
+        let local = match self.leaf {
+            Leaf::Shape(shape, h) => shape.surface(&self.local_ray, &h),
+            Leaf::Mesh(mesh, h) => mesh.surface(&h),
+        };
+        if self.transform.is_identity() {
+            return local;
+        }
+        let point = self.transform.point_to_world(local.point);
+        let error = local.error * self.transform.max_stretch()
+            + point.abs().max_element() * 4.0 * f32::EPSILON;
+        SurfaceHit {
+            point,
+            geometric_normal: self.transform.normal_to_world(local.geometric_normal),
+            shading_normal: self.transform.normal_to_world(local.shading_normal),
+            uv: local.uv,
+            error,
+        }
+    }
+
+    /// The name of the kind of surface hit (for diagnostics).
+    pub fn surface_kind(&self) -> &'static str {
+        match self.leaf {
+            Leaf::Shape(shape, _) => shape.type_name(),
+            Leaf::Mesh(..) => "mesh",
+        }
+    }
+}
+
+/// Counts of what a scene holds, for summaries and statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneCounts {
+    /// Top-level objects (area-light emitters excluded).
+    pub objects: usize,
+    /// Instances anywhere.
+    pub instances: usize,
+    /// Geometries.
+    pub geometries: usize,
+    /// Triangles stored (each mesh once).
+    pub triangles: usize,
+}
+
 impl Scene {
-    /// The objects.
+    /// The top-level objects.
     pub fn objects(&self) -> &[Object] {
-        &self.objects
+        &self.top.objects
+    }
+
+    /// The geometries that instances place.
+    pub fn geometries(&self) -> &[Geometry] {
+        &self.geometries
+    }
+
+    /// Counts of objects, instances, geometries and triangles.
+    pub fn counts(&self) -> SceneCounts {
+        let mut c = SceneCounts {
+            objects: self
+                .top
+                .objects
+                .iter()
+                .filter(|o| o.emission == Color::ZERO)
+                .count(),
+            geometries: self.geometries.len(),
+            ..Default::default()
+        };
+        let count_instances = |objects: &[Object]| {
+            objects
+                .iter()
+                .filter(|o| matches!(o.kind, ObjectKind::Instance { .. }))
+                .count()
+        };
+        c.instances = count_instances(&self.top.objects);
+        for g in &self.geometries {
+            match g {
+                Geometry::Mesh(m, _) => c.triangles += m.data.triangles.len(),
+                Geometry::Group(set) => c.instances += count_instances(&set.objects),
+                Geometry::Shape(..) => {}
+            }
+        }
+        c
     }
 
     /// Seconds spent building acceleration structures.
@@ -278,14 +720,42 @@ impl Scene {
         self.build_seconds
     }
 
-    /// Bytes held by acceleration structures.
+    /// Bytes held by acceleration structures (every BVH, each mesh's once).
     pub fn acceleration_bytes(&self) -> usize {
-        self.bvh.memory_bytes()
+        self.top.memory_bytes()
+            + self
+                .geometries
+                .iter()
+                .map(|g| match g {
+                    Geometry::Mesh(m, _) => m.accel.memory_bytes(),
+                    Geometry::Group(set) => set.memory_bytes(),
+                    Geometry::Shape(..) => 0,
+                })
+                .sum::<usize>()
     }
 
-    /// Bytes held by geometry.
+    /// Bytes held by geometry: objects and instances, and each mesh's vertex and index data once.
     pub fn geometry_bytes(&self) -> usize {
-        self.objects.len() * std::mem::size_of::<Object>()
+        let mesh_bytes = |m: &TriangleMesh| {
+            m.positions.len() * 12
+                + m.normals.as_ref().map_or(0, |n| n.len() * 12)
+                + m.uvs.as_ref().map_or(0, |u| u.len() * 8)
+                + m.triangles.len() * 12
+        };
+        let object_bytes = |set: &ObjectSet| set.objects.len() * std::mem::size_of::<Object>();
+        object_bytes(&self.top)
+            + self
+                .geometries
+                .iter()
+                .map(|g| {
+                    std::mem::size_of::<Geometry>()
+                        + match g {
+                            Geometry::Mesh(m, _) => mesh_bytes(&m.data),
+                            Geometry::Group(set) => object_bytes(set),
+                            Geometry::Shape(..) => 0,
+                        }
+                })
+                .sum::<usize>()
     }
 
     /// Changes the image size (keeps the field of view vertical).
@@ -297,66 +767,20 @@ impl Scene {
 
     /// The closest hit along `ray` in `(0, t_max)`.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        let mut closest = t_max;
-        for &index in &self.unbounded {
-            let object = &self.objects[index as usize];
-            if let Some(h) = object.shape.intersect(&object.local_ray(ray), closest) {
-                closest = h.t;
-                best = Some(Hit {
-                    object: index,
-                    shape_hit: h,
-                });
-            }
-        }
-        self.bvh.closest_hit(ray, closest, |prim, t_max| {
-            let index = self.bounded[prim as usize];
-            let object = &self.objects[index as usize];
-            let h = object.shape.intersect(&object.local_ray(ray), t_max)?;
-            best = Some(Hit {
-                object: index,
-                shape_hit: h,
-            });
-            Some(h.t)
-        });
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
+        let mut best = None;
+        self.top
+            .intersect(&self.geometries, ray, t_max, None, &mut best);
         best
     }
 
     /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        for &index in &self.unbounded {
-            let object = &self.objects[index as usize];
-            if object
-                .shape
-                .intersect(&object.local_ray(ray), t_max)
-                .is_some()
-            {
-                return true;
-            }
-        }
-        self.bvh.any_hit(ray, t_max, |prim, t_max| {
-            let object = &self.objects[self.bounded[prim as usize] as usize];
-            object
-                .shape
-                .intersect(&object.local_ray(ray), t_max)
-                .is_some()
-        })
+        self.top.occluded(&self.geometries, ray, t_max)
     }
 
-    /// Full surface details of a hit on `ray`, in world space at the ray's time.
-    #[inline]
-    pub fn surface(&self, ray: &Ray, hit: &Hit) -> (SurfaceHit, &Object) {
-        let object = &self.objects[hit.object as usize];
-        let mut surface = object.shape.surface(&object.local_ray(ray), &hit.shape_hit);
-        if object.velocity != Vec3::ZERO {
-            surface.point += object.velocity * ray.time;
-        }
-        (surface, object)
-    }
-
-    /// The material of an object.
+    /// The material of an id.
     #[inline]
     pub fn material(&self, id: MaterialId) -> &Material {
         &self.materials[id.0 as usize]

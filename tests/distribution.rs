@@ -308,8 +308,7 @@ samples = 1
 #[test]
 fn motion_blur_is_the_time_average() {
     // a constant-radiance sphere (ka·ambient = 1) sweeping 4 units along x during the shutter
-    let s = scene(
-        r#"
+    let text = r#"
 [render]
 ambient = [1, 1, 1]
 [camera]
@@ -324,8 +323,8 @@ center = [-2, 0, 0]
 radius = 0.5
 material = "flat"
 velocity = [4, 0, 0]
-"#,
-    );
+"#;
+    let s = scene(text);
     // a ray straight down the z axis is covered while the centre is within ±0.5 of 0: 1/4 of the time
     let n = 4000;
     let mut covered = 0.0;
@@ -343,7 +342,7 @@ velocity = [4, 0, 0]
         covered / n as f64
     );
     // and the camera samples the shutter uniformly: the rendered centre pixel converges too
-    let mut small = s.clone();
+    let mut small = scene(text);
     small.set_resolution(9, 9);
     small.settings.spp = 1024;
     let film = render(

@@ -5,6 +5,7 @@
 //! zero-length normal, a non-finite number, a field of view outside (0°, 180°)) are errors that
 //! name the file, the line and column or the key path, and what is expected.
 
+mod objects;
 mod schema;
 
 use std::path::{Path, PathBuf};
@@ -18,7 +19,7 @@ use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
 use crate::light::Light;
 use crate::material::{Material, MaterialId, Texture};
 use crate::math::Vec3;
-use crate::scene::{Object, RenderSettings, Scene, SceneBuilder};
+use crate::scene::{RenderSettings, Scene, SceneBuilder};
 
 /// Upper bounds that keep a scene from exhausting memory or time by accident.
 #[derive(Clone, Copy, Debug)]
@@ -73,6 +74,7 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneBuilder> {
         path: path.to_path_buf(),
         source,
         limits: Limits::default(),
+        materials: Default::default(),
     }
     .build(file)
 }
@@ -81,6 +83,8 @@ struct Loader<'a> {
     path: PathBuf,
     source: &'a str,
     limits: Limits,
+    /// Material ids by name.
+    materials: std::cell::RefCell<std::collections::BTreeMap<String, MaterialId>>,
 }
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -105,53 +109,31 @@ impl Loader<'_> {
     }
 
     fn build(&self, file: SceneFile) -> Result<SceneBuilder> {
-        let mut builder = SceneBuilder {
-            settings: self.settings(&file)?,
-            ..SceneBuilder::default()
-        };
+        let mut builder = SceneBuilder::default();
+        builder.settings = self.settings(&file)?;
         builder.camera = Some(self.camera(&file)?);
 
-        let mut names = Vec::new();
         for (name, table) in &file.materials {
             let material = self.material(name, table.get_ref(), table.span())?;
-            names.push(name.clone());
-            builder.add_material(material);
+            let id = builder.add_material(material);
+            self.materials.borrow_mut().insert(name.clone(), id);
         }
         for (i, light) in file.lights.iter().enumerate() {
             let l = self.light(&format!("lights[{i}]"), light.get_ref(), light.span())?;
             builder.add_light(l);
         }
-        let mut default_material = None;
+        let mut objects = objects::Objects::new(&file.geometry);
         for (i, object) in file.objects.iter().enumerate() {
             let key = format!("objects[{i}]");
-            let (shape, material_name, velocity) =
-                self.object(&key, object.get_ref(), object.span())?;
-            let material = match material_name {
-                Some(name) => match names.iter().position(|n| n == name) {
-                    Some(m) => MaterialId(m as u32),
-                    None => {
-                        let known = if names.is_empty() {
-                            "none are defined".to_string()
-                        } else {
-                            format!("defined: {}", names.join(", "))
-                        };
-                        return Err(self.invalid(
-                            Some(object.span()),
-                            format!("{key}.material"),
-                            format!("unknown material `{name}` ({known})"),
-                        ));
-                    }
-                },
-                None => {
-                    *default_material.get_or_insert_with(|| builder.add_material(default_grey()))
-                }
-            };
-            builder.objects.push(Object {
-                shape,
-                material,
-                velocity,
-                emission: Color::ZERO,
-            });
+            let o = self.placed_object(
+                &key,
+                object.get_ref(),
+                Some(object.span()),
+                &mut objects,
+                &mut builder,
+                0,
+            )?;
+            builder.objects.push(o);
         }
         Ok(builder)
     }
@@ -430,20 +412,19 @@ impl Loader<'_> {
         })
     }
 
-    fn object<'o>(
+    fn shape<'o>(
         &self,
         key: &str,
         o: &'o ObjectTable,
-        span: std::ops::Range<usize>,
-    ) -> Result<(Shape, Option<&'o String>, Vec3)> {
-        let span = Some(span);
+        span: Option<std::ops::Range<usize>>,
+    ) -> Result<Option<(Shape, Option<&'o String>, Vec3)>> {
         let k = |f: &str| format!("{key}.{f}");
         let velocity = |v: &Option<Triple>| -> Result<Vec3> {
             v.map_or(Ok(Vec3::ZERO), |v| {
                 self.vector(span.clone(), &k("velocity"), v)
             })
         };
-        Ok(match o {
+        Ok(Some(match o {
             ObjectTable::Plane {
                 point,
                 normal,
@@ -548,7 +529,10 @@ impl Loader<'_> {
                 material.as_ref(),
                 velocity(v)?,
             ),
-        })
+            ObjectTable::Mesh { .. } | ObjectTable::Instance { .. } | ObjectTable::Group { .. } => {
+                return Ok(None)
+            }
+        }))
     }
 
     fn finite(&self, span: Option<std::ops::Range<usize>>, key: &str, v: Triple) -> Result<Vec3> {
@@ -619,14 +603,5 @@ impl Loader<'_> {
                 format!("must be a non-negative finite number, got {v}"),
             ))
         }
-    }
-}
-
-fn default_grey() -> Material {
-    Material {
-        name: "<default>".into(),
-        kd: Texture::Constant(Color::splat(0.8)),
-        ka: Texture::Constant(Color::splat(0.8)),
-        ..Material::default()
     }
 }

@@ -31,6 +31,9 @@ pub struct SceneFile {
     /// `[[objects]]`.
     #[serde(default)]
     pub objects: Vec<Spanned<ObjectTable>>,
+    /// `[geometry.NAME]`: geometry that instances place.
+    #[serde(default)]
+    pub geometry: BTreeMap<String, Spanned<ObjectTable>>,
 }
 
 /// `[render]`.
@@ -203,4 +206,77 @@ pub enum ObjectTable {
         material: Option<String>,
         velocity: Option<Triple>,
     },
+    Mesh {
+        file: String,
+        smooth: Option<bool>,
+        material: Option<String>,
+        velocity: Option<Triple>,
+        transform: Option<Vec<TransformOp>>,
+        matrix: Option<[[f32; 4]; 4]>,
+    },
+    Instance {
+        geometry: String,
+        material: Option<String>,
+        velocity: Option<Triple>,
+        transform: Option<Vec<TransformOp>>,
+        matrix: Option<[[f32; 4]; 4]>,
+    },
+    Group {
+        objects: Vec<ObjectTable>,
+        material: Option<String>,
+        velocity: Option<Triple>,
+        transform: Option<Vec<TransformOp>>,
+        matrix: Option<[[f32; 4]; 4]>,
+    },
+}
+
+/// One step of a `transform` list: exactly one key.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformOp {
+    pub scale: Option<ScaleValue>,
+    pub rotate: Option<Rotation>,
+    pub translate: Option<Triple>,
+    pub matrix: Option<[[f32; 4]; 4]>,
+}
+
+/// `rotate = { axis = [x, y, z], degrees = d }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotation {
+    pub axis: Triple,
+    pub degrees: f32,
+}
+
+/// A uniform scale factor or one per axis.
+#[derive(Debug, Clone, Copy)]
+pub enum ScaleValue {
+    Uniform(f32),
+    PerAxis(Triple),
+}
+
+impl<'de> Deserialize<'de> for ScaleValue {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ScaleVisitor;
+        impl<'de> Visitor<'de> for ScaleVisitor {
+            type Value = ScaleValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or [x, y, z]")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ScaleValue, E> {
+                Ok(ScaleValue::Uniform(v as f32))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ScaleValue, E> {
+                Ok(ScaleValue::Uniform(v as f32))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<ScaleValue, E> {
+                Ok(ScaleValue::Uniform(v as f32))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ScaleValue, A::Error> {
+                Triple::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(ScaleValue::PerAxis)
+            }
+        }
+        deserializer.deserialize_any(ScaleVisitor)
+    }
 }

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use glint::light::Light;
+use glint::scene::ObjectKind;
 use glint::scene_file::load_scene;
 
 use crate::Failure;
@@ -43,7 +44,12 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         .iter()
         .filter(|o| o.emission == glint::color::Color::ZERO)
     {
-        *counts.entry(o.shape.type_name()).or_insert(0usize) += 1;
+        let kind = match &o.kind {
+            ObjectKind::Shape(shape) => shape.type_name(),
+            ObjectKind::Mesh(_) => "mesh",
+            ObjectKind::Instance { .. } => "instance",
+        };
+        *counts.entry(kind).or_insert(0usize) += 1;
     }
     let objects: Vec<String> = counts.iter().map(|(k, v)| format!("{v} {k}")).collect();
     println!(
@@ -51,6 +57,16 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         counts.values().sum::<usize>(),
         objects.join(", ")
     );
+    let c = scene.counts();
+    if c.geometries > 0 {
+        println!(
+            "geometry:  {} definitions, {} instances, {} triangles stored",
+            c.geometries, c.instances, c.triangles
+        );
+    }
+    for warning in &scene.warnings {
+        println!("warning:   {warning}");
+    }
     let materials: Vec<&str> = scene
         .materials
         .iter()

@@ -1,0 +1,401 @@
+//! Objects, meshes, instances and groups: resolving `[geometry.NAME]` references (with cycle and
+//! depth checks), loading mesh files once, and building transforms.
+
+use std::collections::{BTreeMap, HashMap};
+use std::ops::Range;
+use std::path::PathBuf;
+
+use glam::{Mat4, Quat};
+use toml::Spanned;
+
+use super::schema::{ObjectTable, ScaleValue, TransformOp};
+use super::{Loader, Result};
+use crate::color::Color;
+use crate::error::SceneError;
+use crate::instance::Transform;
+use crate::material::MaterialId;
+use crate::math::Vec3;
+use crate::mesh_io::{load_mesh, LoadOptions};
+use crate::scene::{
+    GeometryDraft, GeometryId, Object, ObjectKind, SceneBuilder, MAX_INSTANCE_DEPTH,
+};
+
+/// Resolution state for geometry references.
+pub(super) struct Objects<'f> {
+    tables: &'f BTreeMap<String, Spanned<ObjectTable>>,
+    resolved: HashMap<String, GeometryId>,
+    in_progress: Vec<String>,
+    meshes: HashMap<(PathBuf, bool), GeometryId>,
+}
+
+impl<'f> Objects<'f> {
+    pub(super) fn new(tables: &'f BTreeMap<String, Spanned<ObjectTable>>) -> Self {
+        Objects {
+            tables,
+            resolved: HashMap::new(),
+            in_progress: Vec::new(),
+            meshes: HashMap::new(),
+        }
+    }
+}
+
+type Span = Option<Range<usize>>;
+
+impl Loader<'_> {
+    /// The material id for an optional name.
+    pub(super) fn material_id(
+        &self,
+        key: &str,
+        name: Option<&String>,
+        span: Span,
+    ) -> Result<Option<MaterialId>> {
+        let Some(name) = name else { return Ok(None) };
+        let materials = self.materials.borrow();
+        match materials.get(name) {
+            Some(id) => Ok(Some(*id)),
+            None => {
+                let known = if materials.is_empty() {
+                    "none are defined".to_string()
+                } else {
+                    format!(
+                        "defined: {}",
+                        materials.keys().cloned().collect::<Vec<_>>().join(", ")
+                    )
+                };
+                Err(self.invalid(
+                    span,
+                    format!("{key}.material"),
+                    format!("unknown material `{name}` ({known})"),
+                ))
+            }
+        }
+    }
+
+    /// An object as placed in `[[objects]]` or in a group's `objects`.
+    pub(super) fn placed_object(
+        &self,
+        key: &str,
+        table: &ObjectTable,
+        span: Span,
+        objects: &mut Objects,
+        builder: &mut SceneBuilder,
+        depth: usize,
+    ) -> Result<Object> {
+        if let Some((shape, material, velocity)) = self.shape(key, table, span.clone())? {
+            let material = self.material_id(key, material, span)?;
+            return Ok(Object {
+                kind: ObjectKind::Shape(shape),
+                material,
+                velocity,
+                emission: Color::ZERO,
+            });
+        }
+        let k = |f: &str| format!("{key}.{f}");
+        let (kind_geometry, material, velocity, transform, matrix) = match table {
+            ObjectTable::Mesh {
+                file,
+                smooth,
+                material,
+                velocity,
+                transform,
+                matrix,
+            } => (
+                self.mesh(
+                    key,
+                    file,
+                    smooth.unwrap_or(false),
+                    span.clone(),
+                    objects,
+                    builder,
+                )?,
+                material,
+                velocity,
+                transform,
+                matrix,
+            ),
+            ObjectTable::Instance {
+                geometry,
+                material,
+                velocity,
+                transform,
+                matrix,
+            } => (
+                self.geometry(key, geometry, span.clone(), objects, builder, depth + 1)?,
+                material,
+                velocity,
+                transform,
+                matrix,
+            ),
+            ObjectTable::Group {
+                objects: members,
+                material,
+                velocity,
+                transform,
+                matrix,
+            } => {
+                if depth + 1 > MAX_INSTANCE_DEPTH {
+                    return Err(self.invalid(
+                        span,
+                        key,
+                        format!("groups are nested more than {MAX_INSTANCE_DEPTH} deep"),
+                    ));
+                }
+                let mut placed = Vec::with_capacity(members.len());
+                for (j, member) in members.iter().enumerate() {
+                    placed.push(self.placed_object(
+                        &format!("{key}.objects[{j}]"),
+                        member,
+                        span.clone(),
+                        objects,
+                        builder,
+                        depth + 1,
+                    )?);
+                }
+                (
+                    builder.add_geometry(GeometryDraft::Group(placed)),
+                    material,
+                    velocity,
+                    transform,
+                    matrix,
+                )
+            }
+            _ => unreachable!("shapes are handled above"),
+        };
+        let material = self.material_id(key, material.as_ref(), span.clone())?;
+        let velocity = velocity.map_or(Ok(Vec3::ZERO), |v| {
+            self.vector(span.clone(), &k("velocity"), v)
+        })?;
+        let transform = self.transform(key, transform.as_deref(), matrix.as_ref(), span)?;
+        let kind = if transform.is_identity() && matches!(table, ObjectTable::Mesh { .. }) {
+            ObjectKind::Mesh(kind_geometry)
+        } else {
+            ObjectKind::Instance {
+                geometry: kind_geometry,
+                transform,
+            }
+        };
+        Ok(Object {
+            kind,
+            material,
+            velocity,
+            emission: Color::ZERO,
+        })
+    }
+
+    /// The id of `[geometry.NAME]`, building it (and what it refers to) on first use.
+    fn geometry(
+        &self,
+        key: &str,
+        name: &str,
+        span: Span,
+        objects: &mut Objects,
+        builder: &mut SceneBuilder,
+        depth: usize,
+    ) -> Result<GeometryId> {
+        if let Some(id) = objects.resolved.get(name) {
+            return Ok(*id);
+        }
+        if let Some(start) = objects.in_progress.iter().position(|n| n == name) {
+            let cycle: Vec<&str> = objects.in_progress[start..]
+                .iter()
+                .map(String::as_str)
+                .chain([name])
+                .collect();
+            return Err(self.invalid(
+                span,
+                format!("{key}.geometry"),
+                format!("instancing cycle: {}", cycle.join(" → ")),
+            ));
+        }
+        let Some(table) = objects.tables.get(name) else {
+            let known = if objects.tables.is_empty() {
+                "none are defined".to_string()
+            } else {
+                format!(
+                    "defined: {}",
+                    objects
+                        .tables
+                        .keys()
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            return Err(self.invalid(
+                span,
+                format!("{key}.geometry"),
+                format!("unknown geometry `{name}` ({known})"),
+            ));
+        };
+        if depth > MAX_INSTANCE_DEPTH {
+            return Err(self.invalid(
+                span,
+                format!("{key}.geometry"),
+                format!("instances are nested more than {MAX_INSTANCE_DEPTH} deep"),
+            ));
+        }
+        objects.in_progress.push(name.to_string());
+        let gkey = format!("geometry.{name}");
+        let gspan = Some(table.span());
+        let id = match self.shape(&gkey, table.get_ref(), gspan.clone())? {
+            Some((shape, material, velocity)) => {
+                let material = self.material_id(&gkey, material, gspan.clone())?;
+                if velocity == Vec3::ZERO {
+                    builder.add_geometry(GeometryDraft::Shape(shape, material))
+                } else {
+                    let object = Object {
+                        kind: ObjectKind::Shape(shape),
+                        material,
+                        velocity,
+                        emission: Color::ZERO,
+                    };
+                    builder.add_geometry(GeometryDraft::Group(vec![object]))
+                }
+            }
+            None => {
+                let object =
+                    self.placed_object(&gkey, table.get_ref(), gspan, objects, builder, depth)?;
+                let plain = object.material.is_none() && object.velocity == Vec3::ZERO;
+                match object.kind {
+                    ObjectKind::Mesh(mesh) if plain => mesh,
+                    ObjectKind::Instance {
+                        geometry,
+                        transform,
+                    } if plain && transform.is_identity() => geometry,
+                    _ => builder.add_geometry(GeometryDraft::Group(vec![object])),
+                }
+            }
+        };
+        objects.in_progress.pop();
+        objects.resolved.insert(name.to_string(), id);
+        Ok(id)
+    }
+
+    /// Loads a mesh file once per (path, smooth).
+    fn mesh(
+        &self,
+        key: &str,
+        file: &str,
+        smooth: bool,
+        span: Span,
+        objects: &mut Objects,
+        builder: &mut SceneBuilder,
+    ) -> Result<GeometryId> {
+        let base = self
+            .path
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
+        let path = base.join(file);
+        if let Some(id) = objects.meshes.get(&(path.clone(), smooth)) {
+            return Ok(*id);
+        }
+        let _ = span;
+        let loaded = load_mesh(&path, &LoadOptions { smooth }).map_err(|e| SceneError::Mesh {
+            path: self.path.clone(),
+            key: format!("{key}.file"),
+            message: e.to_string(),
+        })?;
+        builder.warnings.extend(loaded.warnings);
+        let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));
+        objects.meshes.insert((path, smooth), id);
+        Ok(id)
+    }
+
+    /// The object-to-world transform of `transform = [...]` (applied in order) or `matrix = [...]`.
+    fn transform(
+        &self,
+        key: &str,
+        ops: Option<&[TransformOp]>,
+        matrix: Option<&[[f32; 4]; 4]>,
+        span: Span,
+    ) -> Result<Transform> {
+        let k = |f: &str| format!("{key}.{f}");
+        let composed = match (ops, matrix) {
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(
+                    span,
+                    k("matrix"),
+                    "give either `transform` or `matrix`, not both",
+                ))
+            }
+            (None, None) => return Ok(Transform::IDENTITY),
+            (None, Some(m)) => self.matrix(&k("matrix"), m, span.clone())?,
+            (Some(ops), None) => {
+                let mut m = Mat4::IDENTITY;
+                for (i, op) in ops.iter().enumerate() {
+                    m = self.transform_op(&format!("{key}.transform[{i}]"), op, span.clone())? * m;
+                }
+                m
+            }
+        };
+        let which = if matrix.is_some() {
+            k("matrix")
+        } else {
+            k("transform")
+        };
+        Transform::from_mat4(composed).ok_or_else(|| {
+            self.invalid(
+                span,
+                which,
+                "the transform is singular (it flattens space) or not affine",
+            )
+        })
+    }
+
+    fn transform_op(&self, key: &str, op: &TransformOp, span: Span) -> Result<Mat4> {
+        let given = op.scale.is_some() as u8
+            + op.rotate.is_some() as u8
+            + op.translate.is_some() as u8
+            + op.matrix.is_some() as u8;
+        if given != 1 {
+            return Err(self.invalid(
+                span,
+                key,
+                "each step must have exactly one of `scale`, `rotate`, `translate`, `matrix`",
+            ));
+        }
+        if let Some(scale) = op.scale {
+            let s = match scale {
+                ScaleValue::Uniform(f) => Vec3::splat(f),
+                ScaleValue::PerAxis(v) => Vec3::from_array(v),
+            };
+            if !s.is_finite() || s.x == 0.0 || s.y == 0.0 || s.z == 0.0 {
+                return Err(self.invalid(
+                    span,
+                    format!("{key}.scale"),
+                    "scale factors must be finite and non-zero",
+                ));
+            }
+            return Ok(Mat4::from_scale(s));
+        }
+        if let Some(rotation) = &op.rotate {
+            let axis =
+                self.direction(span.clone(), &format!("{key}.rotate.axis"), rotation.axis)?;
+            if !rotation.degrees.is_finite() {
+                return Err(self.invalid(span, format!("{key}.rotate.degrees"), "must be finite"));
+            }
+            return Ok(Mat4::from_quat(Quat::from_axis_angle(
+                axis,
+                rotation.degrees.to_radians(),
+            )));
+        }
+        if let Some(t) = op.translate {
+            return Ok(Mat4::from_translation(self.vector(
+                span,
+                &format!("{key}.translate"),
+                t,
+            )?));
+        }
+        let m = op.matrix.as_ref().expect("one key is present");
+        self.matrix(&format!("{key}.matrix"), m, span)
+    }
+
+    fn matrix(&self, key: &str, rows: &[[f32; 4]; 4], span: Span) -> Result<Mat4> {
+        if rows.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(self.invalid(span, key, "matrix entries must be finite"));
+        }
+        // rows are given row-major; glam stores columns
+        Ok(Mat4::from_cols_array_2d(rows).transpose())
+    }
+}
