@@ -1,0 +1,170 @@
+//! Owen-scrambled Sobol points in two dimensions, padded by index shuffling.
+//!
+//! The first two Sobol dimensions (the van der Corput sequence and the "Pascal" dimension) form a
+//! (0, 2)-sequence: every aligned block of 2^m consecutive points is a (0, m, 2)-net, i.e. it
+//! puts exactly one point into each of the 2^m rectangles of every shape `2^-a × 2^-(m-a)`.
+//! Each 2-D dimension of a pixel sample uses this pair afresh with its own seeds (Burley 2020,
+//! "Practical Hash-based Owen Scrambling", section 4, "padding"):
+//! - the point index is shuffled by a nested uniform scramble, which maps each aligned block of
+//!   2^m indices onto another aligned block, so nets stay nets while the pairing between
+//!   dimensions becomes random;
+//! - each coordinate is Owen-scrambled, which keeps nets nets and makes every point uniformly
+//!   distributed (so estimates are unbiased).
+
+use super::hash::{hash32, laine_karras_permutation, owen_scramble, unit_float};
+use glam::Vec2;
+
+/// The 32 direction numbers of Sobol dimension 1 (primitive polynomial x + 1, m₁ = 1): column k
+/// of its generator matrix is the Pascal triangle's row k mod 2, as a 32-bit fraction.
+const fn pascal_directions() -> [u32; 32] {
+    let mut directions = [0u32; 32];
+    let mut v = 1u32 << 31;
+    let mut k = 0;
+    while k < 32 {
+        directions[k] = v;
+        v ^= v >> 1;
+        k += 1;
+    }
+    directions
+}
+
+/// `SOBOL_DIMENSION_1_TABLES[byte][b]` is the xor of the direction numbers selected by the bits
+/// of `b` placed at byte `byte` of the index, so a point costs four lookups instead of 32 steps.
+const SOBOL_DIMENSION_1_TABLES: [[u32; 256]; 4] = {
+    let directions = pascal_directions();
+    let mut tables = [[0u32; 256]; 4];
+    let mut byte = 0;
+    while byte < 4 {
+        let mut b = 0;
+        while b < 256 {
+            let mut value = 0u32;
+            let mut bit = 0;
+            while bit < 8 {
+                if b & (1 << bit) != 0 {
+                    value ^= directions[byte * 8 + bit];
+                }
+                bit += 1;
+            }
+            tables[byte][b] = value;
+            b += 1;
+        }
+        byte += 1;
+    }
+    tables
+};
+
+/// Sobol dimension 1 of point `index`, as a 32-bit fraction.
+#[inline]
+pub(crate) fn sobol_dimension_1(index: u32) -> u32 {
+    let [b0, b1, b2, b3] = index.to_le_bytes();
+    SOBOL_DIMENSION_1_TABLES[0][b0 as usize]
+        ^ SOBOL_DIMENSION_1_TABLES[1][b1 as usize]
+        ^ SOBOL_DIMENSION_1_TABLES[2][b2 as usize]
+        ^ SOBOL_DIMENSION_1_TABLES[3][b3 as usize]
+}
+
+/// The three seeds of one padded 2-D dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct SobolSeeds {
+    /// Shuffles the point index.
+    pub index: u32,
+    /// Scrambles the first coordinate.
+    pub x: u32,
+    /// Scrambles the second coordinate.
+    pub y: u32,
+}
+
+impl SobolSeeds {
+    /// Splits a well-mixed 64-bit key into three seeds (the third is a re-hash of both halves, so
+    /// it is independent of the other two).
+    #[inline]
+    pub(crate) fn from_key(key: u64) -> Self {
+        let (low, high) = (key as u32, (key >> 32) as u32);
+        SobolSeeds {
+            index: low,
+            x: high,
+            y: hash32(low ^ high.rotate_left(16) ^ 0x5851_f42d),
+        }
+    }
+}
+
+/// Point `index` of the scrambled, shuffled 2-D sequence.
+#[inline]
+pub(crate) fn sobol_2d(index: u32, seeds: SobolSeeds) -> Vec2 {
+    let shuffled = owen_scramble(index, seeds.index);
+    // Van der Corput is the bit reversal of the index; Owen-scrambling it is then a plain LK
+    // permutation of the unreversed index followed by one reversal.
+    let x = laine_karras_permutation(shuffled, seeds.x).reverse_bits();
+    let y = owen_scramble(sobol_dimension_1(shuffled), seeds.y);
+    Vec2::new(unit_float(x), unit_float(y))
+}
+
+/// Point `index` of a scrambled 1-D van der Corput sequence (a shuffled index would add nothing:
+/// in one dimension a shuffle followed by a scramble is just another scramble).
+#[inline]
+pub(crate) fn sobol_1d(index: u32, seed: u32) -> f32 {
+    unit_float(laine_karras_permutation(index, seed).reverse_bits())
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    #[test]
+    fn unscrambled_dimension_1_matches_the_known_sequence() {
+        // Sobol dimension 1 in index (not Gray-code) order: point i is the xor of the direction
+        // numbers 1/2, 3/4, 5/8, 15/16, … selected by the bits of i.
+        let expected = [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875];
+        for (i, &e) in expected.iter().enumerate() {
+            assert_eq!(
+                sobol_dimension_1(i as u32) as f64 / 4_294_967_296.0,
+                e,
+                "index {i}"
+            );
+        }
+    }
+
+    /// Counts points per elementary interval of every shape for 2^m points.
+    pub(crate) fn is_net(points: &[Vec2]) -> bool {
+        let n = points.len();
+        assert!(n.is_power_of_two());
+        let m = n.trailing_zeros();
+        (0..=m).all(|a| {
+            let columns = 1usize << a;
+            let rows = 1usize << (m - a);
+            let mut counts = vec![0u32; n];
+            for p in points {
+                let cx = (p.x * columns as f32) as usize;
+                let cy = (p.y * rows as f32) as usize;
+                counts[cy * columns + cx] += 1;
+            }
+            counts.iter().all(|&c| c == 1)
+        })
+    }
+
+    #[test]
+    fn every_aligned_power_of_two_block_is_a_net_after_scrambling() {
+        let seeds = SobolSeeds::from_key(0x0123_4567_89ab_cdef);
+        for m in 0..=10u32 {
+            for block in [0u32, 1, 7] {
+                let start = block << m;
+                let points: Vec<Vec2> = (start..start + (1 << m))
+                    .map(|i| sobol_2d(i, seeds))
+                    .collect();
+                assert!(is_net(&points), "m = {m}, block {block}");
+            }
+        }
+    }
+
+    #[test]
+    fn random_points_are_not_nets() {
+        // A sanity check on the net test itself.
+        let random: Vec<Vec2> = (0..16u64)
+            .map(|i| {
+                let h = super::super::hash::mix64(i);
+                Vec2::new(unit_float(h as u32), unit_float((h >> 32) as u32))
+            })
+            .collect();
+        assert!(!is_net(&random));
+    }
+}
