@@ -47,7 +47,7 @@ from typing import Any
 SCRIPT_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(SCRIPT_DIR))
 
-import mitsuba_scene  # noqa: E402  (needs the sys.path entry above)
+import mitsuba_scene  # found through the sys.path entry above
 
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb")
 
@@ -112,7 +112,9 @@ class GlintRunner:
                 command += ["--threads", str(self.threads)]
             cpu_before = _cpu_seconds(resource.RUSAGE_CHILDREN)
             start = time.perf_counter()
-            completed = subprocess.run(command, capture_output=True, text=True, env=self.env)
+            completed = subprocess.run(
+                command, check=False, capture_output=True, text=True, env=self.env
+            )
             process_seconds = time.perf_counter() - start
             cpu_seconds = _cpu_seconds(resource.RUSAGE_CHILDREN) - cpu_before
             if completed.returncode != 0:
@@ -191,7 +193,9 @@ class MitsubaRunner:
         import mitsuba as mi
 
         mi.set_variant(self.variant)
-        stem = f"{self.scene_path.stem}-mitsuba-{self.variant}-{integrator}-{width}x{height}-{spp}spp"
+        stem = (
+            f"{self.scene_path.stem}-mitsuba-{self.variant}-{integrator}-{width}x{height}-{spp}spp"
+        )
         exr = out_dir / f"{stem}.exr"
         mi.util.write_bitmap(str(exr), self.last_image, write_async=False)
         mi.util.write_bitmap(str(out_dir / f"{stem}.png"), self.last_image, write_async=False)
@@ -204,8 +208,8 @@ def image_mean_rgb(path: Path) -> list[float] | None:
     Clipping keeps the directly visible light (whose radiance the emitter scale makes differ
     between the renderers) from dominating the mean: this is the brightness a PNG shows.
     """
-    import numpy as np
     import mitsuba as mi
+    import numpy as np
 
     try:
         pixels = np.array(mi.Bitmap(str(path)), dtype=np.float64)
@@ -317,9 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     glint_binary = None
     if not args.skip_glint:
         glint_binary = args.glint or shutil.which("glint")
-        if not glint_binary or not (
-            os.path.exists(glint_binary) or shutil.which(glint_binary)
-        ):
+        if not glint_binary or not (os.path.exists(glint_binary) or shutil.which(glint_binary)):
             parser.error("glint binary not found: pass --glint PATH or --skip-glint")
 
     # Dr.Jit keeps compiled kernels in $HOME/.drjit; an empty HOME makes the first render cold.
@@ -373,7 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     for spp in args.spp:
         load_before = os.getloadavg()
         started = time.time()
-        result = run_configuration(runners, args.width, args.height, spp, args.repetitions, args.seed)
+        result = run_configuration(
+            runners, args.width, args.height, spp, args.repetitions, args.seed
+        )
         configuration: dict[str, Any] = {
             "width": args.width,
             "height": args.height,

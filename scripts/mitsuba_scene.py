@@ -398,7 +398,9 @@ def light_shapes(
     kind = light.get("type")
     samples = int(light.get("samples", 1))
     if kind in ("rect", "disk", "sphere"):
-        radiance = _scale(_vec3(light.get("radiance", [1, 1, 1]), f"{where}.radiance"), emitter_scale)
+        radiance = _scale(
+            _vec3(light.get("radiance", [1, 1, 1]), f"{where}.radiance"), emitter_scale
+        )
         emitter = {"type": "area", "radiance": _rgb(radiance)}
         if kind == "rect":
             shape = {
@@ -479,7 +481,9 @@ def object_shape(
     if material not in bsdfs:
         raise SceneConversionError(f"{where}.material: unknown material {material!r}")
     if "velocity" in obj:
-        warnings.append(f"{where}.velocity: motion blur is not translated (Mitsuba shape is static)")
+        warnings.append(
+            f"{where}.velocity: motion blur is not translated (Mitsuba shape is static)"
+        )
     bsdf = {"type": "ref", "id": f"mat_{material}"}
 
     if kind == "quad":
@@ -496,7 +500,11 @@ def object_shape(
         radius = float(obj["radius"])
         if radius <= 0.0:
             raise SceneConversionError(f"{where}.radius: must be positive")
-        shape = {"type": "sphere", "center": _vec3(obj["center"], f"{where}.center"), "radius": radius}
+        shape = {
+            "type": "sphere",
+            "center": _vec3(obj["center"], f"{where}.center"),
+            "radius": radius,
+        }
     elif kind == "box":
         shape = {
             "type": "cube",
@@ -511,10 +519,13 @@ def object_shape(
         shape = {
             "type": "rectangle",
             "to_world": _matrix_transform(
-                [_scale(tangent, PLANE_HALF_SIZE), _scale(bitangent, PLANE_HALF_SIZE), normal], point
+                [_scale(tangent, PLANE_HALF_SIZE), _scale(bitangent, PLANE_HALF_SIZE), normal],
+                point,
             ),
         }
-        warnings.append(f"{where}: infinite plane approximated by a square {2 * PLANE_HALF_SIZE:g} across")
+        warnings.append(
+            f"{where}: infinite plane approximated by a square {2 * PLANE_HALF_SIZE:g} across"
+        )
     elif kind == "triangle":
         vertices = obj["vertices"]
         if not (isinstance(vertices, list) and len(vertices) == 3):
@@ -524,8 +535,7 @@ def object_shape(
             raise SceneConversionError(f"{where}.vertices: degenerate triangle")
         obj_path = Path(temp_dir.name) / f"triangle_{index}.obj"
         with open(obj_path, "w") as handle:
-            for p in points:
-                handle.write(f"v {p[0]!r} {p[1]!r} {p[2]!r}\n")
+            handle.writelines(f"v {p[0]!r} {p[1]!r} {p[2]!r}\n" for p in points)
             handle.write("f 1 2 3\n")
         shape = {"type": "obj", "filename": str(obj_path), "face_normals": True}
     elif kind == "mesh":
