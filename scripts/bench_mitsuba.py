@@ -303,6 +303,10 @@ def main(argv: list[str] | None = None) -> int:
         help="Mitsuba integrator: direct (one bounce) or path (max_depth = glint's + 2)",
     )  # fmt: skip
     parser.add_argument("--sampler", default="independent", help="Mitsuba sampler plugin")
+    parser.add_argument(
+        "--emitter-samples", type=int, default=None,
+        help="Mitsuba light samples per shading point (default: the scene's, as glint)",
+    )  # fmt: skip
     parser.add_argument("--threads", type=int, default=None, help="threads for every renderer")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out-dir", type=Path, default=Path("bench-out/mitsuba"))
@@ -338,7 +342,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.threads:
         dr.set_thread_count(args.threads)
 
-    options = {"integrator": args.integrator, "sampler": args.sampler}
+    options = {
+        "integrator": args.integrator,
+        "sampler": args.sampler,
+        "emitter_samples": args.emitter_samples,
+    }
     runners: list[Any] = []
     if glint_binary:
         runners.append(
@@ -365,6 +373,7 @@ def main(argv: list[str] | None = None) -> int:
             "repetitions": args.repetitions,
             "integrator": args.integrator,
             "sampler": args.sampler,
+            "emitter_samples_override": args.emitter_samples,
             "seed": args.seed,
             "jit_cache": args.jit_cache,
             "glint": glint_binary,

@@ -61,6 +61,7 @@ import sys
 import tempfile
 import time
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -80,7 +81,7 @@ RENDER_DEFAULTS: dict[str, Any] = {
 }
 
 # Mitsuba integrators this module can set up; see `integrator_dict`.
-INTEGRATORS = ("direct", "path")
+INTEGRATORS = ("direct", "path", "whitted")
 
 # Mitsuba reconstruction filters for glint's `filter` key.
 FILTERS = {"box": "box", "tent": "tent", "gaussian": "gaussian", "mitchell": "mitchell"}
@@ -286,11 +287,11 @@ def material_bsdf(name: str, material: dict[str, Any], warnings: list[str]) -> d
     if "ka" in material:
         warnings.append(f"{where}.ka: Mitsuba has no ambient term")
 
-    # (weight, BSDF whose coefficient was divided by that weight) for each non-zero part.
-    parts: list[tuple[float, dict[str, Any]]] = []
+    # For each non-zero part: its weight (largest coefficient) and a function building the
+    # Mitsuba BSDF with the part's coefficients multiplied by a factor (see the blend below).
+    parts: list[tuple[float, Callable[[float], dict[str, Any]]]] = []
 
     if not _is_black(ks):
-        weight = _max_component(kd) + _max_component(ks)
         alpha = shininess_to_alpha(shininess)
         warnings.append(
             f"{where}: Blinn-Phong ks/shininess approximated by roughplastic "
@@ -298,92 +299,91 @@ def material_bsdf(name: str, material: dict[str, Any], warnings: list[str]) -> d
         )
         parts.append(
             (
-                weight,
-                {
+                _max_component(kd) + _max_component(ks),
+                lambda factor: {
                     "type": "roughplastic",
                     "distribution": "beckmann",
                     "alpha": alpha,
-                    "diffuse_reflectance": _rgb(_scale(kd, 1.0 / weight)),
-                    "specular_reflectance": _rgb(_scale(ks, 1.0 / weight)),
+                    "diffuse_reflectance": _rgb(_scale(kd, factor)),
+                    "specular_reflectance": _rgb(_scale(ks, factor)),
                     "nonlinear": True,
                 },
             )
         )
     elif not _is_black(kd):
-        weight = _max_component(kd)
-        parts.append((weight, {"type": "diffuse", "reflectance": _rgb(_scale(kd, 1.0 / weight))}))
+        parts.append(
+            (
+                _max_component(kd),
+                lambda factor: {"type": "diffuse", "reflectance": _rgb(_scale(kd, factor))},
+            )
+        )
 
     if not _is_black(km):
-        weight = _max_component(km)
-        reflectance = _rgb(_scale(km, 1.0 / weight))
-        if gloss > 0.0:
-            bsdf = {
-                "type": "roughconductor",
-                "material": "none",
-                "distribution": "ggx",
-                "alpha": gloss_to_alpha(gloss),
-                "specular_reflectance": reflectance,
-            }
-        else:
-            bsdf = {"type": "conductor", "material": "none", "specular_reflectance": reflectance}
-        parts.append((weight, bsdf))
+
+        def mirror(factor: float) -> dict[str, Any]:
+            reflectance = _rgb(_scale(km, factor))
+            if gloss > 0.0:
+                return {
+                    "type": "roughconductor",
+                    "material": "none",
+                    "distribution": "ggx",
+                    "alpha": gloss_to_alpha(gloss),
+                    "specular_reflectance": reflectance,
+                }
+            return {"type": "conductor", "material": "none", "specular_reflectance": reflectance}
+
+        parts.append((_max_component(km), mirror))
 
     if not _is_black(kt):
-        weight = _max_component(kt)
-        scaled = _rgb(_scale(kt, 1.0 / weight))
-        bsdf = {
-            "type": "roughdielectric" if gloss > 0.0 else "dielectric",
-            "int_ior": ior,
-            "ext_ior": 1.0,
-            "specular_reflectance": scaled,
-            "specular_transmittance": scaled,
-        }
-        if gloss > 0.0:
-            bsdf["distribution"] = "ggx"
-            bsdf["alpha"] = gloss_to_alpha(gloss)
-        parts.append((weight, bsdf))
+
+        def dielectric(factor: float) -> dict[str, Any]:
+            # glint: kt * (R * reflected + (1 - R) * refracted); Mitsuba uses exact Fresnel R.
+            scaled = _rgb(_scale(kt, factor))
+            bsdf = {
+                "type": "roughdielectric" if gloss > 0.0 else "dielectric",
+                "int_ior": ior,
+                "ext_ior": 1.0,
+                "specular_reflectance": scaled,
+                "specular_transmittance": scaled,
+            }
+            if gloss > 0.0:
+                bsdf["distribution"] = "ggx"
+                bsdf["alpha"] = gloss_to_alpha(gloss)
+            return bsdf
+
+        parts.append((_max_component(kt), dielectric))
 
     if not parts:
         # Black: absorbs everything (glint would shade it ka * ambient only).
-        return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": _rgb([0, 0, 0])}}
+        return {"type": "twosided", "bsdf": _black_bsdf()}
 
-    if sum(weight for weight, _ in parts) > 1.0 + 1e-6:
-        warnings.append(
-            f"{where}: coefficients add up to more than 1; glint allows it, Mitsuba's blend "
-            "then gains energy (fine for `direct`, not for `path`)"
-        )
+    total_weight = sum(weight for weight, _ in parts)
+    if len(parts) == 1:
+        combined = parts[0][1](1.0)
+    else:
+        if total_weight > 1.0 + 1e-6:
+            warnings.append(
+                f"{where}: coefficients add up to more than 1; glint allows it, Mitsuba's "
+                "blend then gains energy (fine for `direct`, not for `path`)"
+            )
+        # blendbsdf(w) = (1 - w) * bsdf_0 + w * bsdf_1. Folding the parts with weights
+        # w_i / (running total) gives sum_i (w_i / W) * part_i; building part_i with its
+        # coefficients times W / w_i makes that exactly sum_i coefficient_i * part_i,
+        # since every part is linear in its coefficients.
+        running_weight, combined = parts[0][0], parts[0][1](total_weight / parts[0][0])
+        for weight, build in parts[1:]:
+            running_weight += weight
+            combined = {
+                "type": "blendbsdf",
+                "weight": weight / running_weight,
+                "bsdf_0": combined,
+                "bsdf_1": build(total_weight / weight),
+            }
 
-    # Fold the parts into nested blends: blend(w) = (1 - w) * first + w * second, so after
-    # scaling each part's coefficient by 1/weight, the total is sum(coefficient * BSDF).
-    total_weight, combined = parts[0][0], parts[0][1]
-    for weight, bsdf in parts[1:]:
-        new_total = total_weight + weight
-        combined = {
-            "type": "blendbsdf",
-            "weight": weight / new_total,
-            "bsdf_0": combined,
-            "bsdf_1": bsdf,
-        }
-        total_weight = new_total
-    if total_weight != 1.0:
-        combined = _scale_bsdf(combined, total_weight)
-
-    transmissive = not _is_black(kt)
-    if transmissive:
+    if not _is_black(kt):
         return combined
     # Mitsuba's opaque BSDFs are black from behind; glint lights surfaces from both sides.
     return {"type": "twosided", "bsdf": combined}
-
-
-def _scale_bsdf(bsdf: dict[str, Any], factor: float) -> dict[str, Any]:
-    """Multiply every reflectance / transmittance in a (nested) BSDF dict by `factor`."""
-    out = dict(bsdf)
-    for key, value in bsdf.items():
-        if isinstance(value, dict) and value.get("type") == "rgb":
-            out[key] = _rgb(_scale(value["value"], factor))
-        elif isinstance(value, dict) and "type" in value:
-            out[key] = _scale_bsdf(value, factor)
-    return out
 
 
 def _black_bsdf() -> dict[str, Any]:
@@ -619,6 +619,84 @@ def sensor_dict(
     return sensor
 
 
+_WHITTED_REGISTERED: set[str] = set()
+
+
+def register_whitted_integrator() -> None:
+    """Register `glint_whitted`, a Python integrator that traces glint's kind of paths.
+
+    From each camera ray it follows one BSDF sample through every non-diffuse surface (mirror,
+    glass - Fresnel chooses reflection or refraction - and rough metal), adding emission that
+    the chain hits, for up to max_depth reflection/refraction rays like glint's `max_depth`.
+    At the first diffuse surface it takes `emitter_samples` light samples (shadow rays, no MIS,
+    like glint's `samples`) and stops: no diffuse interreflection, as in glint with ambient 0.
+
+    This is the closest equal-work match to glint, but is Python code compiled by Dr.Jit:
+    it runs fast in the llvm_ad_rgb variant; in scalar_rgb it would call Python for every
+    sample, so it is refused there. It follows one branch at glass where glint follows both
+    (reflection and refraction weighted by Schlick's R), so it traces fewer rays per sample.
+    """
+    # @dr.syntax recompiles `sample` against the module's globals, not this function's
+    # locals, so the two modules must be module-level names.
+    global dr, mi
+    import drjit as dr
+    import mitsuba as mi
+
+    variant = mi.variant()
+    if variant in _WHITTED_REGISTERED:
+        return
+    if not variant.startswith(("llvm", "cuda")):
+        raise SceneConversionError(
+            "integrator whitted is a Python integrator: use a JIT variant such as llvm_ad_rgb"
+        )
+
+    class GlintWhittedIntegrator(mi.SamplingIntegrator):
+        """Specular chains, then light sampling at the first diffuse vertex."""
+
+        def __init__(self, props):
+            super().__init__(props)
+            self.max_depth = props.get("max_depth", 8)
+            self.emitter_samples = props.get("emitter_samples", 1)
+
+        @dr.syntax
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            bsdf_context = mi.BSDFContext()
+            ray = mi.Ray3f(ray)
+            throughput = mi.Spectrum(1.0)
+            radiance = mi.Spectrum(0.0)
+            depth = mi.UInt32(0)
+            active = mi.Bool(active)
+            valid = mi.Bool(False)
+            while dr.hint(active, max_iterations=self.max_depth + 1, label="glint_whitted"):
+                si = scene.ray_intersect(ray, active)
+                valid |= active & si.is_valid()
+                # Emission seen by the camera or at the end of a specular chain.
+                radiance += throughput * si.emitter(scene).eval(si, active)
+                active &= si.is_valid()
+                bsdf = si.bsdf(ray)
+                diffuse = mi.has_flag(bsdf.flags(), mi.BSDFFlags.Diffuse)
+                shade = active & diffuse
+                weight = 1.0 / self.emitter_samples
+                for _ in range(self.emitter_samples):
+                    light, light_value = scene.sample_emitter_direction(
+                        si, sampler.next_2d(shade), True, shade
+                    )
+                    bsdf_value = bsdf.eval(bsdf_context, si, si.to_local(light.d), shade)
+                    radiance += dr.select(shade, throughput * bsdf_value * light_value * weight, 0)
+                follow = active & ~diffuse & (depth < self.max_depth)
+                bsdf_sample, bsdf_weight = bsdf.sample(
+                    bsdf_context, si, sampler.next_1d(follow), sampler.next_2d(follow), follow
+                )
+                throughput *= bsdf_weight
+                ray = si.spawn_ray(si.to_world(bsdf_sample.wo))
+                depth += 1
+                active = follow & (dr.max(throughput) > 0)
+            return radiance, valid, []
+
+    mi.register_integrator("glint_whitted", lambda props: GlintWhittedIntegrator(props))
+    _WHITTED_REGISTERED.add(variant)
+
+
 def integrator_dict(name: str, glint_max_depth: int, emitter_samples: int) -> dict[str, Any]:
     """Mitsuba integrator for the comparison.
 
@@ -629,12 +707,20 @@ def integrator_dict(name: str, glint_max_depth: int, emitter_samples: int) -> di
         reflection/refraction rays plus the final hit and its light connection gives Mitsuba
         max_depth = glint max_depth + 2. Russian roulette is disabled up to that depth.
         It also adds diffuse interreflection, which glint (ambient = 0) does not compute.
+    whitted: glint's own kind of paths, see `register_whitted_integrator` (JIT variants only).
     """
     if name == "direct":
         return {"type": "direct", "emitter_samples": emitter_samples, "bsdf_samples": 1}
     if name == "path":
         depth = glint_max_depth + 2
         return {"type": "path", "max_depth": depth, "rr_depth": depth}
+    if name == "whitted":
+        register_whitted_integrator()
+        return {
+            "type": "glint_whitted",
+            "max_depth": glint_max_depth,
+            "emitter_samples": emitter_samples,
+        }
     raise SceneConversionError(f"unknown integrator {name!r}; choose one of {INTEGRATORS}")
 
 
@@ -649,6 +735,7 @@ def convert_scene(
     spp: int | None = None,
     max_depth: int | None = None,
     emitter_scale: float = math.pi,
+    emitter_samples: int | None = None,
 ) -> Conversion:
     """Build the Mitsuba scene dict for a parsed glint scene; overrides mirror glint's flags.
 
@@ -677,11 +764,11 @@ def convert_scene(
         bsdfs[name] = bsdf
         scene_dict[f"mat_{name}"] = bsdf
 
-    emitter_samples = 0
+    light_samples = 0
     for index, light in enumerate(scene.get("lights", [])):
         shape, samples = light_shapes(index, light, emitter_scale, warnings)
         scene_dict[f"light_{index}"] = shape
-        emitter_samples += samples
+        light_samples += samples
 
     background = _vec3(settings["background"], "render.background")
     if not _is_black(background):
@@ -690,7 +777,7 @@ def convert_scene(
             "render.background: a Mitsuba constant emitter also illuminates the scene, "
             "glint's background only colours rays that escape"
         )
-    if emitter_samples == 0 and _is_black(background):
+    if light_samples == 0 and _is_black(background):
         warnings.append("the scene has no lights: the Mitsuba image is black")
 
     for index, obj in enumerate(scene.get("objects", [])):
@@ -699,7 +786,16 @@ def convert_scene(
         )
 
     scene_dict["sensor"] = sensor_dict(scene, width, height, spp, sampler, warnings)
-    scene_dict["integrator"] = integrator_dict(integrator, max_depth, max(emitter_samples, 1))
+    # Mitsuba picks one light per emitter sample, so the sum of the lights' shadow-ray counts
+    # gives each light as many samples per shading point as glint sends it (in expectation).
+    if emitter_samples is None:
+        emitter_samples = max(light_samples, 1)
+    elif emitter_samples != light_samples:
+        warnings.append(
+            f"emitter_samples = {emitter_samples} overrides the scene's {light_samples} light "
+            "samples per shading point: not equal work with glint"
+        )
+    scene_dict["integrator"] = integrator_dict(integrator, max_depth, emitter_samples)
     if integrator == "direct":
         warnings.append(
             "integrator direct: mirror and glass show only emitters seen through one BSDF "
@@ -711,7 +807,7 @@ def convert_scene(
         height=height,
         spp=spp,
         integrator=integrator,
-        emitter_samples=max(emitter_samples, 1),
+        emitter_samples=emitter_samples,
         warnings=warnings,
         temp_dir=temp_dir,
     )
@@ -749,6 +845,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spp", type=int)
     parser.add_argument("--max-depth", type=int, help="glint's max_depth (path integrator)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--emitter-samples", type=int, help="override the light samples")
     parser.add_argument("--print-dict", action="store_true", help="print the dict, do not render")
     args = parser.parse_args(argv)
 
@@ -766,6 +863,7 @@ def main(argv: list[str] | None = None) -> int:
             height=args.height,
             spp=args.spp,
             max_depth=args.max_depth,
+            emitter_samples=args.emitter_samples,
         )
     except (SceneConversionError, KeyError, OSError, tomllib.TOMLDecodeError) as error:
         print(f"error: {args.scene}: {error}", file=sys.stderr)
