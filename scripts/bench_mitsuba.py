@@ -23,8 +23,7 @@ shows when a renderer did not get all cores.
 The JSON summary (stdout, and --json FILE) has, per configuration, the medians per renderer and
 the ratios glint / Mitsuba (< 1: glint is faster). Images go to --out-dir as EXR (linear) and PNG.
 
-  python3 scripts/bench_mitsuba.py examples/cornell.toml --spp 16 64 --repetitions 5 \
-      --glint target/release/glint
+  python3 scripts/bench_mitsuba.py examples/cornell.toml --spp 16 64 --repetitions 5 --build
   python3 scripts/bench_mitsuba.py examples/cornell.toml --spp 16 --skip-glint
 """
 
@@ -62,6 +61,25 @@ def cpu_model() -> str:
     except (OSError, subprocess.CalledProcessError):
         pass
     return platform.processor() or "unknown"
+
+
+def default_glint_binary() -> str | None:
+    """The release binary that `cargo build --release` makes, else `glint` on PATH."""
+    repository = SCRIPT_DIR.parent
+    target_dir = Path(os.environ.get("CARGO_TARGET_DIR", repository / "target"))
+    candidate = target_dir / "release" / "glint"
+    if candidate.exists():
+        return str(candidate)
+    return shutil.which("glint")
+
+
+def cargo_build_release() -> str:
+    """Build glint's release binary (the repository's Cargo project) and return its path."""
+    repository = SCRIPT_DIR.parent
+    print("cargo build --release --bin glint", file=sys.stderr)
+    subprocess.run(["cargo", "build", "--release", "--bin", "glint"], cwd=repository, check=True)
+    target_dir = Path(os.environ.get("CARGO_TARGET_DIR", repository / "target"))
+    return str(target_dir / "release" / "glint")
 
 
 def describe(values: list[float]) -> dict[str, Any]:
@@ -281,6 +299,11 @@ def ratios(result: dict[str, Any]) -> dict[str, float]:
         out[f"glint_process_over_{variant}_load_plus_render"] = glint["process_seconds"][
             "median"
         ] / (mitsuba["load_seconds"] + render)
+        # CPU time is less disturbed by other processes on a shared machine than wall time
+        # (glint's includes its whole process: start-up, parsing, BVH build, image writing).
+        out[f"glint_cpu_over_{variant}_render_cpu"] = (
+            glint["cpu_seconds"]["median"] / mitsuba["cpu_seconds"]["median"]
+        )
     return out
 
 
@@ -295,7 +318,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--height", type=int, default=512)
     parser.add_argument("--spp", type=int, nargs="+", default=[16], help="one or more spp values")
     parser.add_argument("--repetitions", "-n", type=int, default=5, help="timed runs per renderer")
-    parser.add_argument("--glint", default=None, help="glint binary (default: glint on PATH)")
+    parser.add_argument(
+        "--glint", default=None,
+        help="glint binary (default: $CARGO_TARGET_DIR or target/ release/glint, else PATH)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--build", action="store_true", help="run `cargo build --release` first and use that"
+    )
     parser.add_argument("--skip-glint", action="store_true", help="time Mitsuba only")
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
     parser.add_argument(
@@ -324,7 +353,10 @@ def main(argv: list[str] | None = None) -> int:
 
     glint_binary = None
     if not args.skip_glint:
-        glint_binary = args.glint or shutil.which("glint")
+        if args.build:
+            glint_binary = cargo_build_release()
+        else:
+            glint_binary = args.glint or default_glint_binary()
         if not glint_binary or not (os.path.exists(glint_binary) or shutil.which(glint_binary)):
             parser.error("glint binary not found: pass --glint PATH or --skip-glint")
 
@@ -414,12 +446,11 @@ def main(argv: list[str] | None = None) -> int:
             configuration["images"][runner.name] = str(exr)
             configuration["mean_rgb_clipped"][runner.name] = image_mean_rgb(exr)
         summary["configurations"].append(configuration)
+        if args.json:  # after every configuration, so an interrupted run keeps what it has
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(summary, indent=2) + "\n")
 
-    text = json.dumps(summary, indent=2)
-    print(text)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
+    print(json.dumps(summary, indent=2))
     if jit_home is not None:
         jit_home.cleanup()
     return 0
