@@ -140,6 +140,8 @@ class GlintRunner:
                     f"glint exited with {completed.returncode}: {' '.join(command)}\n"
                     f"{completed.stderr.strip()}"
                 )
+            if not stats_path.exists():
+                raise RuntimeError(f"glint wrote no stats file: {' '.join(command)}")
             with open(stats_path) as handle:
                 stats = json.load(handle)
         if "wall_seconds" not in stats:
@@ -416,9 +418,13 @@ def main(argv: list[str] | None = None) -> int:
     for spp in args.spp:
         load_before = os.getloadavg()
         started = time.time()
-        result = run_configuration(
-            runners, args.width, args.height, spp, args.repetitions, args.seed
-        )
+        try:
+            result = run_configuration(
+                runners, args.width, args.height, spp, args.repetitions, args.seed
+            )
+        except (RuntimeError, json.JSONDecodeError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 1
         configuration: dict[str, Any] = {
             "width": args.width,
             "height": args.height,
