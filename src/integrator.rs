@@ -301,7 +301,7 @@ impl<'a> Integrator<'a> {
         counters: &mut RayCounters,
     ) -> Color {
         let mut total = Color::ZERO;
-        for light in &self.scene.lights {
+        for (light_index, light) in self.scene.lights.iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;
@@ -323,10 +323,11 @@ impl<'a> Integrator<'a> {
                     f32::INFINITY
                 };
                 counters.shadow += 1;
-                if self
-                    .scene
-                    .occluded(&Ray::with_time(origin, sample.wi, time), limit)
-                {
+                if self.scene.occluded_towards_light(
+                    &Ray::with_time(origin, sample.wi, time),
+                    limit,
+                    light_index,
+                ) {
                     continue;
                 }
                 let half = (sample.wi - d).normalize_or_zero();

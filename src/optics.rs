@@ -46,10 +46,7 @@ pub fn glossy_direction(ideal: Vec3, exponent: f32, side: Vec3, u: Vec2) -> Vec3
     if !exponent.is_finite() {
         return ideal;
     }
-    let cos_alpha = u.x.powf(1.0 / (exponent + 1.0));
-    let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
-    let phi = std::f32::consts::TAU * u.y;
-    let local = Vec3::new(sin_alpha * phi.cos(), sin_alpha * phi.sin(), cos_alpha);
+    let local = crate::sampling::sample_power_cosine(u, exponent);
     let mut direction = Frame::from_z(ideal).to_world(local);
     let below = direction.dot(side);
     if below < 0.0 {

@@ -222,6 +222,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     geometries: Vec<Geometry>,
     top: ObjectSet,
+    /// For each light, the index of its emitting object among the top-level objects.
+    light_objects: Vec<Option<u32>>,
     build_seconds: f64,
     /// Non-fatal problems found while loading.
     pub warnings: Vec<String>,
@@ -244,6 +246,7 @@ pub struct SceneBuilder {
     geometries: Vec<GeometryDraft>,
     /// Non-fatal problems found while loading (e.g. degenerate mesh triangles skipped).
     pub warnings: Vec<String>,
+    light_objects: Vec<Option<u32>>,
 }
 
 /// Geometry waiting for its acceleration structure.
@@ -273,6 +276,7 @@ impl Default for SceneBuilder {
             objects: Vec::new(),
             geometries: Vec::new(),
             warnings: Vec::new(),
+            light_objects: Vec::new(),
         }
     }
 }
@@ -334,6 +338,8 @@ impl SceneBuilder {
             } => Some((Shape::Sphere(Sphere { center, radius }), radiance)),
             Light::Point { .. } | Light::Directional { .. } => None,
         };
+        self.light_objects
+            .push(emitter.as_ref().map(|_| self.objects.len() as u32));
         if let Some((shape, radiance)) = emitter {
             self.objects.push(Object {
                 kind: ObjectKind::Shape(shape),
@@ -383,6 +389,7 @@ impl SceneBuilder {
             lights: self.lights,
             geometries,
             top,
+            light_objects: self.light_objects,
             build_seconds: start.elapsed().as_secs_f64(),
             warnings: self.warnings,
         }
@@ -466,13 +473,15 @@ impl ObjectSet {
         })
     }
 
+    /// Any hit within `t_max`, ignoring the object with index `skip` (`u32::MAX`: none).
     #[inline]
-    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32) -> bool {
+    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32, skip: u32) -> bool {
         self.unbounded
             .iter()
-            .any(|&index| self.objects[index as usize].occluded(scene, ray, t_max))
+            .any(|&index| index != skip && self.objects[index as usize].occluded(scene, ray, t_max))
             || self.bvh.any_hit(ray, t_max, |prim, t_max| {
-                self.objects[self.bounded[prim as usize] as usize].occluded(scene, ray, t_max)
+                let index = self.bounded[prim as usize];
+                index != skip && self.objects[index as usize].occluded(scene, ray, t_max)
             })
     }
 }
@@ -626,7 +635,7 @@ fn occluded_geometry(scene: &[Geometry], id: GeometryId, ray: &Ray, t_max: f32) 
     match &scene[id.0 as usize] {
         Geometry::Shape(shape, _) => shape.intersect(ray, t_max).is_some(),
         Geometry::Mesh(mesh, _) => mesh.accel.occluded(ray, t_max),
-        Geometry::Group(set) => set.occluded(scene, ray, t_max),
+        Geometry::Group(set) => set.occluded(scene, ray, t_max, u32::MAX),
     }
 }
 
@@ -777,7 +786,21 @@ impl Scene {
     /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.top.occluded(&self.geometries, ray, t_max)
+        self.top.occluded(&self.geometries, ray, t_max, u32::MAX)
+    }
+
+    /// Like [`Scene::occluded`], for a shadow ray towards light `light`: the light's own emitting
+    /// surface does not count as a blocker (the ray ends on it, and rounding must not make it
+    /// shadow itself).
+    #[inline]
+    pub fn occluded_towards_light(&self, ray: &Ray, t_max: f32, light: usize) -> bool {
+        let skip = self
+            .light_objects
+            .get(light)
+            .copied()
+            .flatten()
+            .unwrap_or(u32::MAX);
+        self.top.occluded(&self.geometries, ray, t_max, skip)
     }
 
     /// The material of an id.

@@ -502,3 +502,52 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
     second.merge(&first);
     assert_eq!(second, full, "two sample ranges");
 }
+
+/// RMS error of single-pixel-sample soft-shadow estimates with `samples` shadow rays, over points
+/// across a penumbra, against a high-sample reference.
+fn penumbra_rms(sampler: &str, samples: u32) -> f64 {
+    let make = |sampler: &str, samples: u32| {
+        let text = format!(
+            "[render]\nsampler = \"{sampler}\"\n[camera]\nposition = [4, 0.5, 0]\nlook_at = [0, 0, 0]\n[materials.white]\nkd = [1, 1, 1]\n\
+             [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\nmaterial = \"white\"\n\
+             [[lights]]\ntype = \"rect\"\ncorner = [-0.5, 2, -0.5]\nedge1 = [1, 0, 0]\nedge2 = [0, 0, 1]\nradiance = [4, 4, 4]\nsamples = {samples}\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nmaterial = \"white\"\n"
+        );
+        scene(&text)
+    };
+    let reference = make("sobol", 64);
+    let test = make(sampler, samples);
+    let mut sum_squared = 0.0;
+    let mut count = 0;
+    // points from the umbra out through the penumbra
+    for k in 0..12 {
+        let p = Vec3::new(0.05 * k as f32, 0.0, 0.02 * k as f32);
+        let truth = mean_radiance(&reference, ray_to(p), 1024).x as f64;
+        for trial in 0..64 {
+            let estimate = common::radiance_sample(&test, ray_to(p), trial).x as f64;
+            sum_squared += (estimate - truth).powi(2);
+            count += 1;
+        }
+    }
+    (sum_squared / count as f64).sqrt()
+}
+
+#[test]
+fn soft_shadow_noise_falls_at_least_as_fast_as_one_over_root_samples_and_stratification_wins() {
+    let sobol_4 = penumbra_rms("sobol", 4);
+    let sobol_16 = penumbra_rms("sobol", 16);
+    let random_16 = penumbra_rms("independent", 16);
+    let random_4 = penumbra_rms("independent", 4);
+    eprintln!("penumbra RMS: sobol 4 {sobol_4:.4}, sobol 16 {sobol_16:.4}, independent 4 {random_4:.4}, independent 16 {random_16:.4}");
+    // four times the samples: 1/√N predicts half the error
+    assert!(sobol_4 / sobol_16 >= 2.0, "Sobol: {sobol_4} → {sobol_16}");
+    assert!(
+        random_4 / random_16 >= 1.6,
+        "independent roughly follows 1/√N: {random_4} → {random_16}"
+    );
+    // at equal sample counts stratified (Sobol) sampling clearly beats independent sampling
+    assert!(
+        random_16 / sobol_16 >= 1.5,
+        "independent {random_16} vs Sobol {sobol_16}"
+    );
+}
