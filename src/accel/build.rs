@@ -13,7 +13,8 @@
 //! so no path is ever longer than `MAX_DEPTH` nodes and fixed traversal stacks cannot overflow.
 
 use super::Aabb;
-use crate::math::Vec3;
+use glam::{Vec3A, Vec4};
+use rayon::prelude::*;
 
 /// No root-to-leaf path of a built tree has more than this many inner nodes.
 pub(crate) const MAX_DEPTH: usize = 64;
@@ -21,41 +22,79 @@ pub(crate) const MAX_DEPTH: usize = 64;
 /// Nodes with more primitives than this build their two subtrees on separate rayon tasks.
 const PARALLEL_THRESHOLD: usize = 4096;
 
+/// Nodes with more primitives than this also bin them in parallel, in chunks of this size.
+const PARALLEL_BINNING_CHUNK: usize = 65_536;
+
 /// Most bins any build may ask for.
 pub(crate) const MAX_BINS: usize = 32;
 
-/// A primitive as the builder sees it: its box and its index in the caller's list.
+/// A primitive as the builder sees it: its box and its index in the caller's list, in two SIMD
+/// vectors (the index rides in the `w` lane of the lower corner, as raw bits).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PrimRef {
-    /// Lower corner of the primitive's box.
-    pub min: [f32; 3],
-    /// The primitive's index in the caller's list.
-    pub index: u32,
-    /// Upper corner of the primitive's box.
-    pub max: [f32; 3],
-    _pad: u32,
+    lower: Vec4,
+    upper: Vec4,
 }
 
 impl PrimRef {
     /// A reference to primitive `index` with box `bounds`.
     pub fn new(bounds: &Aabb, index: u32) -> Self {
-        PrimRef {
-            min: bounds.min.to_array(),
-            index,
-            max: bounds.max.to_array(),
-            _pad: 0,
-        }
+        PrimRef { lower: bounds.min.extend(f32::from_bits(index)), upper: bounds.max.extend(0.0) }
+    }
+
+    /// The primitive's index in the caller's list.
+    #[inline(always)]
+    pub fn index(&self) -> u32 {
+        self.lower.w.to_bits()
     }
 
     #[inline(always)]
-    fn bounds(&self) -> Aabb {
-        Aabb::new(Vec3::from_array(self.min), Vec3::from_array(self.max))
+    fn min(&self) -> Vec3A {
+        Vec3A::from_vec4(self.lower)
+    }
+
+    #[inline(always)]
+    fn max(&self) -> Vec3A {
+        Vec3A::from_vec4(self.upper)
     }
 
     /// Twice the centroid: the factor ½ cancels out of every binning computation.
     #[inline(always)]
-    fn doubled_centroid(&self) -> Vec3 {
-        Vec3::from_array(self.min) + Vec3::from_array(self.max)
+    fn doubled_centroid(&self) -> Vec3A {
+        self.min() + self.max()
+    }
+}
+
+/// Bounds kept in SIMD vectors while building.
+#[derive(Clone, Copy, Debug)]
+struct Bounds {
+    min: Vec3A,
+    max: Vec3A,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
+
+    #[inline(always)]
+    fn grow(&mut self, p: Vec3A) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    #[inline(always)]
+    fn union(&mut self, other: &Bounds) {
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
+    }
+
+    #[inline(always)]
+    fn surface_area(&self) -> f32 {
+        let e = (self.max - self.min).max(Vec3A::ZERO);
+        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb::new(self.min.into(), self.max.into())
     }
 }
 
@@ -141,21 +180,24 @@ pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> B
 /// What a node needs from its parent.
 #[derive(Clone, Copy)]
 struct Task {
-    bounds: Aabb,
+    bounds: Bounds,
     /// Bounds of the doubled centroids.
-    centroid_bounds: Aabb,
+    centroid_bounds: Bounds,
     depth: usize,
     /// Position of the node's first reference in the full reference list.
     first: usize,
 }
 
-fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
-    prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
-        (b.union(&p.bounds()), c.grow(p.doubled_centroid()))
-    })
+fn bounds_of(prims: &[PrimRef]) -> (Bounds, Bounds) {
+    let (mut bounds, mut centroids) = (Bounds::EMPTY, Bounds::EMPTY);
+    for p in prims {
+        bounds.union(&Bounds { min: p.min(), max: p.max() });
+        centroids.grow(p.doubled_centroid());
+    }
+    (bounds, centroids)
 }
 
-/// A chosen split: references with `key < threshold` go left.
+/// A chosen split.
 #[derive(Clone, Copy)]
 enum Split {
     /// SAH over bins on `axis`: a reference goes left when its bin index is below `bin`.
@@ -166,19 +208,66 @@ enum Split {
     Leaf,
 }
 
+/// The map from doubled centroids to bin indices of one node.
 #[derive(Clone, Copy)]
 struct Binning {
-    origin: Vec3,
-    scale: Vec3,
-    bins: usize,
+    origin: Vec3A,
+    scale: Vec3A,
+    last: Vec3A,
 }
 
 impl Binning {
+    /// Bin indices on all three axes, clamped to the valid range (rounding may reach `bins`).
     #[inline(always)]
-    fn bin(&self, doubled_centroid: Vec3, axis: usize) -> usize {
-        // Truncation towards zero, clamped: float rounding may put the maximum at `bins`.
-        let k = ((doubled_centroid[axis] - self.origin[axis]) * self.scale[axis]) as usize;
-        k.min(self.bins - 1)
+    fn bins(&self, doubled_centroid: Vec3A) -> [usize; 3] {
+        let k = ((doubled_centroid - self.origin) * self.scale).min(self.last).max(Vec3A::ZERO);
+        // SAFETY: `k` is clamped to `[0, bins − 1]` (a NaN would have become `last` in the `min`).
+        unsafe { [k.x.to_int_unchecked::<u32>() as usize, k.y.to_int_unchecked::<u32>() as usize, k.z.to_int_unchecked::<u32>() as usize] }
+    }
+
+    #[inline(always)]
+    fn bin(&self, doubled_centroid: Vec3A, axis: usize) -> usize {
+        let k = ((doubled_centroid[axis] - self.origin[axis]) * self.scale[axis]).min(self.last[axis]).max(0.0);
+        // SAFETY: clamped to `[0, bins − 1]`; `f32::min` returns the non-NaN operand.
+        unsafe { k.to_int_unchecked::<u32>() as usize }
+    }
+}
+
+/// Per-axis bins: bounds of the primitives (not centroids) that fall in each, and their counts.
+#[derive(Clone, Copy)]
+struct Bins {
+    bounds: [[Bounds; MAX_BINS]; 3],
+    counts: [[u32; MAX_BINS]; 3],
+}
+
+impl Bins {
+    const EMPTY: Bins = Bins { bounds: [[Bounds::EMPTY; MAX_BINS]; 3], counts: [[0; MAX_BINS]; 3] };
+
+    fn new() -> Box<Bins> {
+        Box::new(Bins::EMPTY)
+    }
+
+    fn fill(&mut self, prims: &[PrimRef], binning: &Binning) {
+        for p in prims {
+            let (lo, hi) = (p.min(), p.max());
+            let k = binning.bins(lo + hi);
+            for axis in 0..3 {
+                let bin = &mut self.bounds[axis][k[axis]];
+                bin.min = bin.min.min(lo);
+                bin.max = bin.max.max(hi);
+                self.counts[axis][k[axis]] += 1;
+            }
+        }
+    }
+
+    fn merge(mut self: Box<Self>, other: Box<Self>) -> Box<Self> {
+        for axis in 0..3 {
+            for k in 0..MAX_BINS {
+                self.bounds[axis][k].union(&other.bounds[axis][k]);
+                self.counts[axis][k] += other.counts[axis][k];
+            }
+        }
+        self
     }
 }
 
@@ -190,72 +279,72 @@ fn ceil_log2(n: usize) -> usize {
     (usize::BITS - (n.max(1) - 1).leading_zeros()) as usize
 }
 
-fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Split, Binning) {
+/// The longest axis of a box.
+fn longest_axis(b: &Bounds) -> usize {
+    (b.max - b.min).max_position()
+}
+
+/// Picks the split of a node; for a binned split also returns both children's exact bounds.
+fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Split, Binning, [Bounds; 2]) {
     let count = prims.len();
-    let extent = task.centroid_bounds.extent();
-    let bins = options.bins;
-    let scale = Vec3::select(
-        extent.cmpgt(Vec3::ZERO),
-        Vec3::splat(bins as f32 * (1.0 - 1e-6)) / extent,
-        Vec3::ZERO,
-    );
-    let binning = Binning {
-        origin: task.centroid_bounds.min,
-        scale,
-        bins,
-    };
-    let median = Split::Median {
-        axis: task.centroid_bounds.longest_axis(),
-    };
+    let extent = (task.centroid_bounds.max - task.centroid_bounds.min).max(Vec3A::ZERO);
+    // Small nodes get fewer bins (as Embree does): the sweep, not the binning, dominates there.
+    let bins = options.bins.min(4 + count / 20).max(2);
+    let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(bins as f32 * (1.0 - 1e-6)) / extent, Vec3A::ZERO);
+    let binning = Binning { origin: task.centroid_bounds.min, scale, last: Vec3A::splat((bins - 1) as f32) };
+    let none = [Bounds::EMPTY; 2];
+    let median = Split::Median { axis: longest_axis(&task.centroid_bounds) };
     if count == 1 {
-        return (Split::Leaf, binning);
+        return (Split::Leaf, binning, none);
     }
     if extent.max_element() <= 0.0 {
         // All centroids coincide: no plane separates them; split the list in halves so leaves stay small.
-        return (
-            if count <= options.max_leaf_size {
-                Split::Leaf
-            } else {
-                median
-            },
-            binning,
-        );
+        return (if count <= options.max_leaf_size { Split::Leaf } else { median }, binning, none);
     }
     if task.depth + ceil_log2(count) >= MAX_DEPTH {
-        return (median, binning);
+        return (median, binning, none);
     }
 
-    let mut bin_bounds = [[Aabb::EMPTY; MAX_BINS]; 3];
-    let mut bin_counts = [[0usize; MAX_BINS]; 3];
-    for p in prims {
-        let c = p.doubled_centroid();
-        let b = p.bounds();
-        for axis in 0..3 {
-            let k = binning.bin(c, axis);
-            bin_bounds[axis][k] = bin_bounds[axis][k].union(&b);
-            bin_counts[axis][k] += 1;
-        }
-    }
+    let parallel_bins;
+    let mut local_bins;
+    let binned: &Bins = if count > 2 * PARALLEL_BINNING_CHUNK {
+        parallel_bins = prims
+            .par_chunks(PARALLEL_BINNING_CHUNK)
+            .map(|chunk| {
+                let mut bins = Bins::new();
+                bins.fill(chunk, &binning);
+                bins
+            })
+            .reduce(Bins::new, Bins::merge);
+        &parallel_bins
+    } else {
+        local_bins = Bins::EMPTY;
+        local_bins.fill(prims, &binning);
+        &local_bins
+    };
 
     let mut best_cost = f32::INFINITY;
     let mut best = Split::Leaf;
+    let mut best_bounds = none;
     let mut right_area = [0.0f32; MAX_BINS];
     let mut right_count = [0usize; MAX_BINS];
+    let mut right_bounds = [Bounds::EMPTY; MAX_BINS];
     for axis in 0..3 {
         if extent[axis] <= 0.0 {
             continue;
         }
-        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        let (mut acc, mut n) = (Bounds::EMPTY, 0);
         for k in (1..bins).rev() {
-            acc = acc.union(&bin_bounds[axis][k]);
-            n += bin_counts[axis][k];
+            acc.union(&binned.bounds[axis][k]);
+            n += binned.counts[axis][k] as usize;
             right_area[k] = acc.surface_area();
             right_count[k] = n;
+            right_bounds[k] = acc;
         }
-        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        let (mut acc, mut n) = (Bounds::EMPTY, 0);
         for k in 1..bins {
-            acc = acc.union(&bin_bounds[axis][k - 1]);
-            n += bin_counts[axis][k - 1];
+            acc.union(&binned.bounds[axis][k - 1]);
+            n += binned.counts[axis][k - 1] as usize;
             if n == 0 || right_count[k] == 0 {
                 continue;
             }
@@ -264,6 +353,7 @@ fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Spli
             if cost < best_cost {
                 best_cost = cost;
                 best = Split::Binned { axis, bin: k };
+                best_bounds = [acc, right_bounds[k]];
             }
         }
     }
@@ -271,94 +361,63 @@ fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Spli
     let leaf_cost = area * blocks(count, options.block_shift);
     let split_cost = options.traversal_cost * area + best_cost;
     match best {
-        Split::Leaf => (
-            if count <= options.max_leaf_size {
-                Split::Leaf
-            } else {
-                median
-            },
-            binning,
-        ),
-        _ if count <= options.max_leaf_size && leaf_cost <= split_cost => (Split::Leaf, binning),
-        split => (split, binning),
+        Split::Leaf => (if count <= options.max_leaf_size { Split::Leaf } else { median }, binning, none),
+        _ if count <= options.max_leaf_size && leaf_cost <= split_cost => (Split::Leaf, binning, none),
+        split => (split, binning, best_bounds),
     }
 }
 
 /// Reorders `prims` so the left side comes first; returns the left count and both sides' tasks.
-fn partition(
-    prims: &mut [PrimRef],
-    split: Split,
-    binning: &Binning,
-    task: &Task,
-) -> (usize, Task, Task) {
-    let mid = match split {
+fn partition(prims: &mut [PrimRef], split: Split, binning: &Binning, child_bounds: [Bounds; 2], task: &Task) -> (usize, Task, Task) {
+    let depth = task.depth + 1;
+    match split {
         Split::Binned { axis, bin } => {
             let (mut i, mut j) = (0, prims.len());
+            let (mut left_centroids, mut right_centroids) = (Bounds::EMPTY, Bounds::EMPTY);
             while i < j {
-                if binning.bin(prims[i].doubled_centroid(), axis) < bin {
+                let c = prims[i].doubled_centroid();
+                if binning.bin(c, axis) < bin {
+                    left_centroids.grow(c);
                     i += 1;
                 } else {
+                    right_centroids.grow(c);
                     j -= 1;
                     prims.swap(i, j);
                 }
             }
-            i
+            (
+                i,
+                Task { bounds: child_bounds[0], centroid_bounds: left_centroids, depth, first: task.first },
+                Task { bounds: child_bounds[1], centroid_bounds: right_centroids, depth, first: task.first + i },
+            )
         }
         Split::Median { axis } => {
             let mid = prims.len() / 2;
-            prims.select_nth_unstable_by(mid, |a, b| {
-                a.doubled_centroid()[axis].total_cmp(&b.doubled_centroid()[axis])
-            });
-            mid
+            prims.select_nth_unstable_by(mid, |a, b| a.doubled_centroid()[axis].total_cmp(&b.doubled_centroid()[axis]));
+            let (left, right) = prims.split_at(mid);
+            let (lb, lc) = bounds_of(left);
+            let (rb, rc) = bounds_of(right);
+            (
+                mid,
+                Task { bounds: lb, centroid_bounds: lc, depth, first: task.first },
+                Task { bounds: rb, centroid_bounds: rc, depth, first: task.first + mid },
+            )
         }
         Split::Leaf => unreachable!("leaves are not partitioned"),
-    };
-    let (left, right) = prims.split_at(mid);
-    let (lb, lc) = bounds_of(left);
-    let (rb, rc) = bounds_of(right);
-    let depth = task.depth + 1;
-    (
-        mid,
-        Task {
-            bounds: lb,
-            centroid_bounds: lc,
-            depth,
-            first: task.first,
-        },
-        Task {
-            bounds: rb,
-            centroid_bounds: rc,
-            depth,
-            first: task.first + mid,
-        },
-    )
+    }
 }
 
 /// Builds the subtree over `prims` into `nodes` (its `2·len − 1` slots); `index` is the absolute
 /// arena index of `nodes[0]`.
-fn build_node(
-    options: &BuildOptions,
-    prims: &mut [PrimRef],
-    nodes: &mut [BuildNode],
-    index: usize,
-    task: Task,
-) {
-    let (split, binning) = choose_split(options, prims, &task);
+fn build_node(options: &BuildOptions, prims: &mut [PrimRef], nodes: &mut [BuildNode], index: usize, task: Task) {
+    let (split, binning, child_bounds) = choose_split(options, prims, &task);
     if let Split::Leaf = split {
-        nodes[0] = BuildNode {
-            bounds: task.bounds,
-            right_or_first: task.first as u32,
-            count: prims.len() as u32,
-        };
+        nodes[0] = BuildNode { bounds: task.bounds.aabb(), right_or_first: task.first as u32, count: prims.len() as u32 };
         return;
     }
-    let (mid, left_task, right_task) = partition(prims, split, &binning, &task);
+    let (mid, left_task, right_task) = partition(prims, split, &binning, child_bounds, &task);
     let right_index = index + 2 * mid;
-    nodes[0] = BuildNode {
-        bounds: task.bounds,
-        right_or_first: right_index as u32,
-        count: 0,
-    };
+    nodes[0] = BuildNode { bounds: task.bounds.aabb(), right_or_first: right_index as u32, count: 0 };
     let parallel = prims.len() > PARALLEL_THRESHOLD;
     let (left_prims, right_prims) = prims.split_at_mut(mid);
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
@@ -376,6 +435,7 @@ fn build_node(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Vec3;
 
     fn depth_and_leaves(
         tree: &BinaryTree,
@@ -419,7 +479,7 @@ mod tests {
             covered += count as usize;
         }
         assert_eq!(covered, 1000);
-        let mut seen: Vec<u32> = tree.prims.iter().map(|p| p.index).collect();
+        let mut seen: Vec<u32> = tree.prims.iter().map(|p| p.index()).collect();
         seen.sort_unstable();
         assert_eq!(seen, (0..1000).collect::<Vec<_>>());
     }

@@ -64,7 +64,7 @@ impl Bvh {
         if !tree.nodes.is_empty() {
             flatten(&tree.nodes, 0, &mut nodes);
         }
-        let indices = tree.prims.iter().map(|p| p.index).collect();
+        let indices = tree.prims.iter().map(|p| p.index()).collect();
         Bvh { nodes, indices }
     }
 

@@ -280,6 +280,146 @@ fn intersect_pack(
     ))
 }
 
+/// The two leaf operations of traversal; the traversal loops are generic over them and compiled once
+/// per implementation.
+trait Kernels {
+    /// See [`hit_children`].
+    fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32;
+    /// See [`intersect_pack`].
+    fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)>;
+    /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
+    /// The address need not be valid: a prefetch never faults.
+    #[inline(always)]
+    fn prefetch(_address: *const u8, _bytes: usize) {}
+}
+
+/// The array formulation, for any target.
+struct Portable;
+
+impl Kernels for Portable {
+    #[inline(always)]
+    fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+        hit_children(node, ray, t_max, entry)
+    }
+
+    #[inline(always)]
+    fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+        intersect_pack(pack, ray, t_max)
+    }
+}
+
+/// The same two operations with explicit AVX2 intrinsics, operation for operation like the portable
+/// ones (same order, no fused multiply-add), so both give bit-identical results. Only called from
+/// functions compiled with AVX2 and FMA enabled, into which they inline.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    pub(super) struct Avx2;
+
+    impl Kernels for Avx2 {
+        #[inline(always)]
+        fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+            // SAFETY: `Avx2` kernels are only reached through `MeshAccel::*_avx2`, which require AVX2.
+            unsafe { hit_children_avx2(node, ray, t_max, entry) }
+        }
+
+        #[inline(always)]
+        fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+            // SAFETY: as above.
+            unsafe { intersect_pack_avx2(pack, ray, t_max) }
+        }
+
+        #[inline(always)]
+        fn prefetch(address: *const u8, bytes: usize) {
+            for offset in (0..bytes).step_by(64) {
+                // SAFETY: prefetching is a hint that never faults, whatever the address.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(offset) as *const i8) };
+            }
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn hit_children_avx2(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+        let plane = |k: usize| _mm256_loadu_ps(node.planes[k].as_ptr());
+        let distance = |k: usize, axis: usize| {
+            _mm256_mul_ps(_mm256_sub_ps(plane(k), _mm256_set1_ps(ray.origin[axis])), _mm256_set1_ps(ray.inv_dir[axis]))
+        };
+        // `_mm256_max_ps(a, b)` and `_mm256_min_ps(a, b)` return `b` when `a` is NaN, like `max_f32`.
+        let near = _mm256_max_ps(
+            distance(ray.near_plane[0], 0),
+            _mm256_max_ps(distance(ray.near_plane[1], 1), _mm256_max_ps(distance(ray.near_plane[2], 2), _mm256_setzero_ps())),
+        );
+        let far = _mm256_min_ps(
+            distance(ray.far_plane[0], 0),
+            _mm256_min_ps(distance(ray.far_plane[1], 1), _mm256_min_ps(distance(ray.far_plane[2], 2), _mm256_set1_ps(t_max))),
+        );
+        let far = _mm256_mul_ps(far, _mm256_set1_ps(ROBUST_FAR_SCALE));
+        _mm256_storeu_ps(entry.as_mut_ptr(), near);
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(near, far)) as u32
+    }
+
+    #[inline(always)]
+    unsafe fn intersect_pack_avx2(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+        let s = &ray.shear;
+        let (ox, oy, oz) = (_mm_set1_ps(s.origin[0]), _mm_set1_ps(s.origin[1]), _mm_set1_ps(s.origin[2]));
+        let (sx, sy, sz) = (_mm_set1_ps(s.sx), _mm_set1_ps(s.sy), _mm_set1_ps(s.sz));
+        let shear = |k: usize| {
+            let v = &pack.vertices[k];
+            let z = _mm_sub_ps(_mm_loadu_ps(v[s.kz].as_ptr()), oz);
+            let x = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[s.kx].as_ptr()), ox), _mm_mul_ps(sx, z));
+            let y = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[s.ky].as_ptr()), oy), _mm_mul_ps(sy, z));
+            (x, y, z)
+        };
+        let (ax, ay, az) = shear(0);
+        let (bx, by, bz) = shear(1);
+        let (cx, cy, cz) = shear(2);
+        let u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
+        let v = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
+        let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
+        let zero = _mm_setzero_ps();
+        let any_zero = _mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)), _mm_cmpeq_ps(w, zero));
+        if _mm_movemask_ps(any_zero) != 0 {
+            // Rare: an edge function rounded to zero; the portable path decides it exactly.
+            return intersect_pack(pack, ray, t_max);
+        }
+        let negative = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)), _mm_cmplt_ps(w, zero));
+        let positive = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)), _mm_cmpgt_ps(w, zero));
+        let det = _mm_add_ps(_mm_add_ps(u, v), w);
+        let t_scaled = _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(u, _mm_mul_ps(sz, az)), _mm_mul_ps(v, _mm_mul_ps(sz, bz))),
+            _mm_mul_ps(w, _mm_mul_ps(sz, cz)),
+        );
+        let sign_bit = _mm_set1_ps(-0.0);
+        let t_signed = _mm_xor_ps(t_scaled, _mm_and_ps(det, sign_bit));
+        let det_abs = _mm_andnot_ps(sign_bit, det);
+        let inside = _mm_andnot_ps(_mm_and_ps(negative, positive), _mm_cmpneq_ps(det, zero));
+        let in_range = _mm_and_ps(_mm_cmpgt_ps(t_signed, zero), _mm_cmplt_ps(t_signed, _mm_mul_ps(_mm_set1_ps(t_max), det_abs)));
+        let valid = _mm_movemask_ps(_mm_and_ps(inside, in_range)) as u32;
+        if valid == 0 {
+            return None;
+        }
+        let mut t = [0.0f32; PACK];
+        _mm_storeu_ps(t.as_mut_ptr(), _mm_div_ps(t_scaled, det));
+        let mut best_lane = valid.trailing_zeros() as usize;
+        let mut rest = valid & (valid - 1);
+        while rest != 0 {
+            let lane = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if t[lane] < t[best_lane] {
+                best_lane = lane;
+            }
+        }
+        let (mut vs, mut ws, mut dets) = ([0.0f32; PACK], [0.0f32; PACK], [0.0f32; PACK]);
+        _mm_storeu_ps(vs.as_mut_ptr(), v);
+        _mm_storeu_ps(ws.as_mut_ptr(), w);
+        _mm_storeu_ps(dets.as_mut_ptr(), det);
+        let inv_det = 1.0 / dets[best_lane];
+        Some((best_lane, ScalarHit { t: t[best_lane], u: vs[best_lane] * inv_det, v: ws[best_lane] * inv_det }))
+    }
+}
+
 /// The packs of a leaf reference.
 #[inline(always)]
 fn leaf_packs(packs: &[TrianglePack], reference: u32) -> &[TrianglePack] {
@@ -372,6 +512,15 @@ impl MeshAccel {
         self.use_avx2 = false;
     }
 
+    /// Which traversal kernels run: `"avx2"` or `"portable"`.
+    pub fn kernels(&self) -> &'static str {
+        if self.use_avx2 {
+            "avx2"
+        } else {
+            "portable"
+        }
+    }
+
     /// The closest hit with `0 < t < t_max`, if any.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
@@ -380,7 +529,7 @@ impl MeshAccel {
             // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
             return unsafe { self.intersect_avx2(ray, t_max) };
         }
-        self.intersect_kernel(ray, t_max)
+        self.intersect_kernel::<Portable>(ray, t_max)
     }
 
     /// True when anything blocks the ray within `0 < t < t_max`; stops at the first blocker found.
@@ -391,23 +540,43 @@ impl MeshAccel {
             // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
             return unsafe { self.occluded_avx2(ray, t_max) };
         }
-        self.occluded_kernel(ray, t_max)
+        self.occluded_kernel::<Portable>(ray, t_max)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn intersect_avx2(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
-        self.intersect_kernel(ray, t_max)
+        self.intersect_kernel::<avx2::Avx2>(ray, t_max)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn occluded_avx2(&self, ray: &Ray, t_max: f32) -> bool {
-        self.occluded_kernel(ray, t_max)
+        self.occluded_kernel::<avx2::Avx2>(ray, t_max)
+    }
+
+    /// Asks for the memory of a child that will be visited soon: the cache lines of its node, or of
+    /// its first triangle pack.
+    #[inline(always)]
+    fn prefetch<K: Kernels>(&self, reference: u32) {
+        if reference & LEAF_BIT == 0 {
+            let node = self.nodes.as_ptr().wrapping_add(reference as usize) as *const u8;
+            K::prefetch(node, std::mem::size_of::<WideNode>());
+        } else {
+            let pack = self.packs.as_ptr().wrapping_add((reference & LEAF_FIRST_MASK) as usize) as *const u8;
+            K::prefetch(pack, std::mem::size_of::<TrianglePack>());
+        }
     }
 
     #[inline(always)]
-    fn intersect_kernel(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+    fn intersect_kernel<K: Kernels>(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        self.traverse::<K, false>(ray, t_max)
+    }
+
+    /// Near-child-first traversal; with `ANY_HIT` it returns the first hit found instead of the
+    /// closest.
+    #[inline(always)]
+    fn traverse<K: Kernels, const ANY_HIT: bool>(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -425,7 +594,7 @@ impl MeshAccel {
         'visit: loop {
             if reference & LEAF_BIT == 0 {
                 let node = &self.nodes[reference as usize];
-                let mask = hit_children(node, &r, best.t, &mut entry);
+                let mask = K::hit_children(node, &r, best.t, &mut entry);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     if mask & (mask - 1) == 0 {
@@ -440,6 +609,7 @@ impl MeshAccel {
                         let lane = remaining.trailing_zeros() as usize;
                         remaining &= remaining - 1;
                         let item = stack_entry(entry[lane], node.children[lane]);
+                        self.prefetch::<K>(node.children[lane]);
                         let mut slot = top;
                         // SAFETY: slots base..top were written in this loop.
                         while slot > base && unsafe { stack[slot - 1].assume_init() } < item {
@@ -456,13 +626,16 @@ impl MeshAccel {
                 }
             } else {
                 for pack in leaf_packs(&self.packs, reference) {
-                    if let Some((lane, hit)) = intersect_pack(pack, &r, best.t) {
+                    if let Some((lane, hit)) = K::intersect_pack(pack, &r, best.t) {
                         best = TriangleHit {
                             t: hit.t,
                             triangle: pack.triangles[lane],
                             u: hit.u,
                             v: hit.v,
                         };
+                        if ANY_HIT {
+                            return Some(best);
+                        }
                     }
                 }
             }
@@ -482,46 +655,11 @@ impl MeshAccel {
         (best.triangle != u32::MAX).then_some(best)
     }
 
+    /// Any-hit traversal: the closest-hit traversal (the same near-first order, which finds front
+    /// surfaces, the likeliest blockers, first) that stops at the first hit.
     #[inline(always)]
-    fn occluded_kernel(&self, ray: &Ray, t_max: f32) -> bool {
-        if self.nodes.is_empty() {
-            return false;
-        }
-        let r = TraversalRay::new(ray);
-        let mut stack = [MaybeUninit::<u32>::uninit(); STACK_SIZE];
-        let mut top = 0usize;
-        let mut reference = 0u32;
-        let mut entry = [0.0f32; WIDTH];
-        loop {
-            if reference & LEAF_BIT == 0 {
-                let node = &self.nodes[reference as usize];
-                let mut mask = hit_children(node, &r, t_max, &mut entry);
-                if mask != 0 {
-                    // No ordering: any blocker will do. Descend into the first, stack the others.
-                    reference = node.children[mask.trailing_zeros() as usize];
-                    mask &= mask - 1;
-                    while mask != 0 {
-                        stack[top] =
-                            MaybeUninit::new(node.children[mask.trailing_zeros() as usize]);
-                        top += 1;
-                        mask &= mask - 1;
-                    }
-                    continue;
-                }
-            } else {
-                for pack in leaf_packs(&self.packs, reference) {
-                    if intersect_pack(pack, &r, t_max).is_some() {
-                        return true;
-                    }
-                }
-            }
-            if top == 0 {
-                return false;
-            }
-            top -= 1;
-            // SAFETY: every slot below `top` has been written.
-            reference = unsafe { stack[top].assume_init() };
-        }
+    fn occluded_kernel<K: Kernels>(&self, ray: &Ray, t_max: f32) -> bool {
+        self.traverse::<K, true>(ray, t_max).is_some()
     }
 }
 
@@ -596,7 +734,7 @@ impl Collapse<'_> {
                 triangles: [0; PACK],
             };
             for lane in 0..PACK {
-                let triangle = group[lane.min(group.len() - 1)].index;
+                let triangle = group[lane.min(group.len() - 1)].index();
                 let corners = self.mesh.triangles[triangle as usize];
                 for (k, &corner) in corners.iter().enumerate() {
                     let p: Vec3 = self.mesh.positions[corner as usize];
