@@ -14,7 +14,11 @@ fn grid(n: u32) -> TriangleMesh {
     for j in 0..=n {
         for i in 0..=n {
             let (x, y) = (i as f32 / n as f32, j as f32 / n as f32);
-            positions.push(Vec3::new(x, y, 0.05 * ((x * 40.0).sin() * (y * 37.0).cos())));
+            positions.push(Vec3::new(
+                x,
+                y,
+                0.05 * ((x * 40.0).sin() * (y * 37.0).cos()),
+            ));
         }
     }
     let at = |i: u32, j: u32| j * (n + 1) + i;
@@ -25,7 +29,11 @@ fn grid(n: u32) -> TriangleMesh {
             triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
         }
     }
-    TriangleMesh { positions, triangles, ..Default::default() }
+    TriangleMesh {
+        positions,
+        triangles,
+        ..Default::default()
+    }
 }
 
 fn mesh() -> TriangleMesh {
@@ -40,8 +48,14 @@ fn build(c: &mut Criterion) {
     let mut group = c.benchmark_group("build");
     group.sample_size(10);
     group.throughput(Throughput::Elements(mesh.triangles.len() as u64));
-    group.bench_function("mesh_accel", |b| b.iter(|| black_box(MeshAccel::build(&mesh))));
-    let boxes: Vec<Aabb> = mesh.triangles.iter().map(|t| Aabb::from_points(t.map(|k| mesh.positions[k as usize]))).collect();
+    group.bench_function("mesh_accel", |b| {
+        b.iter(|| black_box(MeshAccel::build(&mesh)))
+    });
+    let boxes: Vec<Aabb> = mesh
+        .triangles
+        .iter()
+        .map(|t| Aabb::from_points(t.map(|k| mesh.positions[k as usize])))
+        .collect();
     group.bench_function("generic_bvh", |b| b.iter(|| black_box(Bvh::build(&boxes))));
     group.finish();
 }
@@ -55,10 +69,26 @@ fn traverse(c: &mut Criterion) {
         group.throughput(Throughput::Elements(rays.len() as u64));
         let name = format!("{kind:?}").to_lowercase();
         group.bench_function(format!("closest_{name}"), |b| {
-            b.iter_batched(|| (), |_| rays.iter().filter(|r| accel.intersect(r, f32::INFINITY).is_some()).count(), BatchSize::SmallInput)
+            b.iter_batched(
+                || (),
+                |_| {
+                    rays.iter()
+                        .filter(|r| accel.intersect(r, f32::INFINITY).is_some())
+                        .count()
+                },
+                BatchSize::SmallInput,
+            )
         });
         group.bench_function(format!("any_{name}"), |b| {
-            b.iter_batched(|| (), |_| rays.iter().filter(|r| accel.occluded(r, f32::INFINITY)).count(), BatchSize::SmallInput)
+            b.iter_batched(
+                || (),
+                |_| {
+                    rays.iter()
+                        .filter(|r| accel.occluded(r, f32::INFINITY))
+                        .count()
+                },
+                BatchSize::SmallInput,
+            )
         });
     }
     group.finish();

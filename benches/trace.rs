@@ -47,5 +47,8 @@ fn main() {
     if let Some(path) = dump_hits {
         write_hits(path, &outcome.hits).expect("writable hit file");
     }
-    println!("{}", serde_json::to_string(&outcome.report).expect("serialisable report"));
+    println!(
+        "{}",
+        serde_json::to_string(&outcome.report).expect("serialisable report")
+    );
 }

@@ -55,7 +55,12 @@ pub struct BenchOptions {
 
 impl Default for BenchOptions {
     fn default() -> Self {
-        BenchOptions { rays: None, kind: RayKind::Coherent, threads: None, seed: 1 }
+        BenchOptions {
+            rays: None,
+            kind: RayKind::Coherent,
+            threads: None,
+            seed: 1,
+        }
     }
 }
 
@@ -157,7 +162,11 @@ pub fn generate_rays(bounds: Aabb, kind: RayKind, count: Option<usize>, seed: u6
     };
     match kind {
         RayKind::Coherent => {
-            let side = if count == DEFAULT_RAYS { 1024 } else { (count as f64).sqrt().ceil() as usize };
+            let side = if count == DEFAULT_RAYS {
+                1024
+            } else {
+                (count as f64).sqrt().ceil() as usize
+            };
             let eye = centre + Vec3::new(0.0, 0.0, 2.5 * radius);
             (0..count)
                 .map(|k| {
@@ -170,15 +179,24 @@ pub fn generate_rays(bounds: Aabb, kind: RayKind, count: Option<usize>, seed: u6
         }
         RayKind::Incoherent => {
             let mut rng = SplitMix64(seed);
-            let extent = if bounds.is_empty() { Vec3::ZERO } else { bounds.extent() };
-            let lower = if bounds.is_empty() { centre } else { bounds.min };
+            let extent = if bounds.is_empty() {
+                Vec3::ZERO
+            } else {
+                bounds.extent()
+            };
+            let lower = if bounds.is_empty() {
+                centre
+            } else {
+                bounds.min
+            };
             (0..count)
                 .map(|_| {
                     let z = 1.0 - 2.0 * rng.next_f32();
                     let phi = std::f32::consts::TAU * rng.next_f32();
                     let ring = (1.0 - z * z).max(0.0).sqrt();
                     let origin = centre + radius * Vec3::new(ring * phi.cos(), ring * phi.sin(), z);
-                    let target = lower + extent * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+                    let target =
+                        lower + extent * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
                     let direction = (target - origin).try_normalize().unwrap_or(Vec3::Z);
                     Ray::new(origin, direction)
                 })
@@ -194,20 +212,24 @@ fn median(mut samples: Vec<f64>) -> f64 {
 
 /// Closest hits of `rays` against `accel`, in parallel chunks on the current rayon pool.
 pub fn trace_closest(accel: &MeshAccel, rays: &[Ray], hits: &mut [Option<TriangleHit>]) {
-    rays.par_chunks(CHUNK).zip(hits.par_chunks_mut(CHUNK)).for_each(|(rays, hits)| {
-        for (ray, hit) in rays.iter().zip(hits) {
-            *hit = accel.intersect(ray, f32::INFINITY);
-        }
-    });
+    rays.par_chunks(CHUNK)
+        .zip(hits.par_chunks_mut(CHUNK))
+        .for_each(|(rays, hits)| {
+            for (ray, hit) in rays.iter().zip(hits) {
+                *hit = accel.intersect(ray, f32::INFINITY);
+            }
+        });
 }
 
 /// Occlusion of `rays` against `accel`, in parallel chunks on the current rayon pool.
 pub fn trace_occluded(accel: &MeshAccel, rays: &[Ray], occluded: &mut [bool]) {
-    rays.par_chunks(CHUNK).zip(occluded.par_chunks_mut(CHUNK)).for_each(|(rays, out)| {
-        for (ray, o) in rays.iter().zip(out) {
-            *o = accel.occluded(ray, f32::INFINITY);
-        }
-    });
+    rays.par_chunks(CHUNK)
+        .zip(occluded.par_chunks_mut(CHUNK))
+        .for_each(|(rays, out)| {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = accel.occluded(ray, f32::INFINITY);
+            }
+        });
 }
 
 /// Builds and traces as documented at the top of this module; see [`run_detailed`] for the rays and
@@ -280,7 +302,12 @@ pub fn run_detailed(mesh: &TriangleMesh, options: &BenchOptions) -> BenchOutcome
 pub fn write_rays(path: impl AsRef<Path>, rays: &[Ray]) -> io::Result<()> {
     let mut out = BufWriter::new(std::fs::File::create(path)?);
     for ray in rays {
-        for value in ray.origin.to_array().into_iter().chain(ray.direction.to_array()) {
+        for value in ray
+            .origin
+            .to_array()
+            .into_iter()
+            .chain(ray.direction.to_array())
+        {
             out.write_all(&value.to_le_bytes())?;
         }
     }
@@ -326,12 +353,17 @@ pub fn read_mesh(path: impl AsRef<Path>) -> io::Result<TriangleMesh> {
         bytes
             .get(4 * k..4 * k + 4)
             .map(|b| [b[0], b[1], b[2], b[3]])
-            .ok_or_else(|| io::Error::new(io::ErrorKind::UnexpectedEof, "raw mesh file is truncated"))
+            .ok_or_else(|| {
+                io::Error::new(io::ErrorKind::UnexpectedEof, "raw mesh file is truncated")
+            })
     };
     let vertices = u32::from_le_bytes(word(0)?) as usize;
     let triangles = u32::from_le_bytes(word(1)?) as usize;
     if bytes.len() != 4 * (2 + 3 * vertices + 3 * triangles) {
-        return Err(io::Error::new(io::ErrorKind::InvalidData, "raw mesh file size does not match its counts"));
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            "raw mesh file size does not match its counts",
+        ));
     }
     let positions = (0..vertices)
         .map(|v| {
@@ -347,13 +379,20 @@ pub fn read_mesh(path: impl AsRef<Path>) -> io::Result<TriangleMesh> {
                 if (i as usize) < vertices {
                     Ok(i)
                 } else {
-                    Err(io::Error::new(io::ErrorKind::InvalidData, format!("triangle {t} has vertex index {i} out of range")))
+                    Err(io::Error::new(
+                        io::ErrorKind::InvalidData,
+                        format!("triangle {t} has vertex index {i} out of range"),
+                    ))
                 }
             };
             Ok([index(0)?, index(1)?, index(2)?])
         })
         .collect::<io::Result<Vec<_>>>()?;
-    Ok(TriangleMesh { positions, triangles, ..Default::default() })
+    Ok(TriangleMesh {
+        positions,
+        triangles,
+        ..Default::default()
+    })
 }
 
 #[cfg(test)]
@@ -373,7 +412,8 @@ mod tests {
         let eye = Vec3::new(0.0, 0.0, 2.5 * r);
         assert!(rays.iter().all(|ray| ray.origin == eye));
         // top-left pixel centre: x = (1/1024 − 1)·0.5, y = (1 − 1/1024)·0.5
-        let corner = Vec3::new((1.0 / 1024.0 - 1.0) * 0.5, (1.0 - 1.0 / 1024.0) * 0.5, -1.0).normalize();
+        let corner =
+            Vec3::new((1.0 / 1024.0 - 1.0) * 0.5, (1.0 - 1.0 / 1024.0) * 0.5, -1.0).normalize();
         assert!((rays[0].direction - corner).length() < 1e-6);
         // scanline order: the next ray is one pixel to the right
         let slope = |d: Vec3| d.y / d.z;
@@ -382,7 +422,10 @@ mod tests {
         // a requested count uses a ⌈√n⌉-wide image
         let few = generate_rays(b, RayKind::Coherent, Some(10), 0);
         assert_eq!(few.len(), 10);
-        assert!((slope(few[4].direction) - slope(few[5].direction)).abs() < 1e-6, "side 4: pixels 4 and 5 share row 1");
+        assert!(
+            (slope(few[4].direction) - slope(few[5].direction)).abs() < 1e-6,
+            "side 4: pixels 4 and 5 share row 1"
+        );
         assert!((slope(few[3].direction) - slope(few[4].direction)).abs() > 0.1);
     }
 
@@ -391,13 +434,24 @@ mod tests {
         let b = unit_box();
         let r = 0.5 * b.extent().length();
         let rays = generate_rays(b, RayKind::Incoherent, Some(2000), 42);
-        assert_eq!(rays, generate_rays(b, RayKind::Incoherent, Some(2000), 42), "deterministic");
-        assert_ne!(rays, generate_rays(b, RayKind::Incoherent, Some(2000), 43), "seeded");
+        assert_eq!(
+            rays,
+            generate_rays(b, RayKind::Incoherent, Some(2000), 42),
+            "deterministic"
+        );
+        assert_ne!(
+            rays,
+            generate_rays(b, RayKind::Incoherent, Some(2000), 43),
+            "seeded"
+        );
         for ray in &rays {
             assert!((ray.origin.length() - r).abs() < 1e-4 * r);
             assert!((ray.direction.length() - 1.0).abs() < 1e-5);
             let inv = ray.direction.recip();
-            assert!(b.hit_distance(ray.origin, inv, f32::INFINITY).is_some(), "every ray enters the box");
+            assert!(
+                b.hit_distance(ray.origin, inv, f32::INFINITY).is_some(),
+                "every ray enters the box"
+            );
         }
     }
 
@@ -416,18 +470,35 @@ mod tests {
         assert_eq!(&bytes[..8], &[3, 0, 0, 0, 1, 0, 0, 0]);
         assert_eq!(read_mesh(&mesh_path).unwrap(), mesh);
 
-        let rays = [Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::new(-1.0, 0.0, 0.0))];
+        let rays = [Ray::new(
+            Vec3::new(1.0, 2.0, 3.0),
+            Vec3::new(-1.0, 0.0, 0.0),
+        )];
         write_rays(dir.path().join("r.raw"), &rays).unwrap();
         let bytes = std::fs::read(dir.path().join("r.raw")).unwrap();
-        let floats: Vec<f32> = bytes.chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
+        let floats: Vec<f32> = bytes
+            .chunks(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(floats, [1.0, 2.0, 3.0, -1.0, 0.0, 0.0]);
 
-        let hits = [Some(TriangleHit { t: 2.5, triangle: 7, u: 0.1, v: 0.2 }), None];
+        let hits = [
+            Some(TriangleHit {
+                t: 2.5,
+                triangle: 7,
+                u: 0.1,
+                v: 0.2,
+            }),
+            None,
+        ];
         write_hits(dir.path().join("h.raw"), &hits).unwrap();
         let bytes = std::fs::read(dir.path().join("h.raw")).unwrap();
         assert_eq!(f32::from_le_bytes(bytes[0..4].try_into().unwrap()), 2.5);
         assert_eq!(i32::from_le_bytes(bytes[4..8].try_into().unwrap()), 7);
-        assert_eq!(f32::from_le_bytes(bytes[8..12].try_into().unwrap()), f32::INFINITY);
+        assert_eq!(
+            f32::from_le_bytes(bytes[8..12].try_into().unwrap()),
+            f32::INFINITY
+        );
         assert_eq!(i32::from_le_bytes(bytes[12..16].try_into().unwrap()), -1);
 
         std::fs::write(&mesh_path, [3, 0, 0, 0, 1, 0, 0]).unwrap();
@@ -437,16 +508,38 @@ mod tests {
     #[test]
     fn run_reports_consistent_numbers() {
         let mesh = crate::accel::test_util::grid_mesh(32, -16.0, |i, j| ((i * j) % 3) as f32 * 0.2);
-        let options = BenchOptions { rays: Some(4096), kind: RayKind::Coherent, threads: Some(2), seed: 1 };
+        let options = BenchOptions {
+            rays: Some(4096),
+            kind: RayKind::Coherent,
+            threads: Some(2),
+            seed: 1,
+        };
         let outcome = run_detailed(&mesh, &options);
         let report = &outcome.report;
-        assert_eq!((report.triangles, report.rays, report.threads), (2048, 4096, 2));
-        assert!(report.build_seconds > 0.0 && report.closest_hit_mrays_per_second > 0.0 && report.any_hit_mrays_per_second > 0.0);
+        assert_eq!(
+            (report.triangles, report.rays, report.threads),
+            (2048, 4096, 2)
+        );
+        assert!(
+            report.build_seconds > 0.0
+                && report.closest_hit_mrays_per_second > 0.0
+                && report.any_hit_mrays_per_second > 0.0
+        );
         // The grid seen from above fills the centre of the frame: some rays hit, the corners miss.
-        assert!(report.hit_fraction > 0.2 && report.hit_fraction < 1.0, "{}", report.hit_fraction);
+        assert!(
+            report.hit_fraction > 0.2 && report.hit_fraction < 1.0,
+            "{}",
+            report.hit_fraction
+        );
         assert_eq!(outcome.hits.len(), 4096);
         let json = serde_json::to_value(report).unwrap();
-        for key in ["triangles", "build_seconds", "rays", "closest_hit_mrays_per_second", "any_hit_mrays_per_second"] {
+        for key in [
+            "triangles",
+            "build_seconds",
+            "rays",
+            "closest_hit_mrays_per_second",
+            "any_hit_mrays_per_second",
+        ] {
             assert!(json.get(key).is_some(), "{key}");
         }
         assert_eq!(json["kind"], "coherent");

@@ -39,7 +39,10 @@ pub(crate) struct PrimRef {
 impl PrimRef {
     /// A reference to primitive `index` with box `bounds`.
     pub fn new(bounds: &Aabb, index: u32) -> Self {
-        PrimRef { lower: bounds.min.extend(f32::from_bits(index)), upper: bounds.max.extend(0.0) }
+        PrimRef {
+            lower: bounds.min.extend(f32::from_bits(index)),
+            upper: bounds.max.extend(0.0),
+        }
     }
 
     /// The primitive's index in the caller's list.
@@ -73,7 +76,10 @@ struct Bounds {
 }
 
 impl Bounds {
-    const EMPTY: Bounds = Bounds { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
+    const EMPTY: Bounds = Bounds {
+        min: Vec3A::splat(f32::INFINITY),
+        max: Vec3A::splat(f32::NEG_INFINITY),
+    };
 
     #[inline(always)]
     fn grow(&mut self, p: Vec3A) {
@@ -191,7 +197,10 @@ struct Task {
 fn bounds_of(prims: &[PrimRef]) -> (Bounds, Bounds) {
     let (mut bounds, mut centroids) = (Bounds::EMPTY, Bounds::EMPTY);
     for p in prims {
-        bounds.union(&Bounds { min: p.min(), max: p.max() });
+        bounds.union(&Bounds {
+            min: p.min(),
+            max: p.max(),
+        });
         centroids.grow(p.doubled_centroid());
     }
     (bounds, centroids)
@@ -220,14 +229,24 @@ impl Binning {
     /// Bin indices on all three axes, clamped to the valid range (rounding may reach `bins`).
     #[inline(always)]
     fn bins(&self, doubled_centroid: Vec3A) -> [usize; 3] {
-        let k = ((doubled_centroid - self.origin) * self.scale).min(self.last).max(Vec3A::ZERO);
+        let k = ((doubled_centroid - self.origin) * self.scale)
+            .min(self.last)
+            .max(Vec3A::ZERO);
         // SAFETY: `k` is clamped to `[0, bins − 1]` (a NaN would have become `last` in the `min`).
-        unsafe { [k.x.to_int_unchecked::<u32>() as usize, k.y.to_int_unchecked::<u32>() as usize, k.z.to_int_unchecked::<u32>() as usize] }
+        unsafe {
+            [
+                k.x.to_int_unchecked::<u32>() as usize,
+                k.y.to_int_unchecked::<u32>() as usize,
+                k.z.to_int_unchecked::<u32>() as usize,
+            ]
+        }
     }
 
     #[inline(always)]
     fn bin(&self, doubled_centroid: Vec3A, axis: usize) -> usize {
-        let k = ((doubled_centroid[axis] - self.origin[axis]) * self.scale[axis]).min(self.last[axis]).max(0.0);
+        let k = ((doubled_centroid[axis] - self.origin[axis]) * self.scale[axis])
+            .min(self.last[axis])
+            .max(0.0);
         // SAFETY: clamped to `[0, bins − 1]`; `f32::min` returns the non-NaN operand.
         unsafe { k.to_int_unchecked::<u32>() as usize }
     }
@@ -241,7 +260,10 @@ struct Bins {
 }
 
 impl Bins {
-    const EMPTY: Bins = Bins { bounds: [[Bounds::EMPTY; MAX_BINS]; 3], counts: [[0; MAX_BINS]; 3] };
+    const EMPTY: Bins = Bins {
+        bounds: [[Bounds::EMPTY; MAX_BINS]; 3],
+        counts: [[0; MAX_BINS]; 3],
+    };
 
     fn new() -> Box<Bins> {
         Box::new(Bins::EMPTY)
@@ -251,11 +273,11 @@ impl Bins {
         for p in prims {
             let (lo, hi) = (p.min(), p.max());
             let k = binning.bins(lo + hi);
-            for axis in 0..3 {
-                let bin = &mut self.bounds[axis][k[axis]];
+            for (axis, &bin_index) in k.iter().enumerate() {
+                let bin = &mut self.bounds[axis][bin_index];
                 bin.min = bin.min.min(lo);
                 bin.max = bin.max.max(hi);
-                self.counts[axis][k[axis]] += 1;
+                self.counts[axis][bin_index] += 1;
             }
         }
     }
@@ -285,21 +307,43 @@ fn longest_axis(b: &Bounds) -> usize {
 }
 
 /// Picks the split of a node; for a binned split also returns both children's exact bounds.
-fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Split, Binning, [Bounds; 2]) {
+fn choose_split(
+    options: &BuildOptions,
+    prims: &[PrimRef],
+    task: &Task,
+) -> (Split, Binning, [Bounds; 2]) {
     let count = prims.len();
     let extent = (task.centroid_bounds.max - task.centroid_bounds.min).max(Vec3A::ZERO);
     // Small nodes get fewer bins (as Embree does): the sweep, not the binning, dominates there.
     let bins = options.bins.min(4 + count / 20).max(2);
-    let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(bins as f32 * (1.0 - 1e-6)) / extent, Vec3A::ZERO);
-    let binning = Binning { origin: task.centroid_bounds.min, scale, last: Vec3A::splat((bins - 1) as f32) };
+    let scale = Vec3A::select(
+        extent.cmpgt(Vec3A::ZERO),
+        Vec3A::splat(bins as f32 * (1.0 - 1e-6)) / extent,
+        Vec3A::ZERO,
+    );
+    let binning = Binning {
+        origin: task.centroid_bounds.min,
+        scale,
+        last: Vec3A::splat((bins - 1) as f32),
+    };
     let none = [Bounds::EMPTY; 2];
-    let median = Split::Median { axis: longest_axis(&task.centroid_bounds) };
+    let median = Split::Median {
+        axis: longest_axis(&task.centroid_bounds),
+    };
     if count == 1 {
         return (Split::Leaf, binning, none);
     }
     if extent.max_element() <= 0.0 {
         // All centroids coincide: no plane separates them; split the list in halves so leaves stay small.
-        return (if count <= options.max_leaf_size { Split::Leaf } else { median }, binning, none);
+        return (
+            if count <= options.max_leaf_size {
+                Split::Leaf
+            } else {
+                median
+            },
+            binning,
+            none,
+        );
     }
     if task.depth + ceil_log2(count) >= MAX_DEPTH {
         return (median, binning, none);
@@ -361,14 +405,30 @@ fn choose_split(options: &BuildOptions, prims: &[PrimRef], task: &Task) -> (Spli
     let leaf_cost = area * blocks(count, options.block_shift);
     let split_cost = options.traversal_cost * area + best_cost;
     match best {
-        Split::Leaf => (if count <= options.max_leaf_size { Split::Leaf } else { median }, binning, none),
-        _ if count <= options.max_leaf_size && leaf_cost <= split_cost => (Split::Leaf, binning, none),
+        Split::Leaf => (
+            if count <= options.max_leaf_size {
+                Split::Leaf
+            } else {
+                median
+            },
+            binning,
+            none,
+        ),
+        _ if count <= options.max_leaf_size && leaf_cost <= split_cost => {
+            (Split::Leaf, binning, none)
+        }
         split => (split, binning, best_bounds),
     }
 }
 
 /// Reorders `prims` so the left side comes first; returns the left count and both sides' tasks.
-fn partition(prims: &mut [PrimRef], split: Split, binning: &Binning, child_bounds: [Bounds; 2], task: &Task) -> (usize, Task, Task) {
+fn partition(
+    prims: &mut [PrimRef],
+    split: Split,
+    binning: &Binning,
+    child_bounds: [Bounds; 2],
+    task: &Task,
+) -> (usize, Task, Task) {
     let depth = task.depth + 1;
     match split {
         Split::Binned { axis, bin } => {
@@ -387,20 +447,42 @@ fn partition(prims: &mut [PrimRef], split: Split, binning: &Binning, child_bound
             }
             (
                 i,
-                Task { bounds: child_bounds[0], centroid_bounds: left_centroids, depth, first: task.first },
-                Task { bounds: child_bounds[1], centroid_bounds: right_centroids, depth, first: task.first + i },
+                Task {
+                    bounds: child_bounds[0],
+                    centroid_bounds: left_centroids,
+                    depth,
+                    first: task.first,
+                },
+                Task {
+                    bounds: child_bounds[1],
+                    centroid_bounds: right_centroids,
+                    depth,
+                    first: task.first + i,
+                },
             )
         }
         Split::Median { axis } => {
             let mid = prims.len() / 2;
-            prims.select_nth_unstable_by(mid, |a, b| a.doubled_centroid()[axis].total_cmp(&b.doubled_centroid()[axis]));
+            prims.select_nth_unstable_by(mid, |a, b| {
+                a.doubled_centroid()[axis].total_cmp(&b.doubled_centroid()[axis])
+            });
             let (left, right) = prims.split_at(mid);
             let (lb, lc) = bounds_of(left);
             let (rb, rc) = bounds_of(right);
             (
                 mid,
-                Task { bounds: lb, centroid_bounds: lc, depth, first: task.first },
-                Task { bounds: rb, centroid_bounds: rc, depth, first: task.first + mid },
+                Task {
+                    bounds: lb,
+                    centroid_bounds: lc,
+                    depth,
+                    first: task.first,
+                },
+                Task {
+                    bounds: rb,
+                    centroid_bounds: rc,
+                    depth,
+                    first: task.first + mid,
+                },
             )
         }
         Split::Leaf => unreachable!("leaves are not partitioned"),
@@ -409,15 +491,29 @@ fn partition(prims: &mut [PrimRef], split: Split, binning: &Binning, child_bound
 
 /// Builds the subtree over `prims` into `nodes` (its `2·len − 1` slots); `index` is the absolute
 /// arena index of `nodes[0]`.
-fn build_node(options: &BuildOptions, prims: &mut [PrimRef], nodes: &mut [BuildNode], index: usize, task: Task) {
+fn build_node(
+    options: &BuildOptions,
+    prims: &mut [PrimRef],
+    nodes: &mut [BuildNode],
+    index: usize,
+    task: Task,
+) {
     let (split, binning, child_bounds) = choose_split(options, prims, &task);
     if let Split::Leaf = split {
-        nodes[0] = BuildNode { bounds: task.bounds.aabb(), right_or_first: task.first as u32, count: prims.len() as u32 };
+        nodes[0] = BuildNode {
+            bounds: task.bounds.aabb(),
+            right_or_first: task.first as u32,
+            count: prims.len() as u32,
+        };
         return;
     }
     let (mid, left_task, right_task) = partition(prims, split, &binning, child_bounds, &task);
     let right_index = index + 2 * mid;
-    nodes[0] = BuildNode { bounds: task.bounds.aabb(), right_or_first: right_index as u32, count: 0 };
+    nodes[0] = BuildNode {
+        bounds: task.bounds.aabb(),
+        right_or_first: right_index as u32,
+        count: 0,
+    };
     let parallel = prims.len() > PARALLEL_THRESHOLD;
     let (left_prims, right_prims) = prims.split_at_mut(mid);
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);

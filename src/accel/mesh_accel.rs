@@ -284,9 +284,18 @@ fn intersect_pack(
 /// per implementation.
 trait Kernels {
     /// See [`hit_children`].
-    fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32;
+    fn hit_children(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> u32;
     /// See [`intersect_pack`].
-    fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)>;
+    fn intersect_pack(
+        pack: &TrianglePack,
+        ray: &TraversalRay,
+        t_max: f32,
+    ) -> Option<(usize, ScalarHit)>;
     /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
     /// The address need not be valid: a prefetch never faults.
     #[inline(always)]
@@ -298,12 +307,21 @@ struct Portable;
 
 impl Kernels for Portable {
     #[inline(always)]
-    fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+    fn hit_children(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> u32 {
         hit_children(node, ray, t_max, entry)
     }
 
     #[inline(always)]
-    fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+    fn intersect_pack(
+        pack: &TrianglePack,
+        ray: &TraversalRay,
+        t_max: f32,
+    ) -> Option<(usize, ScalarHit)> {
         intersect_pack(pack, ray, t_max)
     }
 }
@@ -320,13 +338,22 @@ mod avx2 {
 
     impl Kernels for Avx2 {
         #[inline(always)]
-        fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+        fn hit_children(
+            node: &WideNode,
+            ray: &TraversalRay,
+            t_max: f32,
+            entry: &mut [f32; WIDTH],
+        ) -> u32 {
             // SAFETY: `Avx2` kernels are only reached through `MeshAccel::*_avx2`, which require AVX2.
             unsafe { hit_children_avx2(node, ray, t_max, entry) }
         }
 
         #[inline(always)]
-        fn intersect_pack(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+        fn intersect_pack(
+            pack: &TrianglePack,
+            ray: &TraversalRay,
+            t_max: f32,
+        ) -> Option<(usize, ScalarHit)> {
             // SAFETY: as above.
             unsafe { intersect_pack_avx2(pack, ray, t_max) }
         }
@@ -341,19 +368,33 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn hit_children_avx2(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+    unsafe fn hit_children_avx2(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> u32 {
         let plane = |k: usize| _mm256_loadu_ps(node.planes[k].as_ptr());
         let distance = |k: usize, axis: usize| {
-            _mm256_mul_ps(_mm256_sub_ps(plane(k), _mm256_set1_ps(ray.origin[axis])), _mm256_set1_ps(ray.inv_dir[axis]))
+            _mm256_mul_ps(
+                _mm256_sub_ps(plane(k), _mm256_set1_ps(ray.origin[axis])),
+                _mm256_set1_ps(ray.inv_dir[axis]),
+            )
         };
         // `_mm256_max_ps(a, b)` and `_mm256_min_ps(a, b)` return `b` when `a` is NaN, like `max_f32`.
         let near = _mm256_max_ps(
             distance(ray.near_plane[0], 0),
-            _mm256_max_ps(distance(ray.near_plane[1], 1), _mm256_max_ps(distance(ray.near_plane[2], 2), _mm256_setzero_ps())),
+            _mm256_max_ps(
+                distance(ray.near_plane[1], 1),
+                _mm256_max_ps(distance(ray.near_plane[2], 2), _mm256_setzero_ps()),
+            ),
         );
         let far = _mm256_min_ps(
             distance(ray.far_plane[0], 0),
-            _mm256_min_ps(distance(ray.far_plane[1], 1), _mm256_min_ps(distance(ray.far_plane[2], 2), _mm256_set1_ps(t_max))),
+            _mm256_min_ps(
+                distance(ray.far_plane[1], 1),
+                _mm256_min_ps(distance(ray.far_plane[2], 2), _mm256_set1_ps(t_max)),
+            ),
         );
         let far = _mm256_mul_ps(far, _mm256_set1_ps(ROBUST_FAR_SCALE));
         _mm256_storeu_ps(entry.as_mut_ptr(), near);
@@ -361,15 +402,29 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn intersect_pack_avx2(pack: &TrianglePack, ray: &TraversalRay, t_max: f32) -> Option<(usize, ScalarHit)> {
+    unsafe fn intersect_pack_avx2(
+        pack: &TrianglePack,
+        ray: &TraversalRay,
+        t_max: f32,
+    ) -> Option<(usize, ScalarHit)> {
         let s = &ray.shear;
-        let (ox, oy, oz) = (_mm_set1_ps(s.origin[0]), _mm_set1_ps(s.origin[1]), _mm_set1_ps(s.origin[2]));
+        let (ox, oy, oz) = (
+            _mm_set1_ps(s.origin[0]),
+            _mm_set1_ps(s.origin[1]),
+            _mm_set1_ps(s.origin[2]),
+        );
         let (sx, sy, sz) = (_mm_set1_ps(s.sx), _mm_set1_ps(s.sy), _mm_set1_ps(s.sz));
         let shear = |k: usize| {
             let v = &pack.vertices[k];
             let z = _mm_sub_ps(_mm_loadu_ps(v[s.kz].as_ptr()), oz);
-            let x = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[s.kx].as_ptr()), ox), _mm_mul_ps(sx, z));
-            let y = _mm_sub_ps(_mm_sub_ps(_mm_loadu_ps(v[s.ky].as_ptr()), oy), _mm_mul_ps(sy, z));
+            let x = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[s.kx].as_ptr()), ox),
+                _mm_mul_ps(sx, z),
+            );
+            let y = _mm_sub_ps(
+                _mm_sub_ps(_mm_loadu_ps(v[s.ky].as_ptr()), oy),
+                _mm_mul_ps(sy, z),
+            );
             (x, y, z)
         };
         let (ax, ay, az) = shear(0);
@@ -379,23 +434,38 @@ mod avx2 {
         let v = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
         let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
         let zero = _mm_setzero_ps();
-        let any_zero = _mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)), _mm_cmpeq_ps(w, zero));
+        let any_zero = _mm_or_ps(
+            _mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)),
+            _mm_cmpeq_ps(w, zero),
+        );
         if _mm_movemask_ps(any_zero) != 0 {
             // Rare: an edge function rounded to zero; the portable path decides it exactly.
             return intersect_pack(pack, ray, t_max);
         }
-        let negative = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)), _mm_cmplt_ps(w, zero));
-        let positive = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)), _mm_cmpgt_ps(w, zero));
+        let negative = _mm_or_ps(
+            _mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)),
+            _mm_cmplt_ps(w, zero),
+        );
+        let positive = _mm_or_ps(
+            _mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)),
+            _mm_cmpgt_ps(w, zero),
+        );
         let det = _mm_add_ps(_mm_add_ps(u, v), w);
         let t_scaled = _mm_add_ps(
-            _mm_add_ps(_mm_mul_ps(u, _mm_mul_ps(sz, az)), _mm_mul_ps(v, _mm_mul_ps(sz, bz))),
+            _mm_add_ps(
+                _mm_mul_ps(u, _mm_mul_ps(sz, az)),
+                _mm_mul_ps(v, _mm_mul_ps(sz, bz)),
+            ),
             _mm_mul_ps(w, _mm_mul_ps(sz, cz)),
         );
         let sign_bit = _mm_set1_ps(-0.0);
         let t_signed = _mm_xor_ps(t_scaled, _mm_and_ps(det, sign_bit));
         let det_abs = _mm_andnot_ps(sign_bit, det);
         let inside = _mm_andnot_ps(_mm_and_ps(negative, positive), _mm_cmpneq_ps(det, zero));
-        let in_range = _mm_and_ps(_mm_cmpgt_ps(t_signed, zero), _mm_cmplt_ps(t_signed, _mm_mul_ps(_mm_set1_ps(t_max), det_abs)));
+        let in_range = _mm_and_ps(
+            _mm_cmpgt_ps(t_signed, zero),
+            _mm_cmplt_ps(t_signed, _mm_mul_ps(_mm_set1_ps(t_max), det_abs)),
+        );
         let valid = _mm_movemask_ps(_mm_and_ps(inside, in_range)) as u32;
         if valid == 0 {
             return None;
@@ -416,7 +486,14 @@ mod avx2 {
         _mm_storeu_ps(ws.as_mut_ptr(), w);
         _mm_storeu_ps(dets.as_mut_ptr(), det);
         let inv_det = 1.0 / dets[best_lane];
-        Some((best_lane, ScalarHit { t: t[best_lane], u: vs[best_lane] * inv_det, v: ws[best_lane] * inv_det }))
+        Some((
+            best_lane,
+            ScalarHit {
+                t: t[best_lane],
+                u: vs[best_lane] * inv_det,
+                v: ws[best_lane] * inv_det,
+            },
+        ))
     }
 }
 
@@ -563,7 +640,11 @@ impl MeshAccel {
             let node = self.nodes.as_ptr().wrapping_add(reference as usize) as *const u8;
             K::prefetch(node, std::mem::size_of::<WideNode>());
         } else {
-            let pack = self.packs.as_ptr().wrapping_add((reference & LEAF_FIRST_MASK) as usize) as *const u8;
+            let pack = self
+                .packs
+                .as_ptr()
+                .wrapping_add((reference & LEAF_FIRST_MASK) as usize)
+                as *const u8;
             K::prefetch(pack, std::mem::size_of::<TrianglePack>());
         }
     }
@@ -576,7 +657,11 @@ impl MeshAccel {
     /// Near-child-first traversal; with `ANY_HIT` it returns the first hit found instead of the
     /// closest.
     #[inline(always)]
-    fn traverse<K: Kernels, const ANY_HIT: bool>(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+    fn traverse<K: Kernels, const ANY_HIT: bool>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
         if self.nodes.is_empty() {
             return None;
         }
