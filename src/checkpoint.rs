@@ -39,7 +39,7 @@ use crate::film::{Film, PixelSum};
 use crate::image_io::write_atomically;
 use crate::integrator::RayCounters;
 use crate::render::{tiles, Crop, RenderState, Tile, TILE_SIZE};
-use crate::scene::Scene;
+use crate::scene::{Geometry, Scene};
 
 /// The first eight bytes of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"GLINTCKP";
@@ -101,17 +101,7 @@ impl RenderIdentity {
     pub fn of(scene: &Scene, crop: Option<Crop>, sample_range: Option<(u32, u32)>) -> Self {
         let settings = &scene.settings;
         let sample_range = sample_range.unwrap_or((0, settings.spp));
-        let mut content = Fnv1a::new();
-        // Debug output of f32 is the shortest text that round-trips, so this is a canonical,
-        // lossless rendering of every value; it is streamed into the hash, never materialised.
-        let _ = write!(
-            content,
-            "{:?}|{:?}|{:?}|{:?}",
-            scene.camera_description,
-            scene.materials,
-            scene.lights,
-            scene.objects()
-        );
+        let content = scene_content_hash(scene);
         let mut settings_hash = Fnv1a::new();
         let _ = write!(
             settings_hash,
@@ -121,7 +111,7 @@ impl RenderIdentity {
         );
         RenderIdentity {
             glint_version: env!("CARGO_PKG_VERSION").to_string(),
-            scene_hash: content.finish(),
+            scene_hash: content,
             settings_hash: settings_hash.finish(),
             width: settings.width,
             height: settings.height,
@@ -191,6 +181,56 @@ impl RenderIdentity {
         }
         out
     }
+}
+
+/// FNV-1a over the scene's canonical content: the camera, materials, lights, top-level objects and
+/// the geometry they place. Debug output of `f32` is the shortest text that round-trips, so it is
+/// a lossless rendering of every value, streamed into the hash and never materialised; mesh
+/// arrays are hashed as raw bits, which is faster and just as exact.
+fn scene_content_hash(scene: &Scene) -> u64 {
+    let mut hash = Fnv1a::new();
+    let _ = write!(
+        hash,
+        "{:?}|{:?}|{:?}|{:?}",
+        scene.camera_description,
+        scene.materials,
+        scene.lights,
+        scene.objects()
+    );
+    for geometry in scene.geometries() {
+        match geometry {
+            Geometry::Shape(shape, material) => {
+                let _ = write!(hash, "|shape {shape:?} {material:?}");
+            }
+            Geometry::Mesh(mesh, material) => {
+                let data = &mesh.data;
+                let _ = write!(
+                    hash,
+                    "|mesh {material:?} {} {} {:?} {:?}",
+                    data.positions.len(),
+                    data.triangles.len(),
+                    data.normals.as_ref().map(Vec::len),
+                    data.uvs.as_ref().map(Vec::len)
+                );
+                let floats = data
+                    .positions
+                    .iter()
+                    .chain(data.normals.iter().flatten())
+                    .flat_map(|v| v.to_array())
+                    .chain(data.uvs.iter().flatten().flat_map(|v| v.to_array()));
+                for value in floats {
+                    hash.bytes(&value.to_bits().to_le_bytes());
+                }
+                for index in data.triangles.iter().flatten() {
+                    hash.bytes(&index.to_le_bytes());
+                }
+            }
+            Geometry::Group(objects) => {
+                let _ = write!(hash, "|group {objects:?}");
+            }
+        }
+    }
+    hash.finish()
 }
 
 /// Why a checkpoint could not be written or was refused.
@@ -746,13 +786,17 @@ impl Fnv1a {
     fn finish(&self) -> u64 {
         self.0
     }
+
+    fn bytes(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 = (self.0 ^ byte as u64).wrapping_mul(Self::PRIME);
+        }
+    }
 }
 
 impl std::fmt::Write for Fnv1a {
     fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        for &byte in s.as_bytes() {
-            self.0 = (self.0 ^ byte as u64).wrapping_mul(Self::PRIME);
-        }
+        self.bytes(s.as_bytes());
         Ok(())
     }
 }
@@ -903,16 +947,12 @@ mod tests {
         };
         let moved = scene(&SCENE.replace("radius = 1", "radius = 1.0001"));
         assert!(refused(&RenderIdentity::of(&moved, None, None)).contains("scene's content"));
-        let mut more_samples = scene_a.clone();
-        more_samples.settings.spp = 4;
+        let more_samples = scene(&SCENE.replace("spp = 3", "spp = 4"));
         assert!(refused(&RenderIdentity::of(&more_samples, None, None))
             .contains("spp: checkpoint 3, this render 4"));
-        let mut other_sampler = scene_a.clone();
-        other_sampler.settings.sampler = crate::sampler::SamplerKind::Independent;
-        if other_sampler.settings.sampler != scene_a.settings.sampler {
-            assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
-                .contains("other render settings"));
-        }
+        let other_sampler = scene(&SCENE.replace("spp = 3", "spp = 3\nsampler = \"independent\""));
+        assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
+            .contains("other render settings"));
         let cropped = Crop {
             x0: 0,
             y0: 0,

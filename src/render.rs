@@ -141,8 +141,8 @@ pub enum Outcome {
     TimeLimit,
 }
 
-/// Receives the render state to save it (see [`RenderOptions::checkpoint`]).
-pub type CheckpointCallback<'a> = &'a (dyn Fn(&RenderState) + Sync);
+/// A callback that saves a render state (a checkpoint).
+pub type CheckpointFn<'a> = &'a (dyn Fn(&RenderState) + Sync);
 
 /// Options of one render call.
 #[derive(Default)]
@@ -160,7 +160,7 @@ pub struct RenderOptions<'a> {
     /// Called after each finished tile-pass.
     pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
     /// Called with the state every `interval` (from a worker thread, between tiles).
-    pub checkpoint: Option<(Duration, CheckpointCallback<'a>)>,
+    pub checkpoint: Option<(Duration, CheckpointFn<'a>)>,
 }
 
 /// The result of [`render`].

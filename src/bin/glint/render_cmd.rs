@@ -10,7 +10,7 @@ use std::time::Duration;
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
 use glint::image_io::{temporary_path_for, write_atomically, write_image, ImageFormat};
 use glint::render::{
-    memory_estimate, render, CheckpointCallback, Outcome, Progress, RenderOptions, RenderState,
+    memory_estimate, render, CheckpointFn, Outcome, Progress, RenderOptions, RenderState,
 };
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder, Limits};
@@ -333,7 +333,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         cancel: Some(&cancel),
         time_limit,
         progress: Some(&progress_callback),
-        checkpoint: checkpoint_every.map(|every| (every, &save_periodically as CheckpointCallback)),
+        checkpoint: checkpoint_every.map(|every| (every, &save_periodically as CheckpointFn)),
         ..RenderOptions::default()
     };
     let result = render(&scene, &options, resume_state);
