@@ -156,12 +156,19 @@ fn every_bad_input_gets_its_status_and_message_and_writes_nothing() {
 fn the_corpus_has_no_orphan_files_and_covers_every_format() {
     let manifest = manifest();
     let listed: BTreeSet<&str> = manifest.case.iter().map(|c| c.file.as_str()).collect();
+    // files that scene cases refer to (a mesh path, a folder)
+    let mentioned: String = listed
+        .iter()
+        .filter_map(|file| std::fs::read_to_string(corpus().join(file)).ok())
+        .collect();
     let mut orphans = Vec::new();
     let mut formats = BTreeSet::new();
     for folder in ["scene", "obj", "ply", "checkpoint"] {
         for entry in std::fs::read_dir(corpus().join(folder)).unwrap() {
             let name = format!("{folder}/{}", entry.unwrap().file_name().to_string_lossy());
+            let file_name = name.rsplit('/').next().unwrap_or_default();
             let referenced = listed.contains(name.as_str())
+                || mentioned.contains(&format!("\"{file_name}\""))
                 || manifest
                     .case
                     .iter()

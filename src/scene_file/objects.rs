@@ -335,11 +335,20 @@ impl Loader<'_> {
             k("transform")
         };
         Transform::from_mat4(composed).ok_or_else(|| {
-            self.invalid(
-                span,
-                which,
-                "the transform is singular (it flattens space) or not affine",
-            )
+            // say which of from_mat4's conditions failed
+            let determinant = composed.determinant();
+            let message = if composed.row(3) != glam::Vec4::W {
+                "the matrix is not affine: its last row must be [0, 0, 0, 1]".to_string()
+            } else if !composed.is_finite() || !determinant.is_finite() {
+                "the transform is too large: its entries or determinant overflow 32-bit floats"
+                    .to_string()
+            } else {
+                format!(
+                    "the transform is singular or nearly so (it flattens space): its determinant \
+                     {determinant:e} must be at least 1e-12 in magnitude"
+                )
+            };
+            self.invalid(span, which, message)
         })
     }
 
