@@ -1,12 +1,14 @@
 //! Property tests of the geometric core (proptest): the optics of secondary rays, ray–shape
 //! hits and the camera, over random inputs rather than hand-picked ones.
 //!
-//! Transform and instancing properties (transform then inverse is the identity, transformed
-//! normals stay perpendicular to transformed tangents, hits on instanced shapes lie on the
-//! transformed shape) belong here too once instancing exists.
+//! Transforms of instanced geometry too: the inverse undoes the transform, composition is
+//! associative with application, transformed normals stay perpendicular to transformed tangents,
+//! the stretch bound holds, and hits found in object space lie on the transformed shape.
 
+use glam::{Affine3A, Quat};
 use glint::camera::{Camera, CameraDescription};
 use glint::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
+use glint::instance::Transform;
 use glint::material::{fresnel_dielectric, schlick_reflectance};
 use glint::math::{Ray, Vec2, Vec3};
 use glint::optics::{reflect, refract};
@@ -497,4 +499,114 @@ proptest! {
         let along = (p - ray.origin).dot(ray.direction);
         prop_assert!((ray.at(along) - p).length() < 1e-4 * scale(&[p, ray.origin]));
     }
+}
+
+/// Scale factors of either sign, between 0.2 and 5 in magnitude.
+fn scale_factor() -> impl Strategy<Value = f32> {
+    (float(0.2, 5.0), any::<bool>()).prop_map(|(s, negative)| if negative { -s } else { s })
+}
+
+/// Random invertible affine transforms: a (possibly mirroring, non-uniform) scale, a rotation and
+/// a translation.
+fn transform() -> impl Strategy<Value = Transform> {
+    (
+        (scale_factor(), scale_factor(), scale_factor()),
+        unit_vector(),
+        float(-180.0, 180.0),
+        vector(50.0),
+    )
+        .prop_map(|((sx, sy, sz), axis, degrees, offset)| {
+            let affine = Affine3A::from_scale_rotation_translation(
+                Vec3::new(sx, sy, sz),
+                Quat::from_axis_angle(axis, degrees.to_radians()),
+                offset,
+            );
+            Transform::from_affine(affine).expect("an invertible transform")
+        })
+}
+
+/// An object-space point of a world point, through the transform's ray mapping.
+fn to_object(transform: &Transform, p: Vec3) -> Vec3 {
+    transform.ray_to_object(&Ray::new(p, Vec3::X)).origin
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn a_transform_then_its_inverse_is_the_identity(t in transform(), p in vector(100.0)) {
+        let world = t.point_to_world(p);
+        let back = to_object(&t, world);
+        prop_assert!((back - p).length() <= 1e-4 * scale(&[p, world]), "{p:?} -> {world:?} -> {back:?}");
+        let there = to_object(&t, p);
+        prop_assert!((t.point_to_world(there) - p).length() <= 1e-4 * scale(&[p, there]));
+    }
+
+    #[test]
+    fn composing_transforms_is_applying_them_in_turn(
+        outer in transform(),
+        inner in transform(),
+        p in vector(20.0),
+    ) {
+        let composed = outer.then_inner(&inner).point_to_world(p);
+        let in_turn = outer.point_to_world(inner.point_to_world(p));
+        prop_assert!((composed - in_turn).length() <= 1e-4 * scale(&[composed, in_turn, p]));
+    }
+
+    #[test]
+    fn transformed_normals_stay_perpendicular_to_transformed_tangents(
+        t in transform(),
+        n in unit_vector(),
+        angle in float(0.0, std::f32::consts::TAU),
+    ) {
+        let (b1, b2) = n.any_orthonormal_pair();
+        let tangent = b1 * angle.cos() + b2 * angle.sin();
+        let world_tangent = t.matrix().transform_vector3(tangent);
+        let world_normal = t.normal_to_world(n);
+        prop_assert!((world_normal.length() - 1.0).abs() < 1e-4);
+        prop_assert!(
+            world_normal.dot(world_tangent).abs() <= 1e-4 * world_tangent.length(),
+            "n·t = {}", world_normal.dot(world_tangent)
+        );
+    }
+
+    #[test]
+    fn the_stretch_bound_bounds_every_component(t in transform(), v in vector(10.0)) {
+        // max_stretch is the matrix's infinity norm: it scales per-component error bounds
+        let stretched = t.matrix().transform_vector3(v).abs().max_element();
+        prop_assert!(stretched <= t.max_stretch() * v.abs().max_element() * (1.0 + 1e-5) + 1e-6);
+    }
+
+    #[test]
+    fn hits_on_a_transformed_sphere_lie_on_the_transformed_sphere(
+        t in transform(),
+        center in vector(5.0),
+        radius in float(0.1, 5.0),
+        on in unit_vector(),
+        from in unit_vector(),
+        distance in float(1.0, 50.0),
+    ) {
+        // aim a world ray at the image of a point on the object-space sphere
+        let sphere = Shape::Sphere(Sphere { center, radius });
+        let target = t.point_to_world(center + on * radius);
+        let world_normal = t.normal_to_world(on);
+        let origin = target + (from + world_normal * 1.5).normalize() * distance;
+        let ray = ray_towards(origin, target).unwrap();
+        prop_assume!(ray.direction.dot(world_normal) < -0.1);
+        prop_assume!(to_object_is_outside(&t, origin, center, radius));
+        let local = t.ray_to_object(&ray);
+        let hit = sphere.intersect(&local, f32::INFINITY);
+        prop_assert!(hit.is_some(), "the object-space ray misses");
+        let hit = hit.unwrap();
+        // t is the same in both spaces: the world point at t maps onto the sphere
+        let world_point = ray.at(hit.t);
+        let back = to_object(&t, world_point);
+        let tolerance = 1e-4 * scale(&[origin, target, center]) * radius.max(1.0);
+        prop_assert!(((back - center).length() - radius).abs() <= tolerance);
+        prop_assert!(hit.t <= (target - origin).length() * (1.0 + 1e-4) + tolerance);
+    }
+}
+
+fn to_object_is_outside(t: &Transform, world: Vec3, center: Vec3, radius: f32) -> bool {
+    (to_object(t, world) - center).length() > radius * 1.01
 }
