@@ -1,5 +1,7 @@
 //! The bad-input corpus (`tests/bad-input/cases.toml`): every broken or hostile input gets its
-//! documented exit status and one clear message, never a panic, and no output file appears.
+//! documented exit status and one clear message, never a panic, and no output file appears. And
+//! `tests/bad-input/valid/`: hostile but valid scenes (extreme values at the edge of `f32`) that
+//! must render to finite images.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -164,6 +166,7 @@ fn the_corpus_has_no_orphan_files_and_covers_every_format() {
     let mut orphans = Vec::new();
     let mut formats = BTreeSet::new();
     for folder in ["scene", "obj", "ply", "checkpoint"] {
+        // (valid/ is covered by its own test)
         for entry in std::fs::read_dir(corpus().join(folder)).unwrap() {
             let name = format!("{folder}/{}", entry.unwrap().file_name().to_string_lossy());
             let file_name = name.rsplit('/').next().unwrap_or_default();
@@ -187,4 +190,39 @@ fn the_corpus_has_no_orphan_files_and_covers_every_format() {
         "cases for scenes, OBJ, PLY and checkpoints"
     );
     assert!(manifest.case.len() >= 60);
+}
+
+#[test]
+fn hostile_but_valid_scenes_render_finite_images() {
+    let mut failures = Vec::new();
+    let mut count = 0;
+    for entry in std::fs::read_dir(corpus().join("valid")).unwrap() {
+        let scene = entry.unwrap().path();
+        let out_dir = tempfile::tempdir().unwrap();
+        let image = out_dir.path().join("out.exr");
+        let output = Command::new(GLINT)
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&image)
+            .args(["--quiet", "--threads", "2"])
+            .output()
+            .unwrap();
+        count += 1;
+        let name = scene.file_name().unwrap().to_string_lossy().into_owned();
+        if !output.status.success() {
+            failures.push(format!(
+                "{name}: exit {:?}: {}",
+                output.status.code(),
+                String::from_utf8_lossy(&output.stderr).trim_end()
+            ));
+            continue;
+        }
+        let (_, _, pixels) = glint::image_io::read_exr(&image).unwrap();
+        if let Some(bad) = pixels.iter().find(|p| !p.is_finite()) {
+            failures.push(format!("{name}: a non-finite pixel {bad:?}"));
+        }
+    }
+    assert!(count >= 10, "only {count} valid scenes");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
