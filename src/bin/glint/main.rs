@@ -3,6 +3,7 @@
 
 mod bench_cmd;
 mod check_cmd;
+mod compare_cmd;
 mod render_cmd;
 
 use std::path::PathBuf;
@@ -34,6 +35,13 @@ enum Command {
     },
     /// Build the BVH of a mesh and trace a fixed ray set against it; prints one JSON object.
     Bench(bench_cmd::BenchArgs),
+    /// Compare two EXR images: prints their RMS and largest absolute difference as JSON.
+    Compare {
+        /// First image (.exr).
+        a: PathBuf,
+        /// Second image (.exr), of the same size.
+        b: PathBuf,
+    },
 }
 
 /// A failure with the exit status it maps to.
@@ -68,6 +76,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Check { scene } => check_cmd::run(&scene),
         Command::Bench(args) => bench_cmd::run(args),
+        Command::Compare { a, b } => compare_cmd::run(&a, &b),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
