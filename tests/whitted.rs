@@ -308,3 +308,100 @@ fn one_thread_and_two_threads_give_identical_bytes() {
     }
     assert_eq!(outputs[0], outputs[1]);
 }
+
+#[test]
+fn awkward_but_valid_scenes_give_finite_radiance_everywhere() {
+    // camera inside a glass sphere, an ior of exactly 1, grazing rays along a plane and a box face
+    let s = scene(
+        r#"
+[render]
+background = [0.3, 0.4, 0.5]
+ambient = [0.1, 0.1, 0.1]
+max_depth = 7
+[camera]
+position = [0, 1, 0]
+look_at = [0, 1, -1]
+[materials.glass]
+kt = [1, 1, 1]
+km = [0.2, 0.2, 0.2]
+ior = 1.5
+ks = [0.5, 0.5, 0.5]
+shininess = 1000
+[materials.air_glass]
+kt = [1, 1, 1]
+ior = 1
+[materials.floor]
+kd = [0.7, 0.7, 0.7]
+ks = [0.3, 0.3, 0.3]
+shininess = 0
+[[lights]]
+type = "point"
+position = [0, 1, 0]
+intensity = 5
+[[lights]]
+type = "rect"
+corner = [-1, 0, -1]
+edge1 = [2, 0, 0]
+edge2 = [0, 0, 2]
+radiance = [1, 1, 1]
+samples = 2
+[[objects]]
+type = "sphere"
+center = [0, 1, 0]
+radius = 2
+material = "glass"
+[[objects]]
+type = "sphere"
+center = [0.5, 1, -1]
+radius = 0.3
+material = "air_glass"
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "floor"
+[[objects]]
+type = "box"
+min = [-0.5, 0, -0.5]
+max = [0.5, 0.5, 0.5]
+material = "glass"
+"#,
+    );
+    let origins = [
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(0.0, 1e-7, 3.0),
+        Vec3::new(-3.0, 0.5, 0.0),
+        Vec3::new(0.5, 1.0, -1.0),
+    ];
+    let mut count = 0;
+    for origin in origins {
+        for i in 0..24 {
+            for j in 0..12 {
+                let (phi, theta) = (
+                    i as f32 / 24.0 * std::f32::consts::TAU,
+                    (j as f32 + 0.5) / 12.0 * std::f32::consts::PI,
+                );
+                let direction = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                );
+                let l = common::radiance(&s, glint::math::Ray::new(origin, direction));
+                assert!(
+                    l.is_finite() && l.min_element() >= 0.0,
+                    "{l:?} from {origin:?} along {direction:?}"
+                );
+                count += 1;
+            }
+        }
+        // exactly grazing: along the floor and along the box's top face
+        for direction in [Vec3::X, Vec3::Z, Vec3::new(1.0, 0.0, 1.0).normalize()] {
+            for origin in [Vec3::new(-3.0, 0.0, 0.1), Vec3::new(-3.0, 0.5, 0.0)] {
+                let l = common::radiance(&s, glint::math::Ray::new(origin, direction));
+                assert!(l.is_finite() && l.min_element() >= 0.0, "grazing {l:?}");
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 1000);
+}
