@@ -122,7 +122,6 @@ struct TraversalRay {
     /// Index into `WideNode::planes` of the plane a ray meets first on each axis, and last.
     near_plane: [usize; 3],
     far_plane: [usize; 3],
-    shear: RayShear,
 }
 
 impl TraversalRay {
@@ -135,7 +134,6 @@ impl TraversalRay {
             inv_dir: inv.to_array(),
             near_plane: [0, 1, 2].map(|axis| 2 * axis + negative[axis] as usize),
             far_plane: [0, 1, 2].map(|axis| 2 * axis + 1 - negative[axis] as usize),
-            shear: RayShear::new(ray),
         }
     }
 }
@@ -198,14 +196,14 @@ fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f3
 }
 
 /// The four-lane watertight test of a pack (see [`super::watertight`] for the scalar original, which
-/// this follows operation for operation). Returns the lane of the nearest hit with `0 < t < t_max`.
+/// this follows operation for operation). Returns the lane of the nearest hit with `0 < t < t_max`;
+/// with `ANY_HIT`, the lane of some hit and no distance or barycentrics (left zero).
 #[inline(always)]
-fn intersect_pack(
+fn intersect_pack<const ANY_HIT: bool>(
     pack: &TrianglePack,
-    ray: &TraversalRay,
+    s: &RayShear,
     t_max: f32,
 ) -> Option<(usize, ScalarHit)> {
-    let s = &ray.shear;
     let mut sheared = [[[0.0f32; PACK]; 3]; 3];
     for (vertex, out) in pack.vertices.iter().zip(sheared.iter_mut()) {
         for lane in 0..PACK {
@@ -257,6 +255,16 @@ fn intersect_pack(
     if valid == 0 {
         return None;
     }
+    if ANY_HIT {
+        return Some((
+            valid.trailing_zeros() as usize,
+            ScalarHit {
+                t: 0.0,
+                u: 0.0,
+                v: 0.0,
+            },
+        ));
+    }
     let mut best_lane = valid.trailing_zeros() as usize;
     let mut best_t = t_scaled[best_lane] / det[best_lane];
     let mut rest = valid & (valid - 1);
@@ -291,9 +299,9 @@ trait Kernels {
         entry: &mut [f32; WIDTH],
     ) -> u32;
     /// See [`intersect_pack`].
-    fn intersect_pack(
+    fn intersect_pack<const ANY_HIT: bool>(
         pack: &TrianglePack,
-        ray: &TraversalRay,
+        shear: &RayShear,
         t_max: f32,
     ) -> Option<(usize, ScalarHit)>;
     /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
@@ -317,12 +325,12 @@ impl Kernels for Portable {
     }
 
     #[inline(always)]
-    fn intersect_pack(
+    fn intersect_pack<const ANY_HIT: bool>(
         pack: &TrianglePack,
-        ray: &TraversalRay,
+        shear: &RayShear,
         t_max: f32,
     ) -> Option<(usize, ScalarHit)> {
-        intersect_pack(pack, ray, t_max)
+        intersect_pack::<ANY_HIT>(pack, shear, t_max)
     }
 }
 
@@ -349,13 +357,13 @@ mod avx2 {
         }
 
         #[inline(always)]
-        fn intersect_pack(
+        fn intersect_pack<const ANY_HIT: bool>(
             pack: &TrianglePack,
-            ray: &TraversalRay,
+            shear: &RayShear,
             t_max: f32,
         ) -> Option<(usize, ScalarHit)> {
             // SAFETY: as above.
-            unsafe { intersect_pack_avx2(pack, ray, t_max) }
+            unsafe { intersect_pack_avx2::<ANY_HIT>(pack, shear, t_max) }
         }
 
         #[inline(always)]
@@ -402,12 +410,11 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn intersect_pack_avx2(
+    unsafe fn intersect_pack_avx2<const ANY_HIT: bool>(
         pack: &TrianglePack,
-        ray: &TraversalRay,
+        s: &RayShear,
         t_max: f32,
     ) -> Option<(usize, ScalarHit)> {
-        let s = &ray.shear;
         let (ox, oy, oz) = (
             _mm_set1_ps(s.origin[0]),
             _mm_set1_ps(s.origin[1]),
@@ -440,7 +447,7 @@ mod avx2 {
         );
         if _mm_movemask_ps(any_zero) != 0 {
             // Rare: an edge function rounded to zero; the portable path decides it exactly.
-            return intersect_pack(pack, ray, t_max);
+            return intersect_pack::<ANY_HIT>(pack, s, t_max);
         }
         let negative = _mm_or_ps(
             _mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)),
@@ -469,6 +476,16 @@ mod avx2 {
         let valid = _mm_movemask_ps(_mm_and_ps(inside, in_range)) as u32;
         if valid == 0 {
             return None;
+        }
+        if ANY_HIT {
+            return Some((
+                valid.trailing_zeros() as usize,
+                ScalarHit {
+                    t: 0.0,
+                    u: 0.0,
+                    v: 0.0,
+                },
+            ));
         }
         let mut t = [0.0f32; PACK];
         _mm_storeu_ps(t.as_mut_ptr(), _mm_div_ps(t_scaled, det));
@@ -676,6 +693,7 @@ impl MeshAccel {
         let mut top = 0usize;
         let mut reference = 0u32;
         let mut entry = [0.0f32; WIDTH];
+        let mut shear: Option<RayShear> = None;
         'visit: loop {
             if reference & LEAF_BIT == 0 {
                 let node = &self.nodes[reference as usize];
@@ -710,8 +728,10 @@ impl MeshAccel {
                     continue 'visit;
                 }
             } else {
+                // The shear is made at the first leaf: many rays never reach one.
+                let shear = shear.get_or_insert_with(|| RayShear::new(ray));
                 for pack in leaf_packs(&self.packs, reference) {
-                    if let Some((lane, hit)) = K::intersect_pack(pack, &r, best.t) {
+                    if let Some((lane, hit)) = K::intersect_pack::<ANY_HIT>(pack, shear, best.t) {
                         best = TriangleHit {
                             t: hit.t,
                             triangle: pack.triangles[lane],
