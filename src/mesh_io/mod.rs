@@ -532,7 +532,7 @@ mod tests {
     #[test]
     fn area_weighting_favours_the_larger_face() {
         // Two triangles sharing vertex 0: a big one in the xy-plane (normal +Z, area 2) and a
-        // small one in the xz-plane (normal −Y, area 1/2). The sum is (0, −1/2·2, 2·2)/… direction.
+        // small one in the xz-plane (normal −Y, area 1/2); their normals weigh 4 : 1 at vertex 0.
         let positions = vec![
             Vec3::ZERO,
             Vec3::new(2.0, 0.0, 0.0),

@@ -1,12 +1,14 @@
 //! Wavefront OBJ through the `tobj` crate, behind a validating pass of our own.
 //!
-//! `tobj` reports errors without line numbers, silently accepts NaN coordinates, index 0 and lines
-//! given as `f`, rejects trailing comments, `\` line continuations and one-component `vt`, turns `l`
-//! statements into triangles, and can overflow (a panic in debug builds) on huge relative indices.
-//! So a first pass here checks every statement with line numbers and resolves every index
-//! (negative ones relative to the data defined so far, positive ones against the final counts);
-//! a second pass writes a canonical OBJ — only `v`, `vt`, `vn` and `f`, no groups (they are merged),
-//! no comments or continuations — that `tobj` then assembles into one indexed, triangulated mesh.
+//! On its own, `tobj` reports errors without line numbers; silently accepts NaN and infinite
+//! coordinates; treats a texture-coordinate or normal index 0 as "absent"; parses `l` statements
+//! as faces (a three-vertex line becomes a triangle); rejects trailing comments, `\` line
+//! continuations and one-component `vt`; and computes `vt * 2 + 1` on unchecked relative indices,
+//! which overflows (a panic in debug builds). So a first pass here checks every statement with line
+//! numbers and resolves every index (negative ones relative to the data defined so far, positive
+//! ones against the final counts); a second pass writes a canonical OBJ — only `v`, `vt`, `vn` and
+//! `f`, no groups (they are merged), no comments or continuations — that `tobj` then assembles into
+//! one indexed, triangulated mesh (fan triangulation, one vertex per distinct `v/vt/vn` triple).
 
 use std::io::{Cursor, Write};
 use std::path::Path;
