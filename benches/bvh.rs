@@ -2,7 +2,7 @@
 //! grid, 131,072 triangles), so they run without downloaded assets. Set `GLINT_BENCH_MESH` to a raw
 //! mesh file (`scripts/npm_mesh_to_raw.py`) to benchmark that mesh instead.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glint::accel::{Aabb, Bvh, MeshAccel};
 use glint::bench::{generate_rays, RayKind};
 use glint::geometry::TriangleMesh;
@@ -63,33 +63,31 @@ fn build(c: &mut Criterion) {
 fn traverse(c: &mut Criterion) {
     let mesh = mesh();
     let accel = MeshAccel::build(&mesh);
+    let mut portable = accel.clone();
+    portable.use_portable_kernels();
     let mut group = c.benchmark_group("traverse");
+    group.sample_size(20);
     for kind in [RayKind::Coherent, RayKind::Incoherent] {
         let rays = generate_rays(accel.bounds(), kind, Some(65_536), 1);
         group.throughput(Throughput::Elements(rays.len() as u64));
         let name = format!("{kind:?}").to_lowercase();
-        group.bench_function(format!("closest_{name}"), |b| {
-            b.iter_batched(
-                || (),
-                |_| {
+        // The vector kernels (AVX2 where the CPU has it) and the portable ones, to see what SIMD pays.
+        for (kernels, accel) in [(accel.kernels(), &accel), ("portable", &portable)] {
+            group.bench_function(format!("closest_{name}_{kernels}"), |b| {
+                b.iter(|| {
                     rays.iter()
                         .filter(|r| accel.intersect(r, f32::INFINITY).is_some())
                         .count()
-                },
-                BatchSize::SmallInput,
-            )
-        });
-        group.bench_function(format!("any_{name}"), |b| {
-            b.iter_batched(
-                || (),
-                |_| {
+                })
+            });
+            group.bench_function(format!("any_{name}_{kernels}"), |b| {
+                b.iter(|| {
                     rays.iter()
                         .filter(|r| accel.occluded(r, f32::INFINITY))
                         .count()
-                },
-                BatchSize::SmallInput,
-            )
-        });
+                })
+            });
+        }
     }
     group.finish();
 }
