@@ -9,6 +9,9 @@ Two modes:
       (closest hit) and rtcOccluded1 (any hit), prints one JSON object, and, given the closest hits of
       `glint bench --dump-hits`, the agreement between the two tracers.
 
+  embree_bench.py table SUMMARY.json...
+      Prints a markdown table of the summaries that `compare` printed (see scripts/bvh_vs_embree.sh).
+
   embree_bench.py compare --raw MESH.raw --glint "CMD ..." [--kind K] [--rounds N] [--threads T]
       Interleaves glint and Embree: each round runs the glint command (which must accept
       `--kind K --threads T --dump-rays F --dump-hits F` and print a BenchReport JSON line, e.g.
@@ -24,8 +27,9 @@ What is timed for Embree, and how (kept comparable with glint's `bench` module):
     fills an RTCRayHit per ray and calls rtcIntersect1 (or rtcOccluded1) with tnear = 0 and
     tfar = 1e37, writing one int32 per ray. No Python code runs per ray. Each figure is the median of
     `--repeat` passes over all rays. With `--threads N > 1` the rays are cut into N contiguous slices
-    traced by N Python threads at once (embreex releases the GIL around the Embree calls: the process
-    CPU time reported alongside shows whether the threads really ran in parallel).
+    traced by N Python threads at once. embreex releases the GIL while it traces (checked: a pure
+    Python thread keeps counting while `run` traces on another), so the threads run in parallel; the
+    process CPU time reported alongside shows how much CPU they actually got.
   * Both wall-clock and CPU-time throughputs are reported (`*_cpu_*` = rays per CPU-second of the
     process, times the thread count): on a shared machine the CPU-time figures are the steadier ones.
   * The embreex loop itself costs ~40 ns per ray (measured with rays that miss everything; reported as
@@ -168,6 +172,22 @@ def compare(args):
     print(json.dumps(summary, indent=1))
 
 
+def table(paths):
+    """Prints a markdown table of `compare` summaries."""
+    print("| mesh | rays | threads | closest-hit Mrays/s glint / Embree (ratio) | any-hit glint / Embree (ratio) "
+          "| closest-hit per CPU-second ratio | build s glint / Embree (ratio) | same triangle |")
+    print("|---|---|---|---|---|---|---|---|")
+    for path in paths:
+        d = json.load(open(path))
+        mesh = os.path.basename(path).split("-")[0]
+        c, a, b, cc = (d[k] for k in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second", "build_seconds",
+                                      "closest_hit_cpu_mrays_per_second"))
+        print(f"| {mesh} ({d['triangles']:,} tris) | {d['kind']} | {d['threads']} "
+              f"| {c['glint']:.2f} / {c['embree']:.2f} ({c['ratio']:.2f}) | {a['glint']:.2f} / {a['embree']:.2f} ({a['ratio']:.2f}) "
+              f"| {cc['ratio']:.2f} | {b['glint']:.3f} / {b['embree']:.3f} ({b['ratio']:.2f}) "
+              f"| {100 * d['agreement']['same_triangle_fraction']:.4f} % |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="mode", required=True)
@@ -184,8 +204,12 @@ def main():
     c.add_argument("--threads", type=int, default=os.cpu_count())
     c.add_argument("--rounds", type=int, default=3)
     c.add_argument("--repeat", type=int, default=3)
+    t = sub.add_parser("table")
+    t.add_argument("summaries", nargs="+")
     args = parser.parse_args()
-    if args.mode == "embree":
+    if args.mode == "table":
+        table(args.summaries)
+    elif args.mode == "embree":
         print(json.dumps(embree(args.mesh, args.rays, args.hits, args.threads, args.repeat)))
     else:
         compare(args)
