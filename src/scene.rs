@@ -525,14 +525,13 @@ impl Object {
         let found = match &self.kind {
             ObjectKind::Shape(shape) => match shape.intersect(&local, t_max) {
                 Some(h) => {
-                    *best = Some(Hit {
-                        t: h.t,
-                        leaf: Leaf::Shape(shape, h),
-                        local_ray: local,
-                        transform: Transform::IDENTITY,
-                        material: outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
-                        emission: self.emission,
-                    });
+                    *best = Some(Hit::on_leaf(
+                        h.t,
+                        Leaf::Shape(shape, h),
+                        local,
+                        outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
+                        self.emission,
+                    ));
                     h.t
                 }
                 None => return t_max,
@@ -600,28 +599,26 @@ fn intersect_geometry<'a>(
     match &scene[id.0 as usize] {
         Geometry::Shape(shape, own) => match shape.intersect(ray, t_max) {
             Some(h) => {
-                *best = Some(Hit {
-                    t: h.t,
-                    leaf: Leaf::Shape(shape, h),
-                    local_ray: *ray,
-                    transform: Transform::IDENTITY,
-                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
-                    emission: Color::ZERO,
-                });
+                *best = Some(Hit::on_leaf(
+                    h.t,
+                    Leaf::Shape(shape, h),
+                    *ray,
+                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    Color::ZERO,
+                ));
                 h.t
             }
             None => t_max,
         },
         Geometry::Mesh(mesh, own) => match mesh.accel.intersect(ray, t_max) {
             Some(h) => {
-                *best = Some(Hit {
-                    t: h.t,
-                    leaf: Leaf::Mesh(mesh, h),
-                    local_ray: *ray,
-                    transform: Transform::IDENTITY,
-                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
-                    emission: Color::ZERO,
-                });
+                *best = Some(Hit::on_leaf(
+                    h.t,
+                    Leaf::Mesh(mesh, h),
+                    *ray,
+                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    Color::ZERO,
+                ));
                 h.t
             }
             None => t_max,
@@ -639,7 +636,27 @@ fn occluded_geometry(scene: &[Geometry], id: GeometryId, ray: &Ray, t_max: f32) 
     }
 }
 
-impl Hit<'_> {
+impl<'a> Hit<'a> {
+    /// A hit on a leaf shape or mesh, in the leaf's own space (enclosing instances compose their
+    /// transforms onto it on the way out).
+    #[inline]
+    fn on_leaf(
+        t: f32,
+        leaf: Leaf<'a>,
+        local_ray: Ray,
+        material: MaterialId,
+        emission: Color,
+    ) -> Self {
+        Hit {
+            t,
+            leaf,
+            local_ray,
+            transform: Transform::IDENTITY,
+            material,
+            emission,
+        }
+    }
+
     /// Full surface details in world space.
     #[inline]
     pub fn surface(&self) -> SurfaceHit {
