@@ -97,7 +97,9 @@ pub struct BenchReport {
 }
 
 /// CPU time consumed so far by all threads of this process, from `/proc/self/task/*/schedstat`
-/// (nanoseconds on CPU); `None` where that does not exist.
+/// (nanoseconds on CPU, which the kernel brings up to date at scheduler ticks, so a running thread's
+/// figure lags by at most a tick: a few milliseconds against passes of 0.1–1 s); `None` where that
+/// file does not exist.
 fn process_cpu_seconds() -> Option<f64> {
     let mut total = 0u64;
     for task in std::fs::read_dir("/proc/self/task").ok()? {

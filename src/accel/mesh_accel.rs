@@ -5,12 +5,14 @@
 //! cost counts triangles in packs of four, collapsed into 8-wide nodes by repeatedly opening the
 //! child with the largest surface area. Nodes store their children's boxes as structure-of-arrays
 //! planes (`[min x; 8], [max x; 8], …`), so one ray meets all eight boxes in a few 8-lane operations;
-//! leaves point at contiguous runs of [`TrianglePack`]s holding the vertex positions themselves
-//! (not indices), so intersection never chases pointers into the mesh.
+//! leaves point at contiguous runs of triangle packs holding the vertex positions themselves (not
+//! indices), so intersection never chases pointers into the mesh.
 //!
-//! Traversal is written once over fixed-size arrays, a form the compiler vectorises, and compiled
-//! twice: with AVX2 and FMA enabled (chosen at run time when the CPU has them) and for the baseline
-//! target. Both give bit-identical answers.
+//! Traversal (near child first, children that wait on the stack prefetched; any-hit is the same walk
+//! stopping at the first hit) is written once, generic over its two leaf operations — the 8-box slab
+//! test and the 4-triangle watertight test — which exist as explicit AVX2 kernels (chosen at run
+//! time when the CPU has AVX2 and FMA) and as portable array code for every other target. Both give
+//! bit-identical answers; the AVX2 ones are about 1.5 × faster (see `docs/bench-bvh-notes.md`).
 
 use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef, MAX_DEPTH};
 use super::watertight::{RayShear, ScalarHit};
