@@ -190,10 +190,10 @@ pub fn area_to_solid_angle_pdf(pdf_area: f32, distance_squared: f32, cos_at_surf
 /// that very sharp lobes (n ≈ 10⁸) still spread instead of collapsing onto the axis.
 ///
 /// # Glossy reflection and refraction
-/// This is the lobe recommended for `gloss`, with `n = `[`gloss_to_exponent`]`(gloss) = 1/gloss²`.
-/// Near the axis `cos^n θ ≈ exp(−n θ²/2)`, a Gaussian with standard deviation `1/√n` per axis, so
-/// `gloss` reads as the lobe's angular spread in radians (0.05 ≈ 3°, 0.2 ≈ 11°, 0.5 ≈ 29°);
-/// `gloss = 0` is the perfect mirror or clear glass, and `gloss → ∞` tends to the uniform
+/// This is the lobe used for `gloss`, with `n = `[`crate::optics::gloss_exponent`]`(gloss) = 2/gloss² − 2`.
+/// Near the axis `cos^n θ ≈ exp(−n θ²/2)`, a Gaussian with `E[θ²] ≈ 2/n`, so `gloss` reads as the
+/// lobe's root-mean-square angle in radians (0.05 ≈ 3°, 0.2 ≈ 11°, 0.5 ≈ 29°);
+/// `gloss = 0` is the perfect mirror or clear glass, and `gloss ≥ 1` gives the uniform
 /// hemisphere around the mirror direction, so every `gloss ∈ [0, ∞)` is valid. Against the
 /// alternative [`sample_von_mises_fisher`] (the same Gaussian near the axis, `κ = 1/gloss²`) it has
 /// the advantage of never straying more than 90° from the mirror or refracted direction, so at
@@ -219,17 +219,6 @@ pub fn power_cosine_pdf(cos_theta: f32, exponent: f32) -> f32 {
         return 0.0;
     }
     (exponent + 1.0) * INV_TWO_PI * cos_theta.powf(exponent)
-}
-
-/// The power-cosine exponent for a material's `gloss` (see [`sample_power_cosine`]):
-/// `1/gloss²`, infinite (a perfect mirror) for `gloss = 0`.
-#[inline]
-pub fn gloss_to_exponent(gloss: f32) -> f32 {
-    if gloss <= 0.0 {
-        f32::INFINITY
-    } else {
-        1.0 / (gloss * gloss)
-    }
 }
 
 /// A direction from the von Mises–Fisher distribution `∝ exp(κ cos θ)` on the whole sphere around
@@ -610,8 +599,8 @@ mod tests {
 
     #[test]
     fn power_cosine_keeps_tiny_spreads_and_limits() {
-        // gloss = 1e-4: a spread of ~1e-4 rad must survive f32 (cos θ alone would round to 1).
-        let exponent = gloss_to_exponent(1e-4);
+        // n = 1e8: a spread of ~1e-4 rad must survive f32 (cos θ alone would round to 1).
+        let exponent = 1e8;
         let mut sum_theta_squared = 0.0f64;
         let n = 20_000;
         for u in uniform_points(n, 5) {
@@ -626,8 +615,6 @@ mod tests {
             sample_power_cosine(Vec2::new(0.7, 0.3), f32::INFINITY),
             Vec3::Z
         );
-        assert_eq!(gloss_to_exponent(0.0), f32::INFINITY);
-        assert_eq!(gloss_to_exponent(0.5), 4.0);
         // Extreme inputs stay finite and unit length.
         for u in [Vec2::ZERO, Vec2::splat(0.999_999_9)] {
             for exponent in [0.0, 1e-6, 1e12] {
