@@ -41,8 +41,14 @@ impl Transform {
 
     /// From an affine object-to-world map; `None` when it is singular or not finite.
     pub fn from_affine(to_world: Affine3A) -> Option<Self> {
-        let det = to_world.matrix3.determinant();
-        if !det.is_finite() || det.abs() < 1e-12 || !to_world.translation.is_finite() {
+        let m = to_world.matrix3;
+        let det = m.determinant();
+        // Hadamard: |det| ≤ product of the column lengths, with equality for orthogonal columns, so
+        // the ratio measures how flat the map is independently of its overall scale
+        let column_product = m.x_axis.length() * m.y_axis.length() * m.z_axis.length();
+        let flat =
+            column_product.is_nan() || column_product <= 0.0 || det.abs() < 1e-6 * column_product;
+        if !det.is_finite() || flat || !to_world.translation.is_finite() {
             return None;
         }
         let to_object = to_world.inverse();
@@ -162,6 +168,16 @@ mod tests {
             (ab.point_to_world(local.at(2.5)) - ray.at(2.5)).length() < 1e-4,
             "t is preserved"
         );
+    }
+
+    #[test]
+    fn tiny_uniform_scales_are_not_singular() {
+        let tiny = Transform::from_affine(Affine3A::from_scale(Vec3::splat(1e-4))).unwrap();
+        assert!((tiny.point_to_world(Vec3::ONE) - Vec3::splat(1e-4)).length() < 1e-9);
+        // three nearly coplanar columns: flat, whatever the overall scale
+        let flat = Mat3::from_cols(Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 1e-8));
+        assert!(Transform::from_affine(Affine3A::from_mat3(flat)).is_none());
+        assert!(Transform::from_affine(Affine3A::from_mat3(flat * 1e-4)).is_none());
     }
 
     #[test]
