@@ -257,16 +257,36 @@ fn sigint_saves_the_image_and_a_checkpoint_within_a_second_and_resume_matches() 
 
 #[test]
 fn a_second_sigint_aborts_at_once_without_writing() {
-    // each tile-pass traces 256 pixels x 2048 shadow rays: a signal lands mid-tile
-    let ws = Workspace::new(&slow_scene(2048, 4));
+    // Looking straight down at the floor, every tile is slow: each tile-pass traces 256 pixels x
+    // 4096 shadow rays (~0.1 s), so the tiles in progress are still running when the second signal lands
+    // (a tile of sky would finish at once and let the save win the race).
+    let scene = slow_scene(4096, 4)
+        .replace("position = [0, 1.5, 6]", "position = [0, 5, 0.5]")
+        .replace("look_at = [0, 1, 0]", "look_at = [0, 0, 0]");
+    let ws = Workspace::new(&scene);
     let mut child = ws.spawn("image.png", &["--checkpoint-every", "0.001"]);
     wait_for(&ws.path("image.png.ckpt"), &mut child);
     signal(&child, "INT");
-    std::thread::sleep(Duration::from_millis(30));
+    // the second press follows the acknowledgement of the first, as a user's would
+    let mut stderr_pipe = child.stderr.take().unwrap();
+    let mut seen = Vec::new();
+    let mut byte = [0u8; 1];
+    while !String::from_utf8_lossy(&seen).contains("press Ctrl-C again") {
+        let n = std::io::Read::read(&mut stderr_pipe, &mut byte).unwrap();
+        assert!(
+            n > 0,
+            "glint closed stderr: {}",
+            String::from_utf8_lossy(&seen)
+        );
+        seen.push(byte[0]);
+    }
     signal(&child, "INT");
-    let out = child.wait_with_output().unwrap();
-    assert_status(&out, 130);
-    assert!(stderr(&out).contains("aborted"), "{}", stderr(&out));
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stderr_pipe, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    let message = format!("{}{rest}", String::from_utf8_lossy(&seen));
+    assert_eq!(status.code(), Some(130), "{message}");
+    assert!(message.contains("aborted"), "{message}");
     assert!(!ws.path("image.png").exists(), "no image after an abort");
     assert!(
         !ws.files().iter().any(|f| f.contains(".tmp-")),
