@@ -10,16 +10,20 @@ pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
 
 /// The transmitted direction by the lecture's formula
 /// `t = η_i(d − (n·d)n)/η_t − sqrt(1 − η_i²(1 − (d·n)²)/η_t²)·n`, for unit `d` arriving on the side
-/// `n` faces (`d·n < 0`). `None` under total internal reflection (the square root is imaginary).
+/// `n` faces (`d·n < 0`). `None` under total internal reflection (the square root is imaginary),
+/// and also when an absurd index ratio (one that overflows `f32`, such as 1e38) leaves no finite
+/// direction: the light is then reflected, never sent on as NaN.
 #[inline]
 pub fn refract(d: Vec3, n: Vec3, eta_i: f32, eta_t: f32) -> Option<Vec3> {
     let cos_i = d.dot(n);
     let ratio = eta_i / eta_t;
     let k = 1.0 - ratio * ratio * (1.0 - cos_i * cos_i);
-    if k < 0.0 {
+    // NaN (from `∞ · 0` at normal incidence) counts as no transmission too
+    if k < 0.0 || k.is_nan() {
         return None;
     }
-    Some(((d - cos_i * n) * ratio - k.sqrt() * n).normalize())
+    let t = ((d - cos_i * n) * ratio - k.sqrt() * n).normalize();
+    t.is_finite().then_some(t)
 }
 
 /// Converts the scene's `gloss` (≈ the RMS angle of the lobe, in radians) to the exponent `e` of a
@@ -65,6 +69,25 @@ mod tests {
         let r = reflect(d, Vec3::Y);
         assert!((r - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-6);
         assert_eq!(reflect(d, -Vec3::Y), r, "orientation of n does not matter");
+    }
+
+    #[test]
+    fn absurd_index_ratios_never_give_a_nan_direction() {
+        let n = Vec3::Z;
+        for d in [
+            -Vec3::Z,
+            Vec3::new(0.6, 0.0, -0.8),
+            Vec3::new(1e-20, 0.0, -1.0).normalize(),
+        ] {
+            for (eta_i, eta_t) in [(1.0, 1e-38), (1e38, 1.0), (1.0, 3e38), (3e38, 1e-38)] {
+                if let Some(t) = refract(d, n, eta_i, eta_t) {
+                    assert!(
+                        t.is_finite() && (t.length() - 1.0).abs() < 1e-5,
+                        "{d} {eta_i} {eta_t}: {t}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

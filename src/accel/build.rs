@@ -119,10 +119,11 @@ pub struct BuildOptions {
 }
 
 impl BuildOptions {
-    /// The default for scene-level objects: 16 bins, leaves of at most 4 primitives tested one by one.
+    /// The default for scene-level objects: 16 bins, one primitive per leaf (the 8-wide nodes test
+    /// eight objects' boxes at once, so a box per object costs less than testing objects blindly).
     pub const OBJECTS: BuildOptions = BuildOptions {
         bins: 16,
-        max_leaf_size: 4,
+        max_leaf_size: 1,
         block_shift: 0,
         traversal_cost: 1.0,
     };

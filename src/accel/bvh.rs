@@ -1,47 +1,29 @@
 //! Bounding volume hierarchy over boxes, traversed with a caller-supplied primitive test.
+//!
+//! The scene levels (the top level, groups) use it over their objects: an 8-wide BVH (the nodes of
+//! [`super::wide`]) whose leaves hold single primitives, so one vector slab test decides which of
+//! eight objects a ray enters and only those are intersected, nearest box first.
 
-use super::build::{build_binary, BuildNode, BuildOptions, PrimRef, MAX_DEPTH};
+use super::build::{build_binary, BuildOptions, PrimRef};
+use super::wide::{
+    self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
+};
 use super::Aabb;
 use crate::math::Ray;
 
-/// A flattened 32-byte BVH node: an inner node's first child follows it directly, the second sits
-/// at `offset`; a leaf covers `count` primitives starting at `offset` in the index list.
-#[derive(Clone, Copy, Debug)]
-struct Node {
-    bounds: Aabb,
-    offset: u32,
-    /// Leaf: the primitive count (≥ 1). Inner: 0 in the low 30 bits and the axis along which the
-    /// children are ordered (`first` nearer for rays going the positive way) in the top two bits.
-    count_and_axis: u32,
-}
-
-const AXIS_SHIFT: u32 = 30;
-const COUNT_MASK: u32 = (1 << AXIS_SHIFT) - 1;
-
-impl Node {
-    #[inline(always)]
-    fn count(&self) -> u32 {
-        self.count_and_axis & COUNT_MASK
-    }
-
-    #[inline(always)]
-    fn axis(&self) -> usize {
-        (self.count_and_axis >> AXIS_SHIFT) as usize
-    }
-}
-
-/// A binary BVH over a set of primitive boxes, built with the binned surface area heuristic.
+/// An 8-wide BVH over a set of primitive boxes, built with the binned surface area heuristic.
 ///
 /// No root-to-leaf path is deeper than 64 nodes (the build falls back to median splits before that),
 /// so traversal uses a fixed stack that cannot overflow.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    nodes: Vec<WideNode>,
     indices: Vec<u32>,
+    use_avx2: bool,
 }
 
-/// Primitives per leaf at most.
-pub const LEAF_SIZE: usize = 4;
+/// Primitives per leaf at most with [`BuildOptions::OBJECTS`] (and at most 8 with any options).
+pub const LEAF_SIZE: usize = BuildOptions::OBJECTS.max_leaf_size;
 
 impl Bvh {
     /// Builds the hierarchy over `bounds`; primitive `i` is the one with box `bounds[i]`. Boxes that
@@ -51,31 +33,47 @@ impl Bvh {
     }
 
     /// [`Bvh::build`] with explicit build options ([`BuildOptions::OBJECTS`] by default, whose leaves
-    /// hold at most [`LEAF_SIZE`] primitives).
+    /// hold [`LEAF_SIZE`] primitive; `max_leaf_size` is capped at 8).
     pub fn build_with(bounds: &[Aabb], options: &BuildOptions) -> Self {
+        let options = BuildOptions {
+            max_leaf_size: options.max_leaf_size.min(wide::MAX_LEAF_ITEMS),
+            ..*options
+        };
         let prims: Vec<PrimRef> = bounds
             .iter()
             .enumerate()
             .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
             .map(|(i, b)| PrimRef::new(b, i as u32))
             .collect();
-        let tree = build_binary(prims, options);
-        let mut nodes = Vec::with_capacity(tree.nodes.len());
-        if !tree.nodes.is_empty() {
-            flatten(&tree.nodes, 0, &mut nodes);
-        }
+        let tree = build_binary(prims, &options);
+        let mut nodes = Vec::with_capacity(tree.prims.len() / 4 + 1);
+        let mut make_leaf = |at: usize| {
+            let leaf = tree.nodes[at];
+            leaf_reference(leaf.right_or_first as usize, leaf.count as usize)
+        };
+        wide::collapse(&tree, &mut nodes, &mut make_leaf);
         let indices = tree.prims.iter().map(|p| p.index()).collect();
-        Bvh { nodes, indices }
+        Bvh {
+            nodes,
+            indices,
+            use_avx2: avx2_available(),
+        }
     }
 
     /// The box around everything, empty when there are no primitives.
     pub fn bounds(&self) -> Aabb {
-        self.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds)
+        let Some(root) = self.nodes.first() else {
+            return Aabb::EMPTY;
+        };
+        (0..wide::WIDTH)
+            .filter(|&slot| root.is_used(slot))
+            .map(|slot| root.child_bounds(slot))
+            .fold(Aabb::EMPTY, |a, b| a.union(&b))
     }
 
     /// Bytes held by the nodes and index list.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node>() + self.indices.len() * 4
+        self.nodes.len() * std::mem::size_of::<WideNode>() + self.indices.len() * 4
     }
 
     /// Finds the closest hit: `intersect(primitive, t_max)` returns the primitive's hit distance
@@ -85,127 +83,98 @@ impl Bvh {
     pub fn closest_hit(
         &self,
         ray: &Ray,
-        mut t_max: f32,
-        mut intersect: impl FnMut(u32, f32) -> Option<f32>,
+        t_max: f32,
+        intersect: impl FnMut(u32, f32) -> Option<f32>,
     ) -> f32 {
-        if self.nodes.is_empty() {
-            return t_max;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { self.closest_hit_avx2(ray, t_max, intersect) };
         }
-        let inv_dir = ray.direction.recip();
-        let negative = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
-        let mut stack = [0u32; MAX_DEPTH];
-        let mut top = 0usize;
-        let mut current = 0usize;
-        loop {
-            let node = &self.nodes[current];
-            if node
-                .bounds
-                .hit_distance(ray.origin, inv_dir, t_max)
-                .is_some()
-            {
-                if node.count() > 0 {
-                    let start = node.offset as usize;
-                    for &prim in &self.indices[start..start + node.count() as usize] {
-                        if let Some(t) = intersect(prim, t_max) {
-                            t_max = t_max.min(t);
-                        }
-                    }
-                } else {
-                    // near child first
-                    let (first, second) = if negative[node.axis()] {
-                        (node.offset as usize, current + 1)
-                    } else {
-                        (current + 1, node.offset as usize)
-                    };
-                    stack[top] = second as u32;
-                    top += 1;
-                    current = first;
-                    continue;
-                }
-            }
-            if top == 0 {
-                return t_max;
-            }
-            top -= 1;
-            current = stack[top] as usize;
-        }
+        self.traverse::<Portable, false>(ray, t_max, intersect)
+            .unwrap_or(t_max)
     }
 
     /// True as soon as `occludes(primitive, t_max)` reports a hit: the any-hit query for shadow
     /// rays, which stops at the first blocker.
     #[inline]
-    pub fn any_hit(
+    pub fn any_hit(&self, ray: &Ray, t_max: f32, occludes: impl FnMut(u32, f32) -> bool) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: as above.
+            return unsafe { self.any_hit_avx2(ray, t_max, occludes) };
+        }
+        self.any_hit_with::<Portable>(ray, t_max, occludes)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn closest_hit_avx2(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        intersect: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> f32 {
+        self.traverse::<wide::avx2::Avx2, false>(ray, t_max, intersect)
+            .unwrap_or(t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn any_hit_avx2(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        occludes: impl FnMut(u32, f32) -> bool,
+    ) -> bool {
+        self.any_hit_with::<wide::avx2::Avx2>(ray, t_max, occludes)
+    }
+
+    #[inline(always)]
+    fn any_hit_with<K: NodeKernels>(
         &self,
         ray: &Ray,
         t_max: f32,
         mut occludes: impl FnMut(u32, f32) -> bool,
     ) -> bool {
-        if self.nodes.is_empty() {
-            return false;
-        }
-        let inv_dir = ray.direction.recip();
-        let mut stack = [0u32; MAX_DEPTH];
-        let mut top = 0usize;
-        let mut current = 0usize;
-        loop {
-            let node = &self.nodes[current];
-            if node
-                .bounds
-                .hit_distance(ray.origin, inv_dir, t_max)
-                .is_some()
-            {
-                if node.count() > 0 {
-                    let start = node.offset as usize;
-                    for &prim in &self.indices[start..start + node.count() as usize] {
-                        if occludes(prim, t_max) {
-                            return true;
-                        }
-                    }
-                } else {
-                    stack[top] = node.offset;
-                    top += 1;
-                    current += 1;
-                    continue;
-                }
-            }
-            if top == 0 {
-                return false;
-            }
-            top -= 1;
-            current = stack[top] as usize;
-        }
+        self.traverse::<K, true>(ray, t_max, |prim, t_max| {
+            occludes(prim, t_max).then_some(t_max)
+        })
+        .is_some()
     }
-}
 
-/// Copies the subtree at arena index `at` into `out` in depth-first order; returns its index there.
-fn flatten(arena: &[BuildNode], at: usize, out: &mut Vec<Node>) -> usize {
-    let node = arena[at];
-    let index = out.len();
-    out.push(Node {
-        bounds: node.bounds,
-        offset: node.right_or_first,
-        count_and_axis: node.count,
-    });
-    if !node.is_leaf() {
-        let (left, right) = (at + 1, node.right_or_first as usize);
-        // Order children along the axis that separates their centres most.
-        let gap = arena[right].bounds.centroid() - arena[left].bounds.centroid();
-        let axis = gap.abs().max_position();
-        let (first, second) = if gap[axis] >= 0.0 {
-            (left, right)
-        } else {
-            (right, left)
-        };
-        flatten(arena, first, out);
-        let second_index = flatten(arena, second, out);
-        out[index].offset = second_index as u32;
-        out[index].count_and_axis = (axis as u32) << AXIS_SHIFT;
+    /// The traversal of [`wide::traverse`] with leaves holding runs of primitive indices.
+    #[inline(always)]
+    fn traverse<K: NodeKernels, const ANY_HIT: bool>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut test: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> Option<f32> {
+        wide::traverse::<K, ANY_HIT>(
+            &self.nodes,
+            ray,
+            t_max,
+            |_| {},
+            |reference, t_max| {
+                let mut closest = None;
+                for &prim in &self.indices[leaf_range(reference)] {
+                    if let Some(t) = test(prim, closest.unwrap_or(t_max)) {
+                        if ANY_HIT {
+                            return Some(t);
+                        }
+                        closest = Some(closest.map_or(t, |c: f32| c.min(t)));
+                    }
+                }
+                closest
+            },
+        )
     }
-    index
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::build::MAX_DEPTH;
     use super::*;
     use crate::math::Vec3;
 
@@ -246,8 +215,8 @@ mod tests {
         }
     }
 
-    /// Random boxes of random sizes, random rays, every build preset: the closest box and occlusion
-    /// agree with testing every box.
+    /// Random boxes of random sizes, random rays, every build preset, vector and portable kernels:
+    /// the closest box and occlusion agree with testing every box.
     #[test]
     fn agrees_with_brute_force_for_random_boxes_and_presets() {
         use crate::accel::test_util::{random_ray, TestRng};
@@ -276,7 +245,11 @@ mod tests {
                 })
                 .collect();
             for options in &presets {
-                let bvh = Bvh::build_with(&boxes, options);
+                let fast = Bvh::build_with(&boxes, options);
+                let portable = Bvh {
+                    use_avx2: false,
+                    ..fast.clone()
+                };
                 for _ in 0..200 {
                     let ray = random_ray(&mut rng);
                     let inv = ray.direction.recip();
@@ -284,18 +257,20 @@ mod tests {
                         .iter()
                         .filter_map(|b| b.hit_distance(ray.origin, inv, f32::INFINITY))
                         .fold(f32::INFINITY, f32::min);
-                    let found = bvh.closest_hit(&ray, f32::INFINITY, |p, t_max| {
-                        boxes[p as usize]
-                            .hit_distance(ray.origin, inv, t_max)
-                            .filter(|&t| t < t_max)
-                    });
-                    assert_eq!(found, brute);
-                    let any = bvh.any_hit(&ray, f32::INFINITY, |p, t_max| {
-                        boxes[p as usize]
-                            .hit_distance(ray.origin, inv, t_max)
-                            .is_some()
-                    });
-                    assert_eq!(any, brute.is_finite());
+                    for bvh in [&fast, &portable] {
+                        let found = bvh.closest_hit(&ray, f32::INFINITY, |p, t_max| {
+                            boxes[p as usize]
+                                .hit_distance(ray.origin, inv, t_max)
+                                .filter(|&t| t < t_max)
+                        });
+                        assert_eq!(found, brute);
+                        let any = bvh.any_hit(&ray, f32::INFINITY, |p, t_max| {
+                            boxes[p as usize]
+                                .hit_distance(ray.origin, inv, t_max)
+                                .is_some()
+                        });
+                        assert_eq!(any, brute.is_finite());
+                    }
                 }
             }
         }
@@ -305,7 +280,16 @@ mod tests {
     fn coincident_boxes_get_small_leaves_and_are_all_reachable() {
         let boxes = vec![Aabb::new(Vec3::ZERO, Vec3::ONE); 100];
         let bvh = Bvh::build(&boxes);
-        assert!(bvh.nodes.iter().all(|n| n.count() as usize <= LEAF_SIZE));
+        assert!(bvh
+            .nodes
+            .iter()
+            .flat_map(|n| n
+                .children
+                .iter()
+                .zip(0..)
+                .filter(|&(_, slot)| n.is_used(slot)))
+            .filter(|(&child, _)| child & wide::LEAF_BIT != 0)
+            .all(|(&child, _)| leaf_range(child).len() <= LEAF_SIZE));
         let mut visited = 0;
         bvh.closest_hit(
             &Ray::new(Vec3::splat(0.5), Vec3::X),
@@ -320,14 +304,6 @@ mod tests {
 
     #[test]
     fn deep_inputs_respect_the_depth_bound() {
-        fn depth(bvh: &Bvh, node: usize) -> usize {
-            let n = &bvh.nodes[node];
-            if n.count() > 0 {
-                0
-            } else {
-                1 + depth(bvh, node + 1).max(depth(bvh, n.offset as usize))
-            }
-        }
         let boxes: Vec<Aabb> = (0..100_000)
             .map(|i| {
                 let x = 1.0002f32.powi(i) - 1.0;
@@ -341,7 +317,7 @@ mod tests {
                 ..BuildOptions::OBJECTS
             },
         );
-        assert!(depth(&bvh, 0) <= MAX_DEPTH);
+        assert!(wide::depth(&bvh.nodes, 0) <= MAX_DEPTH);
         let ray = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X);
         let inv = ray.direction.recip();
         let t = bvh.closest_hit(&ray, f32::INFINITY, |p, t_max| {
@@ -356,5 +332,31 @@ mod tests {
         let ray = Ray::new(Vec3::ZERO, Vec3::X);
         assert_eq!(bvh.closest_hit(&ray, 10.0, |_, _| Some(1.0)), 10.0);
         assert!(!bvh.any_hit(&ray, 10.0, |_, _| true));
+    }
+
+    /// A ray with a NaN coordinate passes the slab test of every box; traversal must still visit
+    /// only real children, each once (an empty slot points nowhere: taking it would loop).
+    #[test]
+    fn nan_rays_visit_each_primitive_at_most_once() {
+        let boxes = unit_boxes(500);
+        let fast = Bvh::build(&boxes);
+        let portable = Bvh {
+            use_avx2: false,
+            ..fast.clone()
+        };
+        for ray in [
+            Ray::new(Vec3::splat(f32::NAN), Vec3::X),
+            Ray::new(Vec3::ZERO, Vec3::new(f32::NAN, 1.0, 0.0)),
+        ] {
+            for bvh in [&fast, &portable] {
+                let mut visits = vec![0u32; boxes.len()];
+                bvh.closest_hit(&ray, f32::INFINITY, |p, _| {
+                    visits[p as usize] += 1;
+                    None
+                });
+                assert!(visits.iter().all(|&v| v <= 1));
+                assert!(!bvh.any_hit(&ray, f32::INFINITY, |_, _| false));
+            }
+        }
     }
 }

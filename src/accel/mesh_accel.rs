@@ -2,10 +2,8 @@
 //! triangles, traversed nearest-child-first with a watertight triangle test.
 //!
 //! Build: a binned-SAH binary tree (see [`super::build`], parallel in its upper levels) whose leaf
-//! cost counts triangles in packs of four, collapsed into 8-wide nodes by repeatedly opening the
-//! child with the largest surface area. Nodes store their children's boxes as structure-of-arrays
-//! planes (`[min x; 8], [max x; 8], …`), so one ray meets all eight boxes in a few 8-lane operations;
-//! leaves point at contiguous runs of triangle packs holding the vertex positions themselves (not
+//! cost counts triangles in packs of four, collapsed into the 8-wide nodes of [`super::wide`].
+//! Leaves point at contiguous runs of triangle packs holding the vertex positions themselves (not
 //! indices), so intersection never chases pointers into the mesh.
 //!
 //! Traversal (near child first, children that wait on the stack prefetched; any-hit is the same walk
@@ -14,33 +12,19 @@
 //! time when the CPU has AVX2 and FMA) and as portable array code for every other target. Both give
 //! bit-identical answers; the AVX2 ones are about 1.5 × faster (see `docs/bench-bvh-notes.md`).
 
-use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef, MAX_DEPTH};
+use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef};
 use super::watertight::{RayShear, ScalarHit};
+use super::wide::{
+    self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
+    MAX_LEAF_ITEMS,
+};
 use super::Aabb;
 use crate::geometry::TriangleMesh;
 use crate::math::{Ray, Vec3};
 use rayon::prelude::*;
-use std::mem::MaybeUninit;
 
-/// Children per node.
-const WIDTH: usize = 8;
 /// Triangles per pack.
 const PACK: usize = 4;
-/// A child reference with this bit set is a leaf.
-const LEAF_BIT: u32 = 1 << 31;
-/// A leaf's first pack index lives in the low bits, its pack count minus one above them.
-const LEAF_COUNT_SHIFT: u32 = 28;
-const LEAF_FIRST_MASK: u32 = (1 << LEAF_COUNT_SHIFT) - 1;
-/// Most packs in one leaf (three bits of count).
-const MAX_LEAF_PACKS: usize = 8;
-/// Every root-to-leaf path has at most `MAX_DEPTH` wide nodes, each of which pushes at most seven
-/// siblings before descending into the eighth.
-const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
-/// `1 + 2γ₃`: widening the far distance of a box by this much keeps the slab test conservative under
-/// rounding (pbrt's robust box test), so a ray through the plane shared by two sibling boxes enters
-/// both and the watertight triangle test has the final word.
-const ROBUST_FAR_SCALE: f32 =
-    1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// The build options used for meshes by default: 16 bins, leaves of at most 8 triangles, costs counted
 /// in packs of 4.
@@ -64,38 +48,6 @@ pub struct TriangleHit {
     pub v: f32,
 }
 
-/// An 8-wide node: the boxes of up to eight children as planes, and the children's references
-/// (a node index, or a leaf's run of packs). Unused slots have empty boxes, which no ray enters.
-#[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
-struct WideNode {
-    /// `planes[2·axis]` holds the children's minima on `axis`, `planes[2·axis + 1]` their maxima.
-    planes: [[f32; WIDTH]; 6],
-    children: [u32; WIDTH],
-}
-
-impl WideNode {
-    const EMPTY: WideNode = WideNode {
-        planes: [
-            [f32::INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-            [f32::INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-            [f32::INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-        ],
-        children: [0; WIDTH],
-    };
-
-    fn set_child(&mut self, slot: usize, bounds: &Aabb, reference: u32) {
-        for axis in 0..3 {
-            self.planes[2 * axis][slot] = bounds.min[axis];
-            self.planes[2 * axis + 1][slot] = bounds.max[axis];
-        }
-        self.children[slot] = reference;
-    }
-}
-
 /// Four triangles, structure of arrays: `vertices[k][axis][lane]` is coordinate `axis` of vertex `k`
 /// of the triangle in `lane`. A pack that is not full repeats its last triangle (a repeated hit at
 /// the same distance changes nothing).
@@ -115,86 +67,6 @@ pub struct MeshAccel {
     bounds: Aabb,
     triangle_count: usize,
     use_avx2: bool,
-}
-
-/// The per-ray constants of traversal.
-struct TraversalRay {
-    origin: [f32; 3],
-    inv_dir: [f32; 3],
-    /// Index into `WideNode::planes` of the plane a ray meets first on each axis, and last.
-    near_plane: [usize; 3],
-    far_plane: [usize; 3],
-}
-
-impl TraversalRay {
-    #[inline(always)]
-    fn new(ray: &Ray) -> Self {
-        let inv = ray.direction.recip();
-        let negative = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        TraversalRay {
-            origin: ray.origin.to_array(),
-            inv_dir: inv.to_array(),
-            near_plane: [0, 1, 2].map(|axis| 2 * axis + negative[axis] as usize),
-            far_plane: [0, 1, 2].map(|axis| 2 * axis + 1 - negative[axis] as usize),
-        }
-    }
-}
-
-/// `max` and `min` as plain selects, which map to single vector instructions (`maxps`/`minps` have
-/// exactly these semantics): when `a` is NaN the result is `b`.
-#[inline(always)]
-fn max_f32(a: f32, b: f32) -> f32 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-#[inline(always)]
-fn min_f32(a: f32, b: f32) -> f32 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// Slab test of a ray against the eight child boxes of `node`: returns the bit mask of children
-/// entered within `[0, t_max]` and writes their entry distances to `entry`.
-///
-/// An axis-parallel ray has an infinite reciprocal, and a box plane through its origin gives
-/// `0 · ∞ = NaN` for that plane. Every NaN-capable value is the *first* operand of [`max_f32`] and
-/// [`min_f32`], which then return the second: a NaN plane is ignored, which is right because the ray
-/// lies in that plane and so within the slab for every `t`.
-#[inline(always)]
-fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
-    let mut near = [[0.0f32; WIDTH]; 3];
-    let mut far = [[0.0f32; WIDTH]; 3];
-    for axis in 0..3 {
-        let (o, inv) = (ray.origin[axis], ray.inv_dir[axis]);
-        let near_plane = &node.planes[ray.near_plane[axis]];
-        let far_plane = &node.planes[ray.far_plane[axis]];
-        for lane in 0..WIDTH {
-            near[axis][lane] = (near_plane[lane] - o) * inv;
-            far[axis][lane] = (far_plane[lane] - o) * inv;
-        }
-    }
-    let mut mask = 0u32;
-    for lane in 0..WIDTH {
-        let t_near = max_f32(
-            near[0][lane],
-            max_f32(near[1][lane], max_f32(near[2][lane], 0.0)),
-        );
-        // Widening t_max along with the box distances only makes the test more conservative.
-        let t_far = min_f32(
-            far[0][lane],
-            min_f32(far[1][lane], min_f32(far[2][lane], t_max)),
-        ) * ROBUST_FAR_SCALE;
-        entry[lane] = t_near;
-        mask |= ((t_near <= t_far) as u32) << lane;
-    }
-    mask
 }
 
 /// The four-lane watertight test of a pack (see [`super::watertight`] for the scalar original, which
@@ -290,42 +162,17 @@ fn intersect_pack<const ANY_HIT: bool>(
     ))
 }
 
-/// The two leaf operations of traversal; the traversal loops are generic over them and compiled once
-/// per implementation.
-trait Kernels {
-    /// See [`hit_children`].
-    fn hit_children(
-        node: &WideNode,
-        ray: &TraversalRay,
-        t_max: f32,
-        entry: &mut [f32; WIDTH],
-    ) -> u32;
+/// The triangle-pack test of traversal, beside the node test of [`NodeKernels`].
+trait PackKernels: NodeKernels {
     /// See [`intersect_pack`].
     fn intersect_pack<const ANY_HIT: bool>(
         pack: &TrianglePack,
         shear: &RayShear,
         t_max: f32,
     ) -> Option<(usize, ScalarHit)>;
-    /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
-    /// The address need not be valid: a prefetch never faults.
-    #[inline(always)]
-    fn prefetch(_address: *const u8, _bytes: usize) {}
 }
 
-/// The array formulation, for any target.
-struct Portable;
-
-impl Kernels for Portable {
-    #[inline(always)]
-    fn hit_children(
-        node: &WideNode,
-        ray: &TraversalRay,
-        t_max: f32,
-        entry: &mut [f32; WIDTH],
-    ) -> u32 {
-        hit_children(node, ray, t_max, entry)
-    }
-
+impl PackKernels for Portable {
     #[inline(always)]
     fn intersect_pack<const ANY_HIT: bool>(
         pack: &TrianglePack,
@@ -336,79 +183,26 @@ impl Kernels for Portable {
     }
 }
 
-/// The same two operations with explicit AVX2 intrinsics, operation for operation like the portable
-/// ones (same order, no fused multiply-add), so both give bit-identical results. Only called from
-/// functions compiled with AVX2 and FMA enabled, into which they inline.
+/// The pack test with explicit AVX2 intrinsics, operation for operation like the portable one (same
+/// order, no fused multiply-add), so both give bit-identical results. Only called from functions
+/// compiled with AVX2 and FMA enabled, into which it inlines.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
     use std::arch::x86_64::*;
 
-    pub(super) struct Avx2;
+    pub(super) use super::wide::avx2::Avx2;
 
-    impl Kernels for Avx2 {
-        #[inline(always)]
-        fn hit_children(
-            node: &WideNode,
-            ray: &TraversalRay,
-            t_max: f32,
-            entry: &mut [f32; WIDTH],
-        ) -> u32 {
-            // SAFETY: `Avx2` kernels are only reached through `MeshAccel::*_avx2`, which require AVX2.
-            unsafe { hit_children_avx2(node, ray, t_max, entry) }
-        }
-
+    impl PackKernels for Avx2 {
         #[inline(always)]
         fn intersect_pack<const ANY_HIT: bool>(
             pack: &TrianglePack,
             shear: &RayShear,
             t_max: f32,
         ) -> Option<(usize, ScalarHit)> {
-            // SAFETY: as above.
+            // SAFETY: `Avx2` kernels are only reached through `MeshAccel::*_avx2`, which require AVX2.
             unsafe { intersect_pack_avx2::<ANY_HIT>(pack, shear, t_max) }
         }
-
-        #[inline(always)]
-        fn prefetch(address: *const u8, bytes: usize) {
-            for offset in (0..bytes).step_by(64) {
-                // SAFETY: prefetching is a hint that never faults, whatever the address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(offset) as *const i8) };
-            }
-        }
-    }
-
-    #[inline(always)]
-    unsafe fn hit_children_avx2(
-        node: &WideNode,
-        ray: &TraversalRay,
-        t_max: f32,
-        entry: &mut [f32; WIDTH],
-    ) -> u32 {
-        let plane = |k: usize| _mm256_loadu_ps(node.planes[k].as_ptr());
-        let distance = |k: usize, axis: usize| {
-            _mm256_mul_ps(
-                _mm256_sub_ps(plane(k), _mm256_set1_ps(ray.origin[axis])),
-                _mm256_set1_ps(ray.inv_dir[axis]),
-            )
-        };
-        // `_mm256_max_ps(a, b)` and `_mm256_min_ps(a, b)` return `b` when `a` is NaN, like `max_f32`.
-        let near = _mm256_max_ps(
-            distance(ray.near_plane[0], 0),
-            _mm256_max_ps(
-                distance(ray.near_plane[1], 1),
-                _mm256_max_ps(distance(ray.near_plane[2], 2), _mm256_setzero_ps()),
-            ),
-        );
-        let far = _mm256_min_ps(
-            distance(ray.far_plane[0], 0),
-            _mm256_min_ps(
-                distance(ray.far_plane[1], 1),
-                _mm256_min_ps(distance(ray.far_plane[2], 2), _mm256_set1_ps(t_max)),
-            ),
-        );
-        let far = _mm256_mul_ps(far, _mm256_set1_ps(ROBUST_FAR_SCALE));
-        _mm256_storeu_ps(entry.as_mut_ptr(), near);
-        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(near, far)) as u32
     }
 
     #[inline(always)]
@@ -516,21 +310,6 @@ mod avx2 {
     }
 }
 
-/// The packs of a leaf reference.
-#[inline(always)]
-fn leaf_packs(packs: &[TrianglePack], reference: u32) -> &[TrianglePack] {
-    let first = (reference & LEAF_FIRST_MASK) as usize;
-    let count = ((reference & !LEAF_BIT) >> LEAF_COUNT_SHIFT) as usize + 1;
-    &packs[first..first + count]
-}
-
-/// A stack entry: entry distance in the high half (non-negative floats order like their bits), the
-/// child reference in the low half, so sorting entries sorts by distance.
-#[inline(always)]
-fn stack_entry(distance: f32, reference: u32) -> u64 {
-    ((distance.to_bits() as u64) << 32) | reference as u64
-}
-
 impl MeshAccel {
     /// Builds the structure with [`MESH_BUILD_OPTIONS`]. Triangles with a non-finite vertex are left
     /// out (no ray can hit them). Panics if a triangle's index is out of range of `positions`.
@@ -542,7 +321,7 @@ impl MeshAccel {
     /// most a leaf reference can name).
     pub fn build_with(mesh: &TriangleMesh, options: &BuildOptions) -> MeshAccel {
         let options = BuildOptions {
-            max_leaf_size: options.max_leaf_size.min(PACK * MAX_LEAF_PACKS),
+            max_leaf_size: options.max_leaf_size.min(PACK * MAX_LEAF_ITEMS),
             ..*options
         };
         let positions = &mesh.positions;
@@ -569,20 +348,8 @@ impl MeshAccel {
         }
         accel.nodes.reserve(tree.prims.len() / 8 + 1);
         accel.packs.reserve(tree.prims.len() / 2 + 1);
-        let mut collapse = Collapse {
-            tree: &tree,
-            mesh,
-            nodes: &mut accel.nodes,
-            packs: &mut accel.packs,
-        };
-        if tree.nodes[0].is_leaf() {
-            // A tiny mesh: the root is still a wide node, with one leaf child.
-            collapse.nodes.push(WideNode::EMPTY);
-            let leaf = collapse.leaf(0);
-            collapse.nodes[0].set_child(0, &tree.nodes[0].bounds, leaf);
-        } else {
-            collapse.node(0);
-        }
+        let mut make_leaf = |at: usize| pack_leaf(&tree, at, mesh, &mut accel.packs);
+        wide::collapse(&tree, &mut accel.nodes, &mut make_leaf);
         accel
     }
 
@@ -651,90 +418,48 @@ impl MeshAccel {
         self.occluded_kernel::<avx2::Avx2>(ray, t_max)
     }
 
-    /// Asks for the memory of a child that will be visited soon: the cache lines of its node, or of
-    /// its triangle packs. (Measured: +30 % incoherent closest-hit throughput on the dragon.)
+    /// Asks for the memory of a leaf that will be visited soon: the cache lines of its triangle
+    /// packs. (Measured, with the nodes' prefetch: +30 % incoherent closest-hit throughput on the
+    /// dragon.)
     #[inline(always)]
-    fn prefetch<K: Kernels>(&self, reference: u32) {
-        if reference & LEAF_BIT == 0 {
-            let node = self.nodes.as_ptr().wrapping_add(reference as usize) as *const u8;
-            K::prefetch(node, std::mem::size_of::<WideNode>());
-        } else {
-            let pack = self
-                .packs
-                .as_ptr()
-                .wrapping_add((reference & LEAF_FIRST_MASK) as usize)
-                as *const u8;
-            let count = ((reference & !LEAF_BIT) >> LEAF_COUNT_SHIFT) as usize + 1;
-            K::prefetch(pack, count * std::mem::size_of::<TrianglePack>());
-        }
+    fn prefetch_leaf<K: NodeKernels>(&self, reference: u32) {
+        let range = leaf_range(reference);
+        let pack = self.packs.as_ptr().wrapping_add(range.start) as *const u8;
+        K::prefetch(pack, range.len() * std::mem::size_of::<TrianglePack>());
     }
 
     #[inline(always)]
-    fn intersect_kernel<K: Kernels>(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+    fn intersect_kernel<K: PackKernels>(&self, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
         self.traverse::<K, false>(ray, t_max)
     }
 
     /// Near-child-first traversal; with `ANY_HIT` it returns the first hit found instead of the
     /// closest.
     #[inline(always)]
-    fn traverse<K: Kernels, const ANY_HIT: bool>(
+    fn traverse<K: PackKernels, const ANY_HIT: bool>(
         &self,
         ray: &Ray,
         t_max: f32,
     ) -> Option<TriangleHit> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let r = TraversalRay::new(ray);
         let mut best = TriangleHit {
             t: t_max,
             triangle: u32::MAX,
             u: 0.0,
             v: 0.0,
         };
-        let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
-        let mut top = 0usize;
-        let mut reference = 0u32;
-        let mut entry = [0.0f32; WIDTH];
+        // The shear is made at the first leaf: many rays never reach one.
         let mut shear: Option<RayShear> = None;
-        'visit: loop {
-            if reference & LEAF_BIT == 0 {
-                let node = &self.nodes[reference as usize];
-                let mask = K::hit_children(node, &r, best.t, &mut entry);
-                if mask != 0 {
-                    let first = mask.trailing_zeros() as usize;
-                    if mask & (mask - 1) == 0 {
-                        reference = node.children[first];
-                        continue 'visit;
-                    }
-                    // Push every entered child keeping the run sorted, farthest deepest, then take
-                    // the nearest from the top.
-                    let base = top;
-                    let mut remaining = mask;
-                    while remaining != 0 {
-                        let lane = remaining.trailing_zeros() as usize;
-                        remaining &= remaining - 1;
-                        let item = stack_entry(entry[lane], node.children[lane]);
-                        self.prefetch::<K>(node.children[lane]);
-                        let mut slot = top;
-                        // SAFETY: slots base..top were written in this loop.
-                        while slot > base && unsafe { stack[slot - 1].assume_init() } < item {
-                            stack[slot] = stack[slot - 1];
-                            slot -= 1;
-                        }
-                        stack[slot] = MaybeUninit::new(item);
-                        top += 1;
-                    }
-                    top -= 1;
-                    // SAFETY: written just above.
-                    reference = unsafe { stack[top].assume_init() } as u32;
-                    continue 'visit;
-                }
-            } else {
-                // The shear is made at the first leaf: many rays never reach one.
+        wide::traverse::<K, ANY_HIT>(
+            &self.nodes,
+            ray,
+            t_max,
+            |reference| self.prefetch_leaf::<K>(reference),
+            |reference, t_max| {
                 let shear = shear.get_or_insert_with(|| RayShear::new(ray));
-                for pack in leaf_packs(&self.packs, reference) {
-                    if let Some((lane, hit)) = K::intersect_pack::<ANY_HIT>(pack, shear, best.t) {
+                let mut closest = None;
+                for pack in &self.packs[leaf_range(reference)] {
+                    let limit = closest.unwrap_or(t_max);
+                    if let Some((lane, hit)) = K::intersect_pack::<ANY_HIT>(pack, shear, limit) {
                         best = TriangleHit {
                             t: hit.t,
                             triangle: pack.triangles[lane],
@@ -742,125 +467,60 @@ impl MeshAccel {
                             v: hit.v,
                         };
                         if ANY_HIT {
-                            return Some(best);
+                            return Some(hit.t);
                         }
+                        closest = Some(hit.t);
                     }
                 }
-            }
-            loop {
-                if top == 0 {
-                    break 'visit;
-                }
-                top -= 1;
-                // SAFETY: every slot below `top` has been written.
-                let item = unsafe { stack[top].assume_init() };
-                if f32::from_bits((item >> 32) as u32) <= best.t {
-                    reference = item as u32;
-                    continue 'visit;
-                }
-            }
-        }
-        (best.triangle != u32::MAX).then_some(best)
+                closest
+            },
+        )?;
+        Some(best)
     }
 
     /// Any-hit traversal: the closest-hit traversal (the same near-first order, which finds front
     /// surfaces, the likeliest blockers, first) that stops at the first hit.
     #[inline(always)]
-    fn occluded_kernel<K: Kernels>(&self, ray: &Ray, t_max: f32) -> bool {
+    fn occluded_kernel<K: PackKernels>(&self, ray: &Ray, t_max: f32) -> bool {
         self.traverse::<K, true>(ray, t_max).is_some()
     }
 }
 
-fn avx2_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-/// The binary-to-wide conversion, appending nodes and packs depth first.
-struct Collapse<'a> {
-    tree: &'a BinaryTree,
-    mesh: &'a TriangleMesh,
-    nodes: &'a mut Vec<WideNode>,
-    packs: &'a mut Vec<TrianglePack>,
-}
-
-impl Collapse<'_> {
-    /// Converts the inner binary node at arena index `at`; returns its wide node's index.
-    fn node(&mut self, at: usize) -> u32 {
-        let arena = &self.tree.nodes;
-        let index = self.nodes.len();
-        self.nodes.push(WideNode::EMPTY);
-        let mut children = [0usize; WIDTH];
-        children[0] = at + 1;
-        children[1] = arena[at].right_or_first as usize;
-        let mut count = 2;
-        // Open the largest inner child until there are eight: big boxes are the ones most rays enter.
-        while count < WIDTH {
-            let widest = (0..count)
-                .filter(|&k| !arena[children[k]].is_leaf())
-                .max_by(|&a, &b| {
-                    arena[children[a]]
-                        .bounds
-                        .surface_area()
-                        .total_cmp(&arena[children[b]].bounds.surface_area())
-                });
-            let Some(k) = widest else { break };
-            let opened = children[k];
-            children[k] = opened + 1;
-            children[count] = arena[opened].right_or_first as usize;
-            count += 1;
-        }
-        for (slot, &child) in children[..count].iter().enumerate() {
-            let reference = if arena[child].is_leaf() {
-                self.leaf(child)
-            } else {
-                self.node(child)
-            };
-            self.nodes[index].set_child(slot, &arena[child].bounds, reference);
-        }
-        index as u32
-    }
-
-    /// Packs the triangles of the binary leaf at `at`; returns the leaf reference.
-    fn leaf(&mut self, at: usize) -> u32 {
-        let leaf = self.tree.nodes[at];
-        let refs = &self.tree.prims[leaf.right_or_first as usize..][..leaf.count as usize];
-        let first = self.packs.len();
-        assert!(
-            first + refs.len().div_ceil(PACK) <= LEAF_FIRST_MASK as usize,
-            "mesh too large for MeshAccel"
-        );
-        for group in refs.chunks(PACK) {
-            let mut pack = TrianglePack {
-                vertices: [[[0.0; PACK]; 3]; 3],
-                triangles: [0; PACK],
-            };
-            for lane in 0..PACK {
-                let triangle = group[lane.min(group.len() - 1)].index();
-                let corners = self.mesh.triangles[triangle as usize];
-                for (k, &corner) in corners.iter().enumerate() {
-                    let p: Vec3 = self.mesh.positions[corner as usize];
-                    for axis in 0..3 {
-                        pack.vertices[k][axis][lane] = p[axis];
-                    }
+/// Packs the triangles of the binary leaf at arena index `at` into `packs`; returns the leaf
+/// reference.
+fn pack_leaf(
+    tree: &BinaryTree,
+    at: usize,
+    mesh: &TriangleMesh,
+    packs: &mut Vec<TrianglePack>,
+) -> u32 {
+    let leaf = tree.nodes[at];
+    let refs = &tree.prims[leaf.right_or_first as usize..][..leaf.count as usize];
+    let first = packs.len();
+    for group in refs.chunks(PACK) {
+        let mut pack = TrianglePack {
+            vertices: [[[0.0; PACK]; 3]; 3],
+            triangles: [0; PACK],
+        };
+        for lane in 0..PACK {
+            let triangle = group[lane.min(group.len() - 1)].index();
+            let corners = mesh.triangles[triangle as usize];
+            for (k, &corner) in corners.iter().enumerate() {
+                let p: Vec3 = mesh.positions[corner as usize];
+                for axis in 0..3 {
+                    pack.vertices[k][axis][lane] = p[axis];
                 }
-                pack.triangles[lane] = triangle;
             }
-            self.packs.push(pack);
+            pack.triangles[lane] = triangle;
         }
-        let count = self.packs.len() - first;
-        LEAF_BIT | ((count as u32 - 1) << LEAF_COUNT_SHIFT) | first as u32
+        packs.push(pack);
     }
+    leaf_reference(first, packs.len() - first)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::build::MAX_DEPTH;
     use super::super::test_util::{grid_mesh, random_ray, triangle_soup, TestRng};
     use super::super::watertight::intersect_triangle;
     use super::*;
@@ -1081,6 +741,21 @@ mod tests {
         assert_eq!((accel.triangle_count(), accel.memory_bytes()), (0, 0));
     }
 
+    /// NaN rays pass every slab test; they must end (no empty slot taken) and hit nothing.
+    #[test]
+    fn nan_rays_terminate_without_hits() {
+        let mesh = grid_mesh(40, 0.0, |i, j| ((i * 7 + j * 3) % 5) as f32 * 0.1);
+        for accel in accels(&mesh) {
+            for ray in [
+                Ray::new(Vec3::splat(f32::NAN), Vec3::Z),
+                Ray::new(Vec3::ZERO, Vec3::new(0.0, f32::NAN, 1.0)),
+            ] {
+                assert!(accel.intersect(&ray, f32::INFINITY).is_none());
+                assert!(!accel.occluded(&ray, f32::INFINITY));
+            }
+        }
+    }
+
     #[test]
     fn single_triangle_hit_has_the_analytic_distance_and_barycentrics() {
         let mesh = TriangleMesh {
@@ -1156,23 +831,6 @@ mod tests {
         assert_eq!(accel.triangle_count(), 2);
     }
 
-    fn wide_depth(accel: &MeshAccel, node: u32) -> usize {
-        1 + accel.nodes[node as usize]
-            .children
-            .iter()
-            .zip(0..)
-            .filter(|(_, slot)| accel.nodes[node as usize].planes[0][*slot] != f32::INFINITY)
-            .map(|(&child, _)| {
-                if child & LEAF_BIT != 0 {
-                    0
-                } else {
-                    wide_depth(accel, child)
-                }
-            })
-            .max()
-            .unwrap_or(0)
-    }
-
     /// Exponentially spaced slivers tempt SAH into peeling one triangle per level; the depth bound
     /// must hold and traversal must stay correct (a deeper tree would overflow the fixed stack).
     #[test]
@@ -1194,7 +852,7 @@ mod tests {
             ..Default::default()
         };
         let accel = MeshAccel::build(&mesh);
-        assert!(wide_depth(&accel, 0) <= MAX_DEPTH);
+        assert!(wide::depth(&accel.nodes, 0) <= MAX_DEPTH);
         let mut rng = TestRng::new(9);
         for _ in 0..20 {
             let origin = Vec3::new(-1.0, rng.range(0.0, 0.4), rng.range(0.0, 0.4));

@@ -2,15 +2,17 @@
 //!
 //! The generic [`Bvh`] knows boxes and primitive indices only; what a primitive is (a sphere, a
 //! triangle, an instance) arrives as a closure at traversal time, so one BVH type serves every level
-//! above the meshes. Triangle meshes get their own [`MeshAccel`]: an 8-wide BVH over packs of
-//! triangles with a watertight, vectorised intersection test. Both are built by the same binned SAH
-//! builder ([`BuildOptions`]).
+//! above the meshes. Triangle meshes get their own [`MeshAccel`], whose leaves are packs of
+//! triangles with a watertight, vectorised intersection test. Both are 8-wide BVHs sharing one node
+//! layout, slab test and traversal loop, built by the same binned SAH builder ([`BuildOptions`])
+//! and collapsed from binary to 8-wide the same way.
 
 mod aabb;
 mod build;
 mod bvh;
 mod mesh_accel;
 mod watertight;
+mod wide;
 
 #[cfg(test)]
 pub(crate) mod test_util;
