@@ -30,7 +30,15 @@ pub struct PixelSum {
 
 #[inline]
 fn to_fixed(v: f32) -> i128 {
-    (v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE).round() as i128
+    let exact = v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE;
+    // The hot path avoids two library calls (`round`, and the 128-bit conversion) yet gives the
+    // same integer: `exact` has at most 24 significant bits (an f32 times a power of two), so
+    // below 2^52 adding ±0.5 is exact and truncation then rounds half away from zero, like `round`.
+    if exact.abs() < (1u64 << 52) as f64 {
+        (exact + 0.5f64.copysign(exact)) as i64 as i128
+    } else {
+        exact.round() as i128
+    }
 }
 
 impl PixelSum {
@@ -161,6 +169,44 @@ impl Film {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_point_conversion_rounds_like_round_everywhere() {
+        let reference = |v: f32| {
+            (v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE).round()
+                as i128
+        };
+        let half_ulp = (0.5 / FIXED_ONE) as f32;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            half_ulp,
+            -half_ulp,
+            3.0 * half_ulp,
+            1e-30,
+            4096.0,
+            1e20,
+        ];
+        values.extend([
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+            4095.9998,
+            -4095.9998,
+            4194303.8,
+        ]);
+        let mut bits = 0x1234_5678u32;
+        for _ in 0..100_000 {
+            bits = bits.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+            let v = f32::from_bits(bits);
+            if v.is_finite() {
+                values.push(v);
+            }
+        }
+        for v in values {
+            assert_eq!(to_fixed(v), reference(v), "{v:e}");
+        }
+    }
 
     #[test]
     fn merging_in_any_order_is_exact() {

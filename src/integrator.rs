@@ -121,14 +121,14 @@ impl<'a> Integrator<'a> {
         let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
             return settings.background;
         };
-        let surface = hit.surface();
+        let material = scene.material(hit.material);
+        let surface = hit.surface_with(material.uses_uv());
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
         if hit.emission != Color::ZERO {
             // one-sided emitters light their front only; spheres are seen from outside
             return if entering { hit.emission } else { Color::ZERO };
         }
-        let material = scene.material(hit.material);
         let (n, ng) = if entering {
             (surface.shading_normal, surface.geometric_normal)
         } else {

@@ -56,6 +56,11 @@ impl Texture {
         }
     }
 
+    /// True when the colour depends on the texture coordinates.
+    pub fn uses_uv(&self) -> bool {
+        !matches!(self, Texture::Constant(_))
+    }
+
     /// True when the texture is black everywhere.
     pub fn is_black(&self) -> bool {
         match *self {
@@ -86,6 +91,13 @@ pub struct Material {
     pub ior: f32,
     /// Width of the glossy lobe (0: perfect specular).
     pub gloss: f32,
+}
+
+impl Material {
+    /// True when a texture of the material reads texture coordinates (so hits must compute them).
+    pub fn uses_uv(&self) -> bool {
+        self.ka.uses_uv() || self.kd.uses_uv()
+    }
 }
 
 impl Default for Material {

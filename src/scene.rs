@@ -660,8 +660,15 @@ impl<'a> Hit<'a> {
     /// Full surface details in world space.
     #[inline]
     pub fn surface(&self) -> SurfaceHit {
+        self.surface_with(true)
+    }
+
+    /// [`Hit::surface`], computing texture coordinates only if `with_uv` (see
+    /// [`Shape::surface_with`]).
+    #[inline]
+    pub fn surface_with(&self, with_uv: bool) -> SurfaceHit {
         let local = match self.leaf {
-            Leaf::Shape(shape, h) => shape.surface(&self.local_ray, &h),
+            Leaf::Shape(shape, h) => shape.surface_with(&self.local_ray, &h, with_uv),
             Leaf::Mesh(mesh, h) => mesh.surface(&h),
         };
         if self.transform.is_identity() {

@@ -93,8 +93,15 @@ impl Shape {
     /// Surface details of a hit found by [`Shape::intersect`] on the same ray.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.surface_with(ray, hit, true)
+    }
+
+    /// [`Shape::surface`], skipping texture coordinates that cost extra work (a sphere's angles)
+    /// unless `with_uv`; `uv` is then unspecified.
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, hit: &ShapeHit, with_uv: bool) -> SurfaceHit {
         match self {
-            Shape::Sphere(s) => s.surface(ray, hit),
+            Shape::Sphere(s) => s.surface_with(ray, hit, with_uv),
             Shape::Plane(s) => s.surface(ray, hit),
             Shape::Triangle(s) => s.surface(ray, hit),
             Shape::Box(s) => s.surface(ray, hit),

@@ -47,16 +47,27 @@ impl Sphere {
     /// Surface details at a hit.
     #[inline]
     pub fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.surface_with(ray, hit, true)
+    }
+
+    /// Surface details at a hit; the texture coordinates (an `atan2` and an `acos`, a noticeable
+    /// share of a render's time) are computed only with `with_uv`, and are zero otherwise.
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, hit: &ShapeHit, with_uv: bool) -> SurfaceHit {
         let raw = ray.at(hit.t);
         let normal = (raw - self.center).normalize();
         // re-project onto the sphere: removes most of the error of o + t d
         let point = self.center + normal * self.radius;
-        let phi = normal.z.atan2(normal.x);
-        let theta = normal.y.clamp(-1.0, 1.0).acos();
-        let uv = Vec2::new(
-            0.5 + phi / std::f32::consts::TAU,
-            theta / std::f32::consts::PI,
-        );
+        let uv = if with_uv {
+            let phi = normal.z.atan2(normal.x);
+            let theta = normal.y.clamp(-1.0, 1.0).acos();
+            Vec2::new(
+                0.5 + phi / std::f32::consts::TAU,
+                theta / std::f32::consts::PI,
+            )
+        } else {
+            Vec2::ZERO
+        };
         let error = (self.center.abs().max_element() + self.radius) * 8.0 * f32::EPSILON;
         SurfaceHit {
             point,
@@ -82,6 +93,25 @@ mod tests {
             center: Vec3::ZERO,
             radius: 1.0,
         }
+    }
+
+    #[test]
+    fn skipping_uv_changes_nothing_else_and_uv_follows_the_angles() {
+        let s = unit();
+        let ray = Ray::new(Vec3::new(0.3, 0.4, 5.0), -Vec3::Z);
+        let hit = s.intersect(&ray, f32::INFINITY).unwrap();
+        let (full, bare) = (s.surface(&ray, &hit), s.surface_with(&ray, &hit, false));
+        assert_eq!(full.point, bare.point);
+        assert_eq!(full.geometric_normal, bare.geometric_normal);
+        assert_eq!(full.error, bare.error);
+        assert_eq!(bare.uv, Vec2::ZERO);
+        // u = 1/2 + atan2(z, x)/2π, v = acos(y)/π at the normal (0.3, 0.4, √0.75)
+        let z = 0.75f32.sqrt();
+        let expected = Vec2::new(
+            0.5 + z.atan2(0.3) / std::f32::consts::TAU,
+            0.4f32.acos() / std::f32::consts::PI,
+        );
+        assert!((full.uv - expected).length() < 1e-5, "{}", full.uv);
     }
 
     #[test]

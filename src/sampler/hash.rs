@@ -55,6 +55,9 @@ pub(crate) fn laine_karras_permutation(mut x: u32, seed: u32) -> u32 {
 /// digit is flipped by a pseudo-random function of the digits before it, so the set of points of
 /// any elementary interval is mapped onto an elementary interval of the same size. This keeps a
 /// (t, m, s)-net a net while randomising it (Burley 2020, "Practical Hash-based Owen Scrambling").
+/// (The samplers apply it in pieces, see [`super::sobol::sobol_2d`]; this whole form is the
+/// reference the tests compare them with.)
+#[cfg(test)]
 #[inline]
 pub(crate) fn owen_scramble(x: u32, seed: u32) -> u32 {
     laine_karras_permutation(x.reverse_bits(), seed).reverse_bits()

@@ -11,7 +11,7 @@
 //! - each coordinate is Owen-scrambled, which keeps nets nets and makes every point uniformly
 //!   distributed (so estimates are unbiased).
 
-use super::hash::{hash32, laine_karras_permutation, owen_scramble, unit_float};
+use super::hash::{hash32, laine_karras_permutation, unit_float};
 use glam::Vec2;
 
 /// The 32 direction numbers of Sobol dimension 1 (primitive polynomial x + 1, m₁ = 1): column k
@@ -28,24 +28,34 @@ const fn pascal_directions() -> [u32; 32] {
     directions
 }
 
-/// `SOBOL_DIMENSION_1_TABLES[byte][b]` is the xor of the direction numbers selected by the bits
-/// of `b` placed at byte `byte` of the index, so a point costs four lookups instead of 32 steps.
-const SOBOL_DIMENSION_1_TABLES: [[u32; 256]; 4] = {
+/// Sobol dimension 1 of point `index` (as a 32-bit fraction) by its definition: the xor of the
+/// direction numbers selected by the bits of `index`.
+const fn sobol_dimension_1_by_definition(index: u32) -> u32 {
     let directions = pascal_directions();
+    let mut value = 0u32;
+    let mut bit = 0;
+    while bit < 32 {
+        if index & (1 << bit) != 0 {
+            value ^= directions[bit];
+        }
+        bit += 1;
+    }
+    value
+}
+
+/// `REVERSED_DIMENSION_1_TABLES[byte][b]` is Sobol dimension 1 seen through bit reversal,
+/// `rev(sobol₁(rev(x)))`, for the bits `b` at byte `byte` of `x`. The map is linear over GF(2), so
+/// four lookups give it for any `x`. [`sobol_2d`] works on bit-reversed indices (where the
+/// Laine–Karras permutation acts) and this saves it a reversal each way, which x86 has no
+/// instruction for.
+const REVERSED_DIMENSION_1_TABLES: [[u32; 256]; 4] = {
     let mut tables = [[0u32; 256]; 4];
     let mut byte = 0;
     while byte < 4 {
         let mut b = 0;
         while b < 256 {
-            let mut value = 0u32;
-            let mut bit = 0;
-            while bit < 8 {
-                if b & (1 << bit) != 0 {
-                    value ^= directions[byte * 8 + bit];
-                }
-                bit += 1;
-            }
-            tables[byte][b] = value;
+            let x = (b as u32) << (8 * byte);
+            tables[byte][b] = sobol_dimension_1_by_definition(x.reverse_bits()).reverse_bits();
             b += 1;
         }
         byte += 1;
@@ -53,14 +63,14 @@ const SOBOL_DIMENSION_1_TABLES: [[u32; 256]; 4] = {
     tables
 };
 
-/// Sobol dimension 1 of point `index`, as a 32-bit fraction.
+/// `rev(sobol₁(rev(x)))` (see [`REVERSED_DIMENSION_1_TABLES`]).
 #[inline]
-pub(crate) fn sobol_dimension_1(index: u32) -> u32 {
-    let [b0, b1, b2, b3] = index.to_le_bytes();
-    SOBOL_DIMENSION_1_TABLES[0][b0 as usize]
-        ^ SOBOL_DIMENSION_1_TABLES[1][b1 as usize]
-        ^ SOBOL_DIMENSION_1_TABLES[2][b2 as usize]
-        ^ SOBOL_DIMENSION_1_TABLES[3][b3 as usize]
+fn reversed_sobol_dimension_1(x: u32) -> u32 {
+    let [b0, b1, b2, b3] = x.to_le_bytes();
+    REVERSED_DIMENSION_1_TABLES[0][b0 as usize]
+        ^ REVERSED_DIMENSION_1_TABLES[1][b1 as usize]
+        ^ REVERSED_DIMENSION_1_TABLES[2][b2 as usize]
+        ^ REVERSED_DIMENSION_1_TABLES[3][b3 as usize]
 }
 
 /// The three seeds of one padded 2-D dimension.
@@ -91,11 +101,16 @@ impl SobolSeeds {
 /// Point `index` of the scrambled, shuffled 2-D sequence.
 #[inline]
 pub(crate) fn sobol_2d(index: u32, seeds: SobolSeeds) -> Vec2 {
-    let shuffled = owen_scramble(index, seeds.index);
-    // Van der Corput is the bit reversal of the index; Owen-scrambling it is then a plain LK
-    // permutation of the unreversed index followed by one reversal.
-    let x = laine_karras_permutation(shuffled, seeds.x).reverse_bits();
-    let y = owen_scramble(sobol_dimension_1(shuffled), seeds.y);
+    // The shuffled index is `owen_scramble(index, seeds.index) = rev(LK(rev(index)))`; keep it
+    // reversed, as `LK(rev(index))`, which is what both coordinates need:
+    // - van der Corput is the bit reversal of the index, so its Owen scramble is a plain LK
+    //   permutation of the unreversed shuffled index followed by one reversal;
+    // - dimension 1 scrambled is `rev(LK(rev(sobol₁(shuffled))))`, and `rev(sobol₁(rev(·)))` of the
+    //   reversed shuffled index is one table lookup.
+    let reversed_shuffled = laine_karras_permutation(index.reverse_bits(), seeds.index);
+    let x = laine_karras_permutation(reversed_shuffled.reverse_bits(), seeds.x).reverse_bits();
+    let y = laine_karras_permutation(reversed_sobol_dimension_1(reversed_shuffled), seeds.y)
+        .reverse_bits();
     Vec2::new(unit_float(x), unit_float(y))
 }
 
@@ -117,9 +132,33 @@ pub(crate) mod tests {
         let expected = [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875];
         for (i, &e) in expected.iter().enumerate() {
             assert_eq!(
-                sobol_dimension_1(i as u32) as f64 / 4_294_967_296.0,
+                sobol_dimension_1_by_definition(i as u32) as f64 / 4_294_967_296.0,
                 e,
                 "index {i}"
+            );
+        }
+    }
+
+    /// The table-driven form of `sobol_2d` equals the textbook one: shuffle the index by an Owen
+    /// scramble, then Owen-scramble van der Corput and Sobol dimension 1 of it.
+    #[test]
+    fn sobol_2d_equals_the_direct_construction() {
+        use super::super::hash::owen_scramble;
+        let direct = |index: u32, seeds: SobolSeeds| {
+            let shuffled = owen_scramble(index, seeds.index);
+            let x = owen_scramble(shuffled.reverse_bits(), seeds.x);
+            let y = owen_scramble(sobol_dimension_1_by_definition(shuffled), seeds.y);
+            Vec2::new(unit_float(x), unit_float(y))
+        };
+        let mut key = 0x9e37_79b9_7f4a_7c15u64;
+        for i in 0..20_000u32 {
+            key = super::super::hash::mix64(key);
+            let seeds = SobolSeeds::from_key(key);
+            let index = if i < 10_000 { i } else { key as u32 };
+            assert_eq!(
+                sobol_2d(index, seeds),
+                direct(index, seeds),
+                "index {index}"
             );
         }
     }
