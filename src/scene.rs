@@ -351,6 +351,27 @@ impl SceneBuilder {
         self.lights.push(light);
     }
 
+    /// The memory the built scene will hold for geometry and acceleration structures, estimated
+    /// before building them: objects and instances, each mesh's data once, and the BVHs (see
+    /// [`ACCEL_BYTES_PER_TRIANGLE`]). With the film's estimate ([`crate::render::memory_estimate`])
+    /// this lets a caller refuse a scene that would not fit before allocating it.
+    pub fn memory_estimate(&self) -> u64 {
+        let per_object = std::mem::size_of::<Object>() as u64 + BVH_BYTES_PER_OBJECT;
+        let mut bytes = self.objects.len() as u64 * per_object;
+        for geometry in &self.geometries {
+            bytes += std::mem::size_of::<Geometry>() as u64;
+            bytes += match geometry {
+                GeometryDraft::Shape(..) => 0,
+                GeometryDraft::Mesh(mesh, _) => {
+                    mesh_data_bytes(mesh) as u64
+                        + mesh.triangles.len() as u64 * ACCEL_BYTES_PER_TRIANGLE
+                }
+                GeometryDraft::Group(objects) => objects.len() as u64 * per_object,
+            };
+        }
+        bytes
+    }
+
     /// Builds the BVHs and the camera.
     pub fn build(self) -> Scene {
         let start = std::time::Instant::now();
@@ -395,6 +416,23 @@ impl SceneBuilder {
         }
     }
 }
+
+/// Bytes of a mesh's vertex and index data.
+fn mesh_data_bytes(m: &TriangleMesh) -> usize {
+    m.positions.len() * 12
+        + m.normals.as_ref().map_or(0, |n| n.len() * 12)
+        + m.uvs.as_ref().map_or(0, |u| u.len() * 8)
+        + m.triangles.len() * 12
+}
+
+/// What a mesh's acceleration structure takes per triangle, about: packs of four triangles that
+/// hold their vertices (40 bytes a triangle when full) and 8-wide nodes; measured at 60–61 on the
+/// bunny and the dragon.
+pub const ACCEL_BYTES_PER_TRIANGLE: u64 = 64;
+
+/// What a scene level's BVH takes per object, about (a 256-byte node per four to eight objects,
+/// and an index).
+const BVH_BYTES_PER_OBJECT: u64 = 64;
 
 fn geometry_bounds(geometry: &Geometry) -> Option<Aabb> {
     match geometry {
@@ -769,12 +807,7 @@ impl Scene {
 
     /// Bytes held by geometry: objects and instances, and each mesh's vertex and index data once.
     pub fn geometry_bytes(&self) -> usize {
-        let mesh_bytes = |m: &TriangleMesh| {
-            m.positions.len() * 12
-                + m.normals.as_ref().map_or(0, |n| n.len() * 12)
-                + m.uvs.as_ref().map_or(0, |u| u.len() * 8)
-                + m.triangles.len() * 12
-        };
+        let mesh_bytes = mesh_data_bytes;
         let object_bytes = |set: &ObjectSet| set.objects.len() * std::mem::size_of::<Object>();
         object_bytes(&self.top)
             + self

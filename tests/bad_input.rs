@@ -226,3 +226,67 @@ fn hostile_but_valid_scenes_render_finite_images() {
     assert!(count >= 10, "only {count} valid scenes");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The memory budget counts geometry too, before the BVHs are built: a tiny image of a big mesh is
+/// refused under a small budget with a message naming geometry, and renders under a larger one.
+#[test]
+fn the_memory_budget_counts_meshes_before_building_them() {
+    let dir = tempfile::tempdir().unwrap();
+    // a 160 x 160 grid: 51,200 triangles, about 4 MiB once built
+    let n = 160;
+    let mut obj = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            obj.push_str(&format!(
+                "v {} {} 0\n",
+                i as f32 / n as f32,
+                j as f32 / n as f32
+            ));
+        }
+    }
+    let at = |i: u32, j: u32| j * (n + 1) + i + 1;
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            obj.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        }
+    }
+    std::fs::write(dir.path().join("grid.obj"), obj).unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[render]\nwidth = 8\nheight = 8\n[camera]\nposition = [0.5, 0.5, 2]\nlook_at = [0.5, 0.5, 0]\n\
+         [[lights]]\ntype = \"point\"\nposition = [0, 0, 3]\nintensity = 5\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"grid.obj\"\n",
+    )
+    .unwrap();
+    let image = dir.path().join("out.png");
+    let run = |limit: &str| {
+        Command::new(GLINT)
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&image)
+            .args(["--quiet", "--memory-limit", limit])
+            .output()
+            .unwrap()
+    };
+    let refused = run("2M");
+    let message = String::from_utf8_lossy(&refused.stderr).into_owned();
+    assert_eq!(refused.status.code(), Some(2), "{message}");
+    assert!(
+        message.contains("for geometry and acceleration structures")
+            && message.contains("more than the memory budget of 2.0 MiB (--memory-limit)")
+            && message.contains("use fewer or smaller meshes"),
+        "{message}"
+    );
+    assert!(!image.exists());
+    let accepted = run("64M");
+    assert_eq!(
+        accepted.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&accepted.stderr)
+    );
+    assert!(image.exists());
+}

@@ -551,3 +551,50 @@ fn soft_shadow_noise_falls_at_least_as_fast_as_one_over_root_samples_and_stratif
         "independent {random_16} vs Sobol {sobol_16}"
     );
 }
+
+/// `--sampler` and `--filter` on the command line render exactly what the `[render]` keys do, and
+/// change the image (so they are not ignored).
+#[test]
+fn sampler_and_filter_flags_match_the_scene_keys() {
+    let base = "[render]\nwidth = 24\nheight = 16\nspp = 4\n{extra}\n\
+                [camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\n\
+                [[lights]]\ntype = \"rect\"\ncorner = [-0.5, 3, -0.5]\nedge1 = [1, 0, 0]\n\
+                edge2 = [0, 0, 1]\nradiance = [8, 8, 8]\nsamples = 4\n\
+                [[objects]]\ntype = \"sphere\"\ncenter = [0, 0.5, 0]\nradius = 0.5\n\
+                [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\n";
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str, extra: &str, flags: &[&str]| {
+        let scene = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, base.replace("{extra}", extra)).unwrap();
+        let out = dir.path().join(format!("{name}.exr"));
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .arg("--quiet")
+            .args(flags)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        std::fs::read(out).unwrap()
+    };
+    let by_keys = render("keys", "sampler = \"stratified\"\nfilter = \"tent\"", &[]);
+    let by_flags = render(
+        "flags",
+        "",
+        &["--sampler", "stratified", "--filter", "tent"],
+    );
+    let overridden = render(
+        "overridden",
+        "sampler = \"independent\"\nfilter = \"box\"",
+        &["--sampler", "stratified", "--filter", "tent"],
+    );
+    let default = render("default", "", &[]);
+    assert!(by_keys == by_flags && by_keys == overridden);
+    assert!(by_keys != default);
+}

@@ -341,8 +341,16 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_few_hundred_bytes_each() {
                 emission: glint::color::Color::ZERO,
             });
         }
+        let estimate = b.memory_estimate() as f64;
         let s = b.build();
-        (s.geometry_bytes() + s.acceleration_bytes(), s)
+        let actual = s.geometry_bytes() + s.acceleration_bytes();
+        // the estimate made before building (for the memory budget) is close to what is built
+        let ratio = estimate / actual as f64;
+        assert!(
+            (0.8..1.5).contains(&ratio),
+            "estimate {estimate} for {actual} bytes"
+        );
+        (actual, s)
     };
     let (one, _) = bytes(1);
     let (many, s) = bytes(10_000);

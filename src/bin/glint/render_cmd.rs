@@ -8,10 +8,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
+use glint::filter::FilterKind;
 use glint::image_io::{temporary_path_for, write_atomically, write_image, ImageFormat};
 use glint::render::{
     memory_estimate, render, CheckpointFn, Outcome, Progress, RenderOptions, RenderState,
 };
+use glint::sampler::SamplerKind;
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder, Limits};
 
@@ -41,6 +43,13 @@ pub struct RenderArgs {
     /// Seed of all sampling (overrides [render] seed).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Sample generator: sobol (default), stratified or independent (overrides [render] sampler).
+    #[arg(long, value_parser = parse_lowercase::<SamplerKind>)]
+    pub sampler: Option<SamplerKind>,
+    /// Reconstruction filter: box (default), tent, gaussian or mitchell (overrides [render]
+    /// filter; the radius becomes the filter's default unless [render] filter_radius is set).
+    #[arg(long, value_parser = parse_lowercase::<FilterKind>)]
+    pub filter: Option<FilterKind>,
     /// Worker threads (default: one per core). The image does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -131,23 +140,55 @@ fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(seed) = args.seed {
         s.seed = seed;
     }
+    if let Some(sampler) = args.sampler {
+        s.sampler = sampler;
+    }
+    if let Some(filter) = args.filter {
+        s.filter = filter;
+    }
     if args.threads == Some(0) {
         return Err(Failure::usage("--threads must be at least 1"));
     }
-    check_memory(args, s.width, s.height)?;
+    let (width, height) = (s.width, s.height);
+    check_memory(args, width, height, builder.memory_estimate())?;
     Ok(builder.build())
 }
 
-/// Refuses a render whose film and output would not fit the memory budget.
-fn check_memory(args: &RenderArgs, width: u32, height: u32) -> Result<(), Failure> {
+/// Parses a command-line value by the same lowercase names as the scene format uses.
+fn parse_lowercase<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    use serde::de::IntoDeserializer;
+    T::deserialize(text.into_deserializer()).map_err(|e: serde::de::value::Error| e.to_string())
+}
+
+/// Refuses a render whose film, output, geometry and acceleration structures would not fit the
+/// memory budget (checked before the film is allocated and the BVHs are built).
+fn check_memory(args: &RenderArgs, width: u32, height: u32, geometry: u64) -> Result<(), Failure> {
     let (budget, origin) = memory_budget(args.memory_limit.as_deref())?;
-    let needed = memory_estimate(width, height);
+    let film = memory_estimate(width, height);
+    let needed = film.saturating_add(geometry);
     if needed > budget {
+        let what = if geometry.saturating_mul(20) < film {
+            format!(
+                "a {width}x{height} image needs about {} for its film and output",
+                format_bytes(film)
+            )
+        } else {
+            format!(
+                "the render needs about {}: {} for the film and output of its {width}x{height} \
+                 image and {} for geometry and acceleration structures",
+                format_bytes(needed),
+                format_bytes(film),
+                format_bytes(geometry)
+            )
+        };
+        let remedy = if film >= geometry {
+            "render a smaller image"
+        } else {
+            "use fewer or smaller meshes"
+        };
         return Err(Failure::usage(format!(
-            "a {width}x{height} image needs about {} for its film and output, more than the memory \
-             budget of {} ({origin}); render a smaller image, or raise the budget with \
-             --memory-limit SIZE or {MEMORY_LIMIT_VARIABLE}=SIZE",
-            format_bytes(needed),
+            "{what}, more than the memory budget of {} ({origin}); {remedy}, or raise the budget \
+             with --memory-limit SIZE or {MEMORY_LIMIT_VARIABLE}=SIZE",
             format_bytes(budget)
         )));
     }
