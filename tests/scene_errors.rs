@@ -134,3 +134,52 @@ fn missing_camera_is_reported() {
     let m = error_of("[render]\nwidth = 10\n");
     assert_mentions(&m, &["scenes/bad.toml:", "camera"]);
 }
+
+/// Errors inside `[[objects]]`, `[[lights]]` and `[geometry.NAME]` (tables whose `type` picks the
+/// schema) name the element, the key and the key's own line, not the first table of the array.
+#[test]
+fn errors_in_typed_tables_point_at_the_element_and_the_key() {
+    let scene =
+        |rest: &str| format!("{GOOD}[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n{rest}");
+    // GOOD has 11 lines; the second object's table starts on line 12, its third key on line 15
+    let m = error_of(&scene("radiu = 1\n"));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:15:1:",
+            "objects[1].radiu:",
+            "unknown field `radiu`",
+        ],
+    );
+    let m = error_of(&scene("\nradius = \"big\"\n"));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:16:1:",
+            "objects[1].radius:",
+            "invalid type: string \"big\"",
+        ],
+    );
+    let m = error_of(&scene("radius = -1\n"));
+    assert_mentions(&m, &["scenes/bad.toml:15:1:", "objects[1].radius:"]);
+    let m = error_of(&format!("{GOOD}[[lights]]\ntype = \"pont\"\n"));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:13:1:",
+            "lights[0].type:",
+            "unknown variant `pont`",
+        ],
+    );
+    let m = error_of(&format!(
+        "{GOOD}[geometry.pair]\ntype = \"group\"\nobjects = [{{ type = \"sphere\", center = [0, 0, 0], radius = \"x\" }}]\n"
+    ));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:14:1:",
+            "geometry.pair.objects:",
+            "expected f32",
+        ],
+    );
+}

@@ -25,16 +25,21 @@ pub struct SceneFile {
     /// `[materials.NAME]`.
     #[serde(default)]
     pub materials: BTreeMap<String, Spanned<MaterialTable>>,
-    /// `[[lights]]`.
+    /// `[[lights]]`, typed later as [`LightTable`] (see [`RawTable`]).
     #[serde(default)]
-    pub lights: Vec<Spanned<LightTable>>,
-    /// `[[objects]]`.
+    pub lights: Vec<RawTable>,
+    /// `[[objects]]`, typed later as [`ObjectTable`].
     #[serde(default)]
-    pub objects: Vec<Spanned<ObjectTable>>,
-    /// `[geometry.NAME]`: geometry that instances place.
+    pub objects: Vec<RawTable>,
+    /// `[geometry.NAME]`: geometry that instances place, typed later as [`ObjectTable`].
     #[serde(default)]
-    pub geometry: BTreeMap<String, Spanned<ObjectTable>>,
+    pub geometry: BTreeMap<String, RawTable>,
 }
+
+/// A table whose `type` key selects its schema, read as plain TOML first: serde buffers an
+/// internally tagged enum before choosing the variant and so loses every location inside it. The
+/// loader types each table on its own and, on an error, finds the key at fault and its line.
+pub type RawTable = Spanned<toml::Table>;
 
 /// `[render]`.
 #[derive(Debug, Default, Deserialize)]
