@@ -1,0 +1,49 @@
+//! Criterion benchmarks of whole renders through the public API: the example scenes at a small size,
+//! one thread and all threads, so that changes anywhere on the path of a ray (sampling, traversal,
+//! shading, film) show up. `BENCHMARKS.md` has the full-size figures (`glint render --stats`).
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use glint::render::{render, RenderOptions};
+use std::hint::black_box;
+use std::path::Path;
+
+/// An example scene at `width × height` and `spp` samples per pixel.
+fn example(name: &str, width: u32, height: u32, spp: u32) -> glint::scene::Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(format!("{name}.toml"));
+    let text = std::fs::read_to_string(&path).expect("example scene");
+    let mut scene = glint::scene_file::parse_scene(&text, &path).expect("valid example");
+    scene.set_resolution(width, height);
+    scene.settings.spp = spp;
+    scene
+}
+
+fn renders(c: &mut Criterion) {
+    let mut group = c.benchmark_group("render");
+    group.sample_size(10);
+    // Cornell: area light, mirror, glass, rough metal (the Mitsuba comparison scene); whitted: the
+    // point-light classic; glossy: glossy reflection and refraction lobes.
+    for (name, spp) in [("cornell", 4), ("whitted", 4), ("glossy", 4)] {
+        let scene = example(name, 128, 128, spp);
+        group.throughput(Throughput::Elements(128 * 128 * spp as u64));
+        for threads in [1, 0] {
+            let options = RenderOptions {
+                threads: (threads > 0).then_some(threads),
+                ..RenderOptions::default()
+            };
+            let label = if threads == 1 {
+                "1_thread"
+            } else {
+                "all_threads"
+            };
+            group.bench_function(format!("{name}_128x128_{spp}spp_{label}"), |b| {
+                b.iter(|| black_box(render(&scene, &options, None).state.counters))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, renders);
+criterion_main!(benches);
