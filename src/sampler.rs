@@ -211,6 +211,9 @@ impl SampleStream {
     }
 }
 
+/// The most points [`SampleSet2d::chunk`] gives at once.
+pub const SET_CHUNK: usize = sobol::CHUNK;
+
 /// How the points of a [`SampleSet2d`] are made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SetRule {
@@ -259,6 +262,27 @@ impl SampleSet2d {
     #[inline]
     pub fn points(&self) -> impl Iterator<Item = Vec2> + '_ {
         (0..self.count).map(|j| self.point(j))
+    }
+
+    /// Points `start ..` of the set, up to [`SET_CHUNK`] of them, and how many there are: the same
+    /// values as [`SampleSet2d::point`], but Sobol points of a set of several come eight at a time
+    /// from a vectorised kernel. Loop `start` from 0 in steps of the count returned.
+    #[inline]
+    pub fn chunk(&self, start: u32) -> ([Vec2; SET_CHUNK], u32) {
+        let used = self.count.saturating_sub(start).min(SET_CHUNK as u32);
+        match self.rule {
+            SetRule::Sobol { first_index, seeds } if used > 1 => (
+                sobol::sobol_2d_chunk(first_index.wrapping_add(start), seeds),
+                used,
+            ),
+            _ => {
+                let mut points = [Vec2::ZERO; SET_CHUNK];
+                for (k, p) in points[..used as usize].iter_mut().enumerate() {
+                    *p = self.point(start + k as u32);
+                }
+                (points, used)
+            }
+        }
     }
 }
 

@@ -114,6 +114,57 @@ pub(crate) fn sobol_2d(index: u32, seeds: SobolSeeds) -> Vec2 {
     Vec2::new(unit_float(x), unit_float(y))
 }
 
+/// Points per call of [`sobol_2d_chunk`].
+pub(crate) const CHUNK: usize = 8;
+
+/// Points `first .. first + 8` of the sequence of [`sobol_2d`], bit for bit the same, computed
+/// eight at a time: the steps are written lane by lane so that the compiler turns them into vector
+/// instructions (with AVX2, where bit reversal is a byte shuffle instead of a dozen scalar
+/// operations).
+#[inline]
+pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
+    #[cfg(target_arch = "x86_64")]
+    if avx2_available() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { sobol_2d_chunk_avx2(first, seeds) };
+    }
+    sobol_2d_lanes(first, seeds)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sobol_2d_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
+    sobol_2d_lanes(first, seeds)
+}
+
+/// True when the CPU has AVX2 (cached by the standard library's feature detection).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn avx2_available() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+#[inline(always)]
+fn sobol_2d_lanes(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
+    let mut reversed_shuffled = [0u32; CHUNK];
+    for (lane, r) in reversed_shuffled.iter_mut().enumerate() {
+        let index = first.wrapping_add(lane as u32);
+        *r = laine_karras_permutation(index.reverse_bits(), seeds.index);
+    }
+    let mut dimension_1 = [0u32; CHUNK];
+    for (d, &r) in dimension_1.iter_mut().zip(&reversed_shuffled) {
+        *d = reversed_sobol_dimension_1(r);
+    }
+    let mut out = [Vec2::ZERO; CHUNK];
+    for lane in 0..CHUNK {
+        let x = laine_karras_permutation(reversed_shuffled[lane].reverse_bits(), seeds.x)
+            .reverse_bits();
+        let y = laine_karras_permutation(dimension_1[lane], seeds.y).reverse_bits();
+        out[lane] = Vec2::new(unit_float(x), unit_float(y));
+    }
+    out
+}
+
 /// Point `index` of a scrambled 1-D van der Corput sequence (a shuffled index would add nothing:
 /// in one dimension a shuffle followed by a scramble is just another scramble).
 #[inline]
@@ -160,6 +211,23 @@ pub(crate) mod tests {
                 direct(index, seeds),
                 "index {index}"
             );
+        }
+    }
+
+    #[test]
+    fn chunks_equal_single_points() {
+        let mut key = 0x0123_4567_89ab_cdefu64;
+        for round in 0..2000u32 {
+            key = super::super::hash::mix64(key);
+            let seeds = SobolSeeds::from_key(key);
+            let first = if round < 1000 { round * 8 } else { key as u32 };
+            let chunk = sobol_2d_chunk(first, seeds);
+            let lanes = sobol_2d_lanes(first, seeds);
+            for lane in 0..CHUNK {
+                let single = sobol_2d(first.wrapping_add(lane as u32), seeds);
+                assert_eq!(chunk[lane], single, "first {first} lane {lane}");
+                assert_eq!(lanes[lane], single);
+            }
         }
     }
 
