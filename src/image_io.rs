@@ -67,7 +67,17 @@ pub fn write_atomically(
         }
     };
     write(&temporary).map_err(fail)?;
-    std::fs::rename(&temporary, path).map_err(|e| fail(e.to_string()))
+    std::fs::rename(&temporary, path).map_err(|e| fail(e.to_string()))?;
+    // Make the rename itself durable (a power loss could otherwise undo it on some file
+    // systems). Best effort: not every platform or file system can sync a folder.
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if let Ok(folder) = std::fs::File::open(folder) {
+        let _ = folder.sync_all();
+    }
+    Ok(())
 }
 
 /// Writes a row-major linear RGB image to `path` in the format its extension names.
@@ -96,7 +106,11 @@ pub fn write_image(
                 let c = pixels[y * width as usize + x];
                 (c.x, c.y, c.z)
             })
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.to_string())?;
+            // on disk before the rename, like the PNG
+            std::fs::File::open(temporary)
+                .and_then(|file| file.sync_all())
+                .map_err(|e| e.to_string())
         }
     })
 }

@@ -555,7 +555,11 @@ fn write_stats(
     });
     let text = serde_json::to_string_pretty(&json).map_err(Failure::runtime)?;
     write_atomically(path, |tmp| {
-        std::fs::write(tmp, text.as_bytes()).map_err(|e| e.to_string())
+        use std::io::Write;
+        let mut file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+        file.write_all(text.as_bytes())
+            .and_then(|()| file.sync_all())
+            .map_err(|e| e.to_string())
     })
     .map_err(Failure::runtime)
 }
