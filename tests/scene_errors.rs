@@ -182,4 +182,28 @@ fn errors_in_typed_tables_point_at_the_element_and_the_key() {
             "expected f32",
         ],
     );
+    // plain tables too: [render], [camera], [materials.*]
+    let m = error_of(&format!("{GOOD}[render]\nwidth = 10\nspp = \"many\"\n"));
+    assert_mentions(
+        &m,
+        &["scenes/bad.toml:14:1:", "render.spp:", "expected u32"],
+    );
+    let m = error_of(&GOOD.replace("kd = [0.7, 0.1, 0.1]", "kd = [0.7, 0.1]"));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:6:1:",
+            "materials.red.kd:",
+            "invalid length 2",
+        ],
+    );
+    let m = error_of(&GOOD.replace("look_at = [0, 1, 0]", "look_at = [0, 1, 0, 1]"));
+    assert_mentions(
+        &m,
+        &[
+            "scenes/bad.toml:4:1:",
+            "camera.look_at:",
+            "expected 3 elements",
+        ],
+    );
 }

@@ -14,7 +14,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use schema::{LightTable, ObjectTable, RawTable, SceneFile, TextureValue, Triple};
+use schema::{
+    CameraTable, LightTable, MaterialTable, ObjectTable, RawTable, RenderTable, SceneFile,
+    TextureValue, Triple,
+};
 
 use crate::camera::CameraDescription;
 use crate::color::Color;
@@ -119,11 +122,17 @@ impl Loader<'_> {
 
     fn build(&self, file: SceneFile) -> Result<SceneBuilder> {
         let mut builder = SceneBuilder::default();
-        builder.settings = self.settings(&file)?;
-        builder.camera = Some(self.camera(&file)?);
+        let render = match &file.render {
+            Some(raw) => Some(toml::Spanned::new(raw.span(), self.typed("render", raw)?)),
+            None => None,
+        };
+        builder.settings = self.settings(render.as_ref())?;
+        let camera = toml::Spanned::new(file.camera.span(), self.typed("camera", &file.camera)?);
+        builder.camera = Some(self.camera(&camera)?);
 
-        for (name, table) in &file.materials {
-            let material = self.material(name, table.get_ref(), table.span())?;
+        for (name, raw) in &file.materials {
+            let table: MaterialTable = self.typed(&format!("materials.{name}"), raw)?;
+            let material = self.material(name, &table, raw.span())?;
             let id = builder.add_material(material);
             self.materials.borrow_mut().insert(name.clone(), id);
         }
@@ -160,7 +169,7 @@ impl Loader<'_> {
     /// on its own (each key is tried alone beside `type`; the others then only go missing).
     fn typed<T: serde::de::DeserializeOwned>(&self, key: &str, raw: &RawTable) -> Result<T> {
         let table = raw.get_ref();
-        let error = match T::deserialize(toml::Value::Table(table.clone())) {
+        let error = match T::deserialize(strict::Strict(toml::Value::Table(table.clone()))) {
             Ok(value) => return Ok(value),
             Err(error) => error.message().trim_end().to_string(),
         };
@@ -180,7 +189,7 @@ impl Loader<'_> {
                         alone.insert("type".into(), kind.clone());
                     }
                     alone.insert(name.to_string(), (*value).clone());
-                    match T::deserialize(toml::Value::Table(alone)) {
+                    match T::deserialize(strict::Strict(toml::Value::Table(alone))) {
                         Ok(_) => false,
                         Err(e) => !e.message().starts_with("missing field"),
                     }
@@ -194,9 +203,9 @@ impl Loader<'_> {
         Err(self.invalid(Some(raw.span()), key, error))
     }
 
-    fn settings(&self, file: &SceneFile) -> Result<RenderSettings> {
+    fn settings(&self, render: Option<&toml::Spanned<RenderTable>>) -> Result<RenderSettings> {
         let mut s = RenderSettings::default();
-        let Some(table) = &file.render else {
+        let Some(table) = render else {
             return Ok(s);
         };
         let span = Some(table.span());
@@ -256,9 +265,9 @@ impl Loader<'_> {
         Ok(s)
     }
 
-    fn camera(&self, file: &SceneFile) -> Result<CameraDescription> {
-        let span = Some(file.camera.span());
-        let c = file.camera.get_ref();
+    fn camera(&self, camera: &toml::Spanned<CameraTable>) -> Result<CameraDescription> {
+        let span = Some(camera.span());
+        let c = camera.get_ref();
         let position = self.point(span.clone(), "camera.position", c.position)?;
         let look_at = self.point(span.clone(), "camera.look_at", c.look_at)?;
         if position == look_at {

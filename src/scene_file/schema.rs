@@ -17,14 +17,14 @@ pub type Triple = [f32; 3];
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
-    /// `[render]`.
+    /// `[render]`, typed later as [`RenderTable`] (see [`RawTable`]).
     #[serde(default)]
-    pub render: Option<Spanned<RenderTable>>,
-    /// `[camera]`.
-    pub camera: Spanned<CameraTable>,
-    /// `[materials.NAME]`.
+    pub render: Option<RawTable>,
+    /// `[camera]`, typed later as [`CameraTable`].
+    pub camera: RawTable,
+    /// `[materials.NAME]`, typed later as [`MaterialTable`].
     #[serde(default)]
-    pub materials: BTreeMap<String, Spanned<MaterialTable>>,
+    pub materials: BTreeMap<String, RawTable>,
     /// `[[lights]]`, typed later as [`LightTable`] (see [`RawTable`]).
     #[serde(default)]
     pub lights: Vec<RawTable>,
@@ -36,9 +36,10 @@ pub struct SceneFile {
     pub geometry: BTreeMap<String, RawTable>,
 }
 
-/// A table whose `type` key selects its schema, read as plain TOML first: serde buffers an
-/// internally tagged enum before choosing the variant and so loses every location inside it. The
-/// loader types each table on its own and, on an error, finds the key at fault and its line.
+/// A table read as plain TOML first and typed by the loader on its own, so that an error names
+/// the key at fault and its line: serde buffers an internally tagged enum (`[[objects]]`,
+/// `[[lights]]`, `[geometry.*]`) before choosing the variant and so loses every location inside
+/// it, and the TOML reader's own errors carry a location but no key path.
 pub type RawTable = Spanned<toml::Table>;
 
 /// `[render]`.

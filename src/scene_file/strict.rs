@@ -7,6 +7,8 @@
 //! that nothing is left over, turning the extra elements into the error
 //! `invalid length 4, expected 3 elements in sequence` — the same message the tagged tables give.
 //! Everything else is forwarded unchanged, so spans, `Spanned<T>` and error locations still work.
+//! The loader applies it twice: to the document, and to each table it types on its own
+//! (`Loader::typed`, over a `toml::Value`).
 
 use std::fmt;
 
