@@ -75,6 +75,17 @@ impl Camera {
         self.position
     }
 
+    /// Whether the lens sample of [`Camera::generate_ray`] matters (a thin lens, not a pinhole).
+    pub fn uses_lens(&self) -> bool {
+        self.lens_radius > 0.0
+    }
+
+    /// Whether the time sample of [`Camera::generate_ray`] matters (the shutter is open for a
+    /// while, not an instant).
+    pub fn uses_time(&self) -> bool {
+        self.shutter[1] != self.shutter[0]
+    }
+
     /// The ray through normalised film position `film` (`[0,1]²`, `(0,0)` = top-left corner),
     /// through lens position `lens` (`[0,1)²`, ignored for a pinhole) at shutter fraction `time`.
     #[inline]

@@ -331,8 +331,19 @@ fn render_tile(
                     (px as f32 + 0.5 + filter_sample.offset.x) / width,
                     (py as f32 + 0.5 + filter_sample.offset.y) / height,
                 );
-                let lens = stream.next_2d();
-                let time = stream.next_1d();
+                // unused dimensions are skipped, not drawn: the values would not change the ray
+                let lens = if scene.camera.uses_lens() {
+                    stream.next_2d()
+                } else {
+                    stream.skip_dimensions(1);
+                    Vec2::ZERO
+                };
+                let time = if scene.camera.uses_time() {
+                    stream.next_1d()
+                } else {
+                    stream.skip_dimensions(1);
+                    0.0
+                };
                 let ray = scene.camera.generate_ray(film, lens, time);
                 let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
                 sum.add_sample(radiance, filter_sample.weight);

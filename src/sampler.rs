@@ -190,6 +190,13 @@ impl SampleStream {
         SampleSet2d { rule, count }
     }
 
+    /// Passes over `count` dimensions without computing them (for values that would not be used),
+    /// so that the dimensions after them stay the same.
+    #[inline]
+    pub fn skip_dimensions(&mut self, count: u32) {
+        self.dimension = self.dimension.wrapping_add(count);
+    }
+
     /// The number of dimensions consumed so far.
     #[inline]
     pub fn dimension(&self) -> u32 {
