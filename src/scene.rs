@@ -188,7 +188,9 @@ pub struct Hit<'a> {
     pub t: f32,
     leaf: Leaf<'a>,
     local_ray: Ray,
-    transform: Transform,
+    /// Leaf to world; `None` for the identity, which is most hits (a candidate hit is recorded
+    /// for every closer surface found, and copying a whole identity transform each time shows).
+    transform: Option<Transform>,
     /// The material at the hit.
     pub material: MaterialId,
     /// Emitted radiance of the surface hit.
@@ -598,14 +600,14 @@ impl Object {
                     return t_max;
                 }
                 if let Some(hit) = best.as_mut() {
-                    hit.transform = transform.then_inner(&hit.transform);
+                    hit.transform = Some(transform.then_inner(hit.leaf_to_parent()));
                 }
                 t
             }
         };
         if self.velocity != Vec3::ZERO {
             if let Some(hit) = best.as_mut() {
-                hit.transform = self.motion(ray.time).then_inner(&hit.transform);
+                hit.transform = Some(self.motion(ray.time).then_inner(hit.leaf_to_parent()));
             }
         }
         found
@@ -689,10 +691,16 @@ impl<'a> Hit<'a> {
             t,
             leaf,
             local_ray,
-            transform: Transform::IDENTITY,
+            transform: None,
             material,
             emission,
         }
+    }
+
+    /// The transform composed so far (the identity until an enclosing instance or motion adds one).
+    #[inline]
+    fn leaf_to_parent(&self) -> &Transform {
+        self.transform.as_ref().unwrap_or(&Transform::IDENTITY)
     }
 
     /// Full surface details in world space.
@@ -709,16 +717,17 @@ impl<'a> Hit<'a> {
             Leaf::Shape(shape, h) => shape.surface_with(&self.local_ray, &h, with_uv),
             Leaf::Mesh(mesh, h) => mesh.surface(&h),
         };
-        if self.transform.is_identity() {
-            return local;
-        }
-        let point = self.transform.point_to_world(local.point);
-        let error = local.error * self.transform.max_stretch()
-            + point.abs().max_element() * 4.0 * f32::EPSILON;
+        let transform = match &self.transform {
+            Some(t) if !t.is_identity() => t,
+            _ => return local,
+        };
+        let point = transform.point_to_world(local.point);
+        let error =
+            local.error * transform.max_stretch() + point.abs().max_element() * 4.0 * f32::EPSILON;
         SurfaceHit {
             point,
-            geometric_normal: self.transform.normal_to_world(local.geometric_normal),
-            shading_normal: self.transform.normal_to_world(local.shading_normal),
+            geometric_normal: transform.normal_to_world(local.geometric_normal),
+            shading_normal: transform.normal_to_world(local.shading_normal),
             uv: local.uv,
             error,
         }
