@@ -227,7 +227,9 @@ fn interrupting_at_several_points_and_resuming_gives_the_uninterrupted_bytes() {
 
 #[test]
 fn sigint_saves_the_image_and_a_checkpoint_within_a_second_and_resume_matches() {
-    let ws = Workspace::new(&slow_scene(16, 32));
+    // long enough (about 0.15 s here) that the signal sent right after the first checkpoint
+    // arrives before the render ends, also on a faster machine
+    let ws = Workspace::new(&slow_scene(32, 32));
     let expected = reference(&ws, "image.png");
     for name in ["INT", "TERM"] {
         let mut child = ws.spawn("image.png", &["--checkpoint-every", "0.001"]);
@@ -297,11 +299,13 @@ fn a_second_sigint_aborts_at_once_without_writing() {
 
 #[test]
 fn sigkill_leaves_no_half_written_output_and_the_last_periodic_checkpoint_resumes() {
-    let ws = Workspace::new(&slow_scene(16, 32));
+    // 64 shadow rays per hit: the render runs about 0.25 s here, so the kill 20 ms after the first
+    // checkpoint lands mid-render even on a machine several times faster
+    let ws = Workspace::new(&slow_scene(64, 32));
     let expected = reference(&ws, "image.exr");
     let mut child = ws.spawn("image.exr", &["--checkpoint-every", "0.001"]);
     wait_for(&ws.path("image.exr.ckpt"), &mut child);
-    std::thread::sleep(Duration::from_millis(50)); // a few more checkpoints, maybe mid-write
+    std::thread::sleep(Duration::from_millis(20)); // a few more checkpoints, maybe mid-write
     signal(&child, "KILL");
     let _ = child.wait();
     assert!(
