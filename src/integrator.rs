@@ -274,13 +274,8 @@ impl<'a> Integrator<'a> {
         }
         let set = stream.next_2d_set(bounce.count);
         let mut sum = Color::ZERO;
-        let mut start = 0;
-        while start < bounce.count {
-            let (points, used) = set.chunk(start);
-            start += used;
-            for &u in &points[..used as usize] {
-                sum += trace(glossy_direction(ideal, bounce.exponent, side, u), stream);
-            }
+        for u in set.points() {
+            sum += trace(glossy_direction(ideal, bounce.exponent, side, u), stream);
         }
         sum / bounce.count as f32
     }
@@ -307,43 +302,38 @@ impl<'a> Integrator<'a> {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;
-            let mut start = 0;
-            while start < count {
-                let (points, used) = set.chunk(start);
-                start += used;
-                for &u in &points[..used as usize] {
-                    let Some(sample) = light.sample(point, u) else {
-                        continue;
-                    };
-                    let cosine = n.dot(sample.wi);
-                    if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
-                        continue;
-                    }
-                    let origin = offset_ray_origin(point, ng, error, sample.wi);
-                    let limit = if sample.distance.is_finite() {
-                        shadow_ray_limit(
-                            (point + sample.wi * sample.distance - origin).length(),
-                            point + sample.wi * sample.distance,
-                        )
-                    } else {
-                        f32::INFINITY
-                    };
-                    counters.shadow += 1;
-                    if self.scene.occluded_towards_light(
-                        &Ray::with_time(origin, sample.wi, time),
-                        limit,
-                        light_index,
-                    ) {
-                        continue;
-                    }
-                    let half = (sample.wi - d).normalize_or_zero();
-                    let specular = if ks == Color::ZERO {
-                        Color::ZERO
-                    } else {
-                        ks * n.dot(half).max(0.0).powf(shininess)
-                    };
-                    sum += sample.radiance * (kd * cosine + specular);
+            for u in set.points() {
+                let Some(sample) = light.sample(point, u) else {
+                    continue;
+                };
+                let cosine = n.dot(sample.wi);
+                if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                    continue;
                 }
+                let origin = offset_ray_origin(point, ng, error, sample.wi);
+                let limit = if sample.distance.is_finite() {
+                    shadow_ray_limit(
+                        (point + sample.wi * sample.distance - origin).length(),
+                        point + sample.wi * sample.distance,
+                    )
+                } else {
+                    f32::INFINITY
+                };
+                counters.shadow += 1;
+                if self.scene.occluded_towards_light(
+                    &Ray::with_time(origin, sample.wi, time),
+                    limit,
+                    light_index,
+                ) {
+                    continue;
+                }
+                let half = (sample.wi - d).normalize_or_zero();
+                let specular = if ks == Color::ZERO {
+                    Color::ZERO
+                } else {
+                    ks * n.dot(half).max(0.0).powf(shininess)
+                };
+                sum += sample.radiance * (kd * cosine + specular);
             }
             total += sum / count as f32;
         }

@@ -118,6 +118,20 @@ impl Frame {
     }
 }
 
+/// True when the CPU has AVX2 and FMA, so that the kernels compiled for them (the BVH node and
+/// triangle tests, the 8-point Sobol kernel) may run; the standard library caches the detection.
+#[inline]
+pub(crate) fn avx2_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

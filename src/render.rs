@@ -319,6 +319,7 @@ fn render_tile(
     counters: &mut RayCounters,
 ) -> Vec<PixelSum> {
     let (width, height) = (scene.settings.width as f32, scene.settings.height as f32);
+    let (uses_lens, uses_time) = (scene.camera.uses_lens(), scene.camera.uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
     for y in 0..tile.height {
         for x in 0..tile.width {
@@ -332,13 +333,13 @@ fn render_tile(
                     (py as f32 + 0.5 + filter_sample.offset.y) / height,
                 );
                 // unused dimensions are skipped, not drawn: the values would not change the ray
-                let lens = if scene.camera.uses_lens() {
+                let lens = if uses_lens {
                     stream.next_2d()
                 } else {
                     stream.skip_dimensions(1);
                     Vec2::ZERO
                 };
-                let time = if scene.camera.uses_time() {
+                let time = if uses_time {
                     stream.next_1d()
                 } else {
                     stream.skip_dimensions(1);

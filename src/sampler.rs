@@ -218,9 +218,6 @@ impl SampleStream {
     }
 }
 
-/// The most points [`SampleSet2d::chunk`] gives at once.
-pub const SET_CHUNK: usize = sobol::CHUNK;
-
 /// How the points of a [`SampleSet2d`] are made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SetRule {
@@ -265,31 +262,70 @@ impl SampleSet2d {
         }
     }
 
-    /// All points in order.
+    /// All points in order, the same values as [`SampleSet2d::point`]; the Sobol points of a set
+    /// of several come eight at a time from a vectorised kernel.
     #[inline]
-    pub fn points(&self) -> impl Iterator<Item = Vec2> + '_ {
-        (0..self.count).map(|j| self.point(j))
+    pub fn points(&self) -> SetPoints {
+        let (chunk, chunk_len) = self.chunk(0);
+        SetPoints {
+            set: *self,
+            next: 0,
+            chunk,
+            chunk_start: 0,
+            chunk_len,
+        }
     }
 
-    /// Points `start ..` of the set, up to [`SET_CHUNK`] of them, and how many there are: the same
-    /// values as [`SampleSet2d::point`], but Sobol points of a set of several come eight at a time
-    /// from a vectorised kernel. Loop `start` from 0 in steps of the count returned.
+    /// Points `start ..` of the set, up to [`sobol::CHUNK`] of them, and how many there are.
     #[inline]
-    pub fn chunk(&self, start: u32) -> ([Vec2; SET_CHUNK], u32) {
-        let used = self.count.saturating_sub(start).min(SET_CHUNK as u32);
+    fn chunk(&self, start: u32) -> ([Vec2; sobol::CHUNK], u32) {
+        let used = self.count.saturating_sub(start).min(sobol::CHUNK as u32);
         match self.rule {
             SetRule::Sobol { first_index, seeds } if used > 1 => (
                 sobol::sobol_2d_chunk(first_index.wrapping_add(start), seeds),
                 used,
             ),
             _ => {
-                let mut points = [Vec2::ZERO; SET_CHUNK];
+                let mut points = [Vec2::ZERO; sobol::CHUNK];
                 for (k, p) in points[..used as usize].iter_mut().enumerate() {
                     *p = self.point(start + k as u32);
                 }
                 (points, used)
             }
         }
+    }
+}
+
+/// The points of a [`SampleSet2d`] in order, computed a chunk at a time ([`SampleSet2d::points`]).
+#[derive(Clone, Debug)]
+pub struct SetPoints {
+    set: SampleSet2d,
+    next: u32,
+    chunk: [Vec2; sobol::CHUNK],
+    chunk_start: u32,
+    chunk_len: u32,
+}
+
+impl Iterator for SetPoints {
+    type Item = Vec2;
+
+    #[inline]
+    fn next(&mut self) -> Option<Vec2> {
+        if self.next >= self.set.count {
+            return None;
+        }
+        if self.next >= self.chunk_start + self.chunk_len {
+            (self.chunk, self.chunk_len) = self.set.chunk(self.next);
+            self.chunk_start = self.next;
+        }
+        let point = self.chunk[(self.next - self.chunk_start) as usize];
+        self.next += 1;
+        Some(point)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = (self.set.count - self.next) as usize;
+        (left, Some(left))
     }
 }
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_close, mean_radiance, scene};
+use common::{assert_close, mean_radiance, render_exr, scene};
 use glint::color::Color;
 use glint::math::{Ray, Vec3};
 use glint::render::{render, Crop, RenderOptions};
@@ -552,8 +552,8 @@ fn soft_shadow_noise_falls_at_least_as_fast_as_one_over_root_samples_and_stratif
     );
 }
 
-/// `--sampler` and `--filter` on the command line render exactly what the `[render]` keys do, and
-/// change the image (so they are not ignored).
+/// `--sampler` and `--filter` on the command line render exactly the pixels the `[render]` keys do,
+/// and change the image (so they are not ignored).
 #[test]
 fn sampler_and_filter_flags_match_the_scene_keys() {
     let base = "[render]\nwidth = 24\nheight = 16\nspp = 4\n{extra}\n\
@@ -562,39 +562,14 @@ fn sampler_and_filter_flags_match_the_scene_keys() {
                 edge2 = [0, 0, 1]\nradiance = [8, 8, 8]\nsamples = 4\n\
                 [[objects]]\ntype = \"sphere\"\ncenter = [0, 0.5, 0]\nradius = 0.5\n\
                 [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\n";
-    let dir = tempfile::tempdir().unwrap();
-    let render = |name: &str, extra: &str, flags: &[&str]| {
-        let scene = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&scene, base.replace("{extra}", extra)).unwrap();
-        let out = dir.path().join(format!("{name}.exr"));
-        let output = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-            .arg("render")
-            .arg(&scene)
-            .arg("-o")
-            .arg(&out)
-            .arg("--quiet")
-            .args(flags)
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        std::fs::read(out).unwrap()
-    };
-    let by_keys = render("keys", "sampler = \"stratified\"\nfilter = \"tent\"", &[]);
-    let by_flags = render(
-        "flags",
-        "",
-        &["--sampler", "stratified", "--filter", "tent"],
-    );
+    let render = |extra: &str, flags: &[&str]| render_exr(&base.replace("{extra}", extra), flags);
+    let by_keys = render("sampler = \"stratified\"\nfilter = \"tent\"", &[]);
+    let by_flags = render("", &["--sampler", "stratified", "--filter", "tent"]);
     let overridden = render(
-        "overridden",
         "sampler = \"independent\"\nfilter = \"box\"",
         &["--sampler", "stratified", "--filter", "tent"],
     );
-    let default = render("default", "", &[]);
+    let default = render("", &[]);
     assert!(by_keys == by_flags && by_keys == overridden);
     assert!(by_keys != default);
 }

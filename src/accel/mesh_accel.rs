@@ -130,14 +130,7 @@ fn intersect_pack<const ANY_HIT: bool>(
         return None;
     }
     if ANY_HIT {
-        return Some((
-            valid.trailing_zeros() as usize,
-            ScalarHit {
-                t: 0.0,
-                u: 0.0,
-                v: 0.0,
-            },
-        ));
+        return Some((valid.trailing_zeros() as usize, ScalarHit::UNMEASURED));
     }
     let mut best_lane = valid.trailing_zeros() as usize;
     let mut best_t = t_scaled[best_lane] / det[best_lane];
@@ -274,14 +267,7 @@ mod avx2 {
             return None;
         }
         if ANY_HIT {
-            return Some((
-                valid.trailing_zeros() as usize,
-                ScalarHit {
-                    t: 0.0,
-                    u: 0.0,
-                    v: 0.0,
-                },
-            ));
+            return Some((valid.trailing_zeros() as usize, ScalarHit::UNMEASURED));
         }
         let mut t = [0.0f32; PACK];
         _mm_storeu_ps(t.as_mut_ptr(), _mm_div_ps(t_scaled, det));

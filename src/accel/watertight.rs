@@ -84,6 +84,16 @@ pub(crate) struct ScalarHit {
     pub v: f32,
 }
 
+impl ScalarHit {
+    /// What any-hit pack tests report: that there is a hit, its distance and barycentrics not
+    /// computed (left zero).
+    pub(crate) const UNMEASURED: ScalarHit = ScalarHit {
+        t: 0.0,
+        u: 0.0,
+        v: 0.0,
+    };
+}
+
 /// The watertight test of one triangle, two-sided; a hit needs `0 < t < t_max`. The scalar reference
 /// that the vectorised pack test of `MeshAccel` follows operation for operation (tests compare them
 /// bit for bit).

@@ -221,17 +221,7 @@ impl NodeKernels for Portable {
     }
 }
 
-/// True when the CPU has AVX2 and FMA, so that the [`avx2::Avx2`] kernels may run.
-pub(super) fn avx2_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
+pub(super) use crate::math::avx2_available;
 
 /// The node operations with explicit AVX2 intrinsics, operation for operation like the portable
 /// ones (same order, no fused multiply-add), so both give bit-identical results. Only called from

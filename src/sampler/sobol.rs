@@ -101,16 +101,26 @@ impl SobolSeeds {
 /// Point `index` of the scrambled, shuffled 2-D sequence.
 #[inline]
 pub(crate) fn sobol_2d(index: u32, seeds: SobolSeeds) -> Vec2 {
-    // The shuffled index is `owen_scramble(index, seeds.index) = rev(LK(rev(index)))`; keep it
-    // reversed, as `LK(rev(index))`, which is what both coordinates need:
-    // - van der Corput is the bit reversal of the index, so its Owen scramble is a plain LK
-    //   permutation of the unreversed shuffled index followed by one reversal;
-    // - dimension 1 scrambled is `rev(LK(rev(sobol₁(shuffled))))`, and `rev(sobol₁(rev(·)))` of the
-    //   reversed shuffled index is one table lookup.
-    let reversed_shuffled = laine_karras_permutation(index.reverse_bits(), seeds.index);
+    let reversed = reversed_shuffled_index(index, seeds);
+    scrambled_point(reversed, reversed_sobol_dimension_1(reversed), seeds)
+}
+
+/// The shuffled index `owen_scramble(index, seeds.index) = rev(LK(rev(index)))`, kept reversed as
+/// `LK(rev(index))`, which is what both coordinates need (see [`scrambled_point`]).
+#[inline(always)]
+fn reversed_shuffled_index(index: u32, seeds: SobolSeeds) -> u32 {
+    laine_karras_permutation(index.reverse_bits(), seeds.index)
+}
+
+/// The scrambled point from the reversed shuffled index and its dimension-1 value:
+/// - van der Corput is the bit reversal of the index, so its Owen scramble is a plain LK
+///   permutation of the unreversed shuffled index followed by one reversal;
+/// - dimension 1 scrambled is `rev(LK(rev(sobol₁(shuffled))))`, and `rev(sobol₁(rev(·)))` of the
+///   reversed shuffled index is [`reversed_sobol_dimension_1`].
+#[inline(always)]
+fn scrambled_point(reversed_shuffled: u32, reversed_dimension_1: u32, seeds: SobolSeeds) -> Vec2 {
     let x = laine_karras_permutation(reversed_shuffled.reverse_bits(), seeds.x).reverse_bits();
-    let y = laine_karras_permutation(reversed_sobol_dimension_1(reversed_shuffled), seeds.y)
-        .reverse_bits();
+    let y = laine_karras_permutation(reversed_dimension_1, seeds.y).reverse_bits();
     Vec2::new(unit_float(x), unit_float(y))
 }
 
@@ -124,7 +134,7 @@ pub(crate) const CHUNK: usize = 8;
 #[inline]
 pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
     #[cfg(target_arch = "x86_64")]
-    if avx2_available() {
+    if crate::math::avx2_available() {
         // SAFETY: the CPU has AVX2 (checked just above).
         return unsafe { sobol_2d_chunk_avx2(first, seeds) };
     }
@@ -137,32 +147,23 @@ unsafe fn sobol_2d_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
     sobol_2d_lanes(first, seeds)
 }
 
-/// True when the CPU has AVX2 (cached by the standard library's feature detection).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn avx2_available() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
+/// [`sobol_2d`] for eight consecutive indices, one step at a time over all lanes: the table
+/// lookups apart, so that the arithmetic steps vectorise.
 #[inline(always)]
 fn sobol_2d_lanes(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    let mut reversed_shuffled = [0u32; CHUNK];
-    for (lane, r) in reversed_shuffled.iter_mut().enumerate() {
-        let index = first.wrapping_add(lane as u32);
-        *r = laine_karras_permutation(index.reverse_bits(), seeds.index);
+    let mut reversed = [0u32; CHUNK];
+    for (lane, r) in reversed.iter_mut().enumerate() {
+        *r = reversed_shuffled_index(first.wrapping_add(lane as u32), seeds);
     }
     let mut dimension_1 = [0u32; CHUNK];
-    for (d, &r) in dimension_1.iter_mut().zip(&reversed_shuffled) {
+    for (d, &r) in dimension_1.iter_mut().zip(&reversed) {
         *d = reversed_sobol_dimension_1(r);
     }
-    let mut out = [Vec2::ZERO; CHUNK];
-    for lane in 0..CHUNK {
-        let x = laine_karras_permutation(reversed_shuffled[lane].reverse_bits(), seeds.x)
-            .reverse_bits();
-        let y = laine_karras_permutation(dimension_1[lane], seeds.y).reverse_bits();
-        out[lane] = Vec2::new(unit_float(x), unit_float(y));
+    let mut points = [Vec2::ZERO; CHUNK];
+    for (lane, p) in points.iter_mut().enumerate() {
+        *p = scrambled_point(reversed[lane], dimension_1[lane], seeds);
     }
-    out
+    points
 }
 
 /// Point `index` of a scrambled 1-D van der Corput sequence (a shuffled index would add nothing:

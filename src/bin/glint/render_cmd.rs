@@ -72,8 +72,9 @@ pub struct RenderArgs {
     /// checkpoint OUT.ckpt; the exit status is 0.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
-    /// Memory the film and output image may use, e.g. 512M, 8G or 1.5GiB (default: half of the
-    /// physical memory; the environment variable GLINT_MEMORY_LIMIT sets it too).
+    /// Memory the film, the output image, geometry and acceleration structures may use, e.g.
+    /// 512M, 8G or 1.5GiB (default: half of the physical memory; the environment variable
+    /// GLINT_MEMORY_LIMIT sets it too).
     #[arg(long, value_name = "SIZE")]
     pub memory_limit: Option<String>,
     /// Test hook: act as if Ctrl-C were pressed once N tile-passes have finished.
