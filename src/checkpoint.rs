@@ -9,19 +9,18 @@
 //! to another scene or other settings, or that is damaged, is refused with a
 //! [`CheckpointError`] — never mixed in.
 //!
-//! # File format (version 1, all integers little-endian)
+//! # File format (version 2, all integers little-endian)
 //!
 //! | field | encoding |
 //! |---|---|
 //! | magic | the 8 bytes `GLINTCKP` |
 //! | format version | `u32` ([`FORMAT_VERSION`]) |
 //! | glint version | `u16` length + UTF-8 bytes |
-//! | scene hash, settings hash | `u64`, `u64` (FNV-1a, see [`RenderIdentity`]) |
-//! | width, height, spp, max_depth | `u32` each |
-//! | seed | `u64` |
+//! | scene hash, settings hash | 16 bytes each (128-bit FNV-1a, little-endian; see [`RenderIdentity`]) |
+//! | settings | `u16` count, then per setting its name and its value as text, each `u16` length + UTF-8 |
+//! | width, height | `u32` each |
 //! | crop | `u8` 0, or `u8` 1 + `x0 y0 x1 y1` as `u32` |
 //! | sample range | `first`, `end` as `u32` |
-//! | tile size | `u32` |
 //! | ray counters | camera, shadow, reflection, refraction as `u64` |
 //! | tiles | `u32` count, then per tile `x0 y0 width height next_sample` as `u32` |
 //! | film | `u32` width, `u32` height, then per pixel (row-major) the sums r, g, b and the weight as zig-zag LEB128 `i128`, and the sample count as LEB128 `u32` |
@@ -30,7 +29,6 @@
 //! Files are written atomically (a temporary file beside the destination, flushed to disk, then
 //! renamed), so a crash or a `SIGKILL` leaves either the previous checkpoint or the new one.
 
-use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
@@ -39,13 +37,14 @@ use crate::film::{Film, PixelSum};
 use crate::image_io::write_atomically;
 use crate::integrator::RayCounters;
 use crate::render::{tiles, Crop, RenderState, Tile, TILE_SIZE};
-use crate::scene::{Geometry, Scene};
+use crate::scene::identity::{self, ContentHash, ContentHasher};
+use crate::scene::Scene;
 
 /// The first eight bytes of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"GLINTCKP";
 
 /// The version of the file layout this glint writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Extension appended to the output path to name its checkpoint (`OUT.png` → `OUT.png.ckpt`).
 pub const CHECKPOINT_EXTENSION: &str = "ckpt";
@@ -63,64 +62,64 @@ pub fn checkpoint_path_for(output: &Path) -> PathBuf {
 
 /// Everything a checkpoint must agree on with the render that resumes it.
 ///
-/// `scene_hash` covers the scene's canonical content — the camera, materials, lights and objects
-/// as parsed, so comments, formatting and key order in the file do not matter, but every value
-/// does. `settings_hash` covers every render setting (resolution, spp, seed, sampler, filter,
-/// max_depth, background, …), the crop window, the sample range, the tile size and the glint
-/// version. The most common settings are also stored in the clear so that a mismatch can be
-/// explained.
+/// `scene_hash` is the scene's canonical content hash ([`crate::scene::identity::scene_hash`]):
+/// the camera, materials, textures, lights, objects and geometry data as built, so comments,
+/// formatting and key order in the file do not matter, but every value does; CPU kernels, thread
+/// count and BVH layout do not enter it. `settings` lists every render setting by name (from the
+/// one table [`crate::scene::identity::setting_fields`]), then the crop window, the sample range
+/// and the tile size, all in the clear so that a mismatch can be explained; `settings_hash` covers
+/// that list.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RenderIdentity {
     /// Version of the glint that wrote the checkpoint (sampling code may change between versions).
     pub glint_version: String,
-    /// FNV-1a hash of the scene's canonical content.
-    pub scene_hash: u64,
-    /// FNV-1a hash of every setting that affects pixels.
-    pub settings_hash: u64,
+    /// Canonical hash of the scene's content.
+    pub scene_hash: ContentHash,
+    /// Hash of [`RenderIdentity::settings`].
+    pub settings_hash: ContentHash,
+    /// Every setting that affects pixels, by name, with its value as text.
+    pub settings: Vec<(String, String)>,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
-    /// Samples per pixel.
-    pub spp: u32,
-    /// Recursion limit.
-    pub max_depth: u32,
-    /// Sampling seed.
-    pub seed: u64,
     /// The crop window, if any.
     pub crop: Option<Crop>,
     /// Samples `[first, end)` of each pixel.
     pub sample_range: (u32, u32),
-    /// Edge length of a tile in pixels.
-    pub tile_size: u32,
 }
 
 impl RenderIdentity {
     /// The identity of a render of `scene` over `crop` and `sample_range` (as passed in
     /// [`crate::render::RenderOptions`]; `None` means the whole image and `[0, spp)`).
     pub fn of(scene: &Scene, crop: Option<Crop>, sample_range: Option<(u32, u32)>) -> Self {
-        let settings = &scene.settings;
+        let settings = scene.settings();
         let sample_range = sample_range.unwrap_or((0, settings.spp));
-        let content = scene_content_hash(scene);
-        let mut settings_hash = Fnv1a::new();
-        let _ = write!(
-            settings_hash,
-            "{:?}|{crop:?}|{sample_range:?}|{TILE_SIZE}|{}",
-            settings,
-            env!("CARGO_PKG_VERSION")
-        );
+        let crop_text = match crop {
+            None => "whole image".to_string(),
+            Some(c) => format!("[{}, {}) x [{}, {})", c.x0, c.x1, c.y0, c.y1),
+        };
+        let texts: Vec<(String, String)> = identity::setting_fields(settings)
+            .iter()
+            .map(|(name, value)| (name.to_string(), value.to_string()))
+            .chain([
+                ("crop".to_string(), crop_text),
+                (
+                    "sample range".to_string(),
+                    format!("[{}, {})", sample_range.0, sample_range.1),
+                ),
+                ("tile size".to_string(), TILE_SIZE.to_string()),
+            ])
+            .collect();
         RenderIdentity {
             glint_version: env!("CARGO_PKG_VERSION").to_string(),
-            scene_hash: content,
-            settings_hash: settings_hash.finish(),
+            scene_hash: identity::scene_hash(scene),
+            settings_hash: settings_text_hash(&texts),
+            settings: texts,
             width: settings.width,
             height: settings.height,
-            spp: settings.spp,
-            max_depth: settings.max_depth,
-            seed: settings.seed,
             crop,
             sample_range,
-            tile_size: TILE_SIZE,
         }
     }
 
@@ -137,100 +136,49 @@ impl RenderIdentity {
         if self.scene_hash != current.scene_hash {
             out.push("the scene's content differs (camera, materials, lights or objects)".into());
         }
-        let mut setting = |name: &str, theirs: String, ours: String| {
+        let value = |list: &[(String, String)], name: &str| {
+            list.iter()
+                .find(|(n, _)| n == name)
+                .map_or("none".to_string(), |(_, v)| v.clone())
+        };
+        let mut names: Vec<&str> = self.settings.iter().map(|(n, _)| n.as_str()).collect();
+        for (name, _) in &current.settings {
+            if !names.contains(&name.as_str()) {
+                names.push(name);
+            }
+        }
+        for name in names {
+            let (theirs, ours) = (value(&self.settings, name), value(&current.settings, name));
+            // the sample range follows spp unless it was chosen explicitly
+            let follows_spp = |list: &[(String, String)]| {
+                value(list, "sample range") == format!("[0, {})", value(list, "spp"))
+            };
+            if name == "sample range" && follows_spp(&self.settings) && follows_spp(&current.settings)
+            {
+                continue;
+            }
             if theirs != ours {
                 out.push(format!("{name}: checkpoint {theirs}, this render {ours}"));
             }
-        };
-        setting("width", self.width.to_string(), current.width.to_string());
-        setting(
-            "height",
-            self.height.to_string(),
-            current.height.to_string(),
-        );
-        setting("spp", self.spp.to_string(), current.spp.to_string());
-        setting(
-            "max_depth",
-            self.max_depth.to_string(),
-            current.max_depth.to_string(),
-        );
-        setting("seed", self.seed.to_string(), current.seed.to_string());
-        setting(
-            "crop",
-            format!("{:?}", self.crop),
-            format!("{:?}", current.crop),
-        );
-        // the sample range follows spp unless it was chosen explicitly
-        if self.sample_range != (0, self.spp) || current.sample_range != (0, current.spp) {
-            setting(
-                "sample range",
-                format!("{:?}", self.sample_range),
-                format!("{:?}", current.sample_range),
-            );
         }
-        setting(
-            "tile size",
-            self.tile_size.to_string(),
-            current.tile_size.to_string(),
-        );
         if out.is_empty() && self.settings_hash != current.settings_hash {
-            out.push(
-                "other render settings differ (sampler, filter, background, ambient, glossy samples …)"
-                    .into(),
-            );
+            out.push("the render settings' hash differs".into());
         }
         out
     }
 }
 
-/// FNV-1a over the scene's canonical content: the camera, materials, lights, top-level objects and
-/// the geometry they place. Debug output of `f32` is the shortest text that round-trips, so it is
-/// a lossless rendering of every value, streamed into the hash and never materialised; mesh
-/// arrays are hashed as raw bits, which is faster and just as exact.
-fn scene_content_hash(scene: &Scene) -> u64 {
-    let mut hash = Fnv1a::new();
-    let _ = write!(
-        hash,
-        "{:?}|{:?}|{:?}|{:?}",
-        scene.camera_description,
-        scene.materials,
-        scene.lights,
-        scene.objects()
-    );
-    for geometry in scene.geometries() {
-        match geometry {
-            Geometry::Shape(shape, material) => {
-                let _ = write!(hash, "|shape {shape:?} {material:?}");
-            }
-            Geometry::Mesh(mesh, material) => {
-                let data = &mesh.data;
-                let _ = write!(
-                    hash,
-                    "|mesh {material:?} {} {} {:?} {:?}",
-                    data.positions.len(),
-                    data.triangles.len(),
-                    data.normals.as_ref().map(Vec::len),
-                    data.uvs.as_ref().map(Vec::len)
-                );
-                let floats = data
-                    .positions
-                    .iter()
-                    .chain(data.normals.iter().flatten())
-                    .flat_map(|v| v.to_array())
-                    .chain(data.uvs.iter().flatten().flat_map(|v| v.to_array()));
-                for value in floats {
-                    hash.bytes(&value.to_bits().to_le_bytes());
-                }
-                for index in data.triangles.iter().flatten() {
-                    hash.bytes(&index.to_le_bytes());
-                }
-            }
-            Geometry::Group(objects) => {
-                let _ = write!(hash, "|group {objects:?}");
-            }
-        }
+/// The hash of a settings list as stored in a checkpoint.
+fn settings_text_hash(fields: &[(String, String)]) -> ContentHash {
+    let mut h = ContentHasher::new();
+    h.str("glint render identity");
+    h.u32(identity::IDENTITY_VERSION);
+    h.len(fields.len());
+    for (name, value) in fields {
+        h.str(name);
+        h.str(value);
     }
-    hash.finish()
+    h.finish()
 }
 
 /// Why a checkpoint could not be written or was refused.
@@ -538,11 +486,22 @@ fn read_identity_fields<R: Read>(
     reader.exact(&mut version)?;
     let glint_version = String::from_utf8(version)
         .map_err(|_| CheckpointProblem::Corrupt("the glint version is not UTF-8".into()))?;
-    let scene_hash = reader.u64()?;
-    let settings_hash = reader.u64()?;
-    let (width, height, spp, max_depth) =
-        (reader.u32()?, reader.u32()?, reader.u32()?, reader.u32()?);
-    let seed = reader.u64()?;
+    let scene_hash = ContentHash(u128::from_le_bytes(reader.array()?));
+    let settings_hash = ContentHash(u128::from_le_bytes(reader.array()?));
+    let count = reader.u16()? as usize;
+    let mut settings = Vec::with_capacity(count.min(256));
+    for _ in 0..count {
+        let mut text = || -> Result<String, CheckpointProblem> {
+            let length = reader.u16()? as usize;
+            let mut bytes = vec![0u8; length];
+            reader.exact(&mut bytes)?;
+            String::from_utf8(bytes)
+                .map_err(|_| CheckpointProblem::Corrupt("a setting is not UTF-8".into()))
+        };
+        let name = text()?;
+        settings.push((name, text()?));
+    }
+    let (width, height) = (reader.u32()?, reader.u32()?);
     let crop = match reader.u8()? {
         0 => None,
         1 => Some(Crop {
@@ -558,19 +517,15 @@ fn read_identity_fields<R: Read>(
         }
     };
     let sample_range = (reader.u32()?, reader.u32()?);
-    let tile_size = reader.u32()?;
     Ok(RenderIdentity {
         glint_version,
         scene_hash,
         settings_hash,
+        settings,
         width,
         height,
-        spp,
-        max_depth,
-        seed,
         crop,
         sample_range,
-        tile_size,
     })
 }
 
@@ -581,17 +536,19 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     let version = &version[..version.len().min(u16::MAX as usize)];
     out.write_all(&(version.len() as u16).to_le_bytes())?;
     out.write_all(version)?;
-    out.write_all(&identity.scene_hash.to_le_bytes())?;
-    out.write_all(&identity.settings_hash.to_le_bytes())?;
-    for v in [
-        identity.width,
-        identity.height,
-        identity.spp,
-        identity.max_depth,
-    ] {
+    out.write_all(&identity.scene_hash.0.to_le_bytes())?;
+    out.write_all(&identity.settings_hash.0.to_le_bytes())?;
+    out.write_all(&(identity.settings.len() as u16).to_le_bytes())?;
+    for (name, value) in &identity.settings {
+        for text in [name, value] {
+            let bytes = &text.as_bytes()[..text.len().min(u16::MAX as usize)];
+            out.write_all(&(bytes.len() as u16).to_le_bytes())?;
+            out.write_all(bytes)?;
+        }
+    }
+    for v in [identity.width, identity.height] {
         out.write_all(&v.to_le_bytes())?;
     }
-    out.write_all(&identity.seed.to_le_bytes())?;
     match identity.crop {
         None => out.write_all(&[0])?,
         Some(c) => {
@@ -601,11 +558,7 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
             }
         }
     }
-    for v in [
-        identity.sample_range.0,
-        identity.sample_range.1,
-        identity.tile_size,
-    ] {
+    for v in [identity.sample_range.0, identity.sample_range.1] {
         out.write_all(&v.to_le_bytes())?;
     }
     let c = &state.counters;
@@ -771,36 +724,6 @@ impl<W: Write> Write for ChecksumWriter<W> {
     }
 }
 
-/// 64-bit FNV-1a over text written into it: a small, stable, well-specified hash. It only has to
-/// tell renders apart, not resist an adversary (the checksum guards against damage).
-struct Fnv1a(u64);
-
-impl Fnv1a {
-    const OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
-    const PRIME: u64 = 0x0000_0100_0000_01b3;
-
-    fn new() -> Self {
-        Fnv1a(Self::OFFSET_BASIS)
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn bytes(&mut self, bytes: &[u8]) {
-        for &byte in bytes {
-            self.0 = (self.0 ^ byte as u64).wrapping_mul(Self::PRIME);
-        }
-    }
-}
-
-impl std::fmt::Write for Fnv1a {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        self.bytes(s.as_bytes());
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -952,7 +875,7 @@ mod tests {
             .contains("spp: checkpoint 3, this render 4"));
         let other_sampler = scene(&SCENE.replace("spp = 3", "spp = 3\nsampler = \"independent\""));
         assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
-            .contains("other render settings"));
+            .contains("sampler: checkpoint sobol, this render independent"));
         let cropped = Crop {
             x0: 0,
             y0: 0,

@@ -48,6 +48,57 @@ pub enum SceneError {
         /// The loader's message (which names the mesh file and line).
         message: String,
     },
+    /// A scene assembled through [`crate::scene::SceneBuilder`] that fails one of its checks
+    /// (every importer's scene goes through them; the TOML reader maps them back to its keys).
+    #[error("{element}: {key}: {message}")]
+    Build {
+        /// Which material, light, object, geometry, the camera or the settings.
+        element: SceneElement,
+        /// The field at fault, e.g. `radius` or `material`.
+        key: String,
+        /// What is wrong and what is expected.
+        message: String,
+    },
+}
+
+/// The part of a [`crate::scene::SceneBuilder`] that a [`SceneError::Build`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SceneElement {
+    /// The render settings.
+    Settings,
+    /// The camera.
+    Camera,
+    /// Material `i` (index 0 is the default grey).
+    Material(usize),
+    /// Light `i`, in the order added.
+    Light(usize),
+    /// Top-level object `i`, in the order added (area-light emitters count too).
+    Object(usize),
+    /// Geometry `i` (a [`crate::scene::GeometryId`]).
+    Geometry(usize),
+    /// Object `index` of the group that is geometry `geometry`.
+    GroupObject {
+        /// The group's geometry index.
+        geometry: usize,
+        /// The object's index inside the group.
+        index: usize,
+    },
+}
+
+impl std::fmt::Display for SceneElement {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SceneElement::Settings => write!(f, "settings"),
+            SceneElement::Camera => write!(f, "camera"),
+            SceneElement::Material(i) => write!(f, "material {i}"),
+            SceneElement::Light(i) => write!(f, "light {i}"),
+            SceneElement::Object(i) => write!(f, "object {i}"),
+            SceneElement::Geometry(i) => write!(f, "geometry {i}"),
+            SceneElement::GroupObject { geometry, index } => {
+                write!(f, "geometry {geometry}, object {index}")
+            }
+        }
+    }
 }
 
 /// Converts a byte offset in `source` to a 1-based (line, column).

@@ -117,7 +117,7 @@ impl<'a> Integrator<'a> {
         counters: &mut RayCounters,
     ) -> Color {
         let scene = self.scene;
-        let settings = &scene.settings;
+        let settings = &scene.settings();
         let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
             return settings.background;
         };
@@ -298,7 +298,7 @@ impl<'a> Integrator<'a> {
         counters: &mut RayCounters,
     ) -> Color {
         let mut total = Color::ZERO;
-        for (light_index, light) in self.scene.lights.iter().enumerate() {
+        for (light_index, light) in self.scene.lights().iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;

@@ -90,7 +90,7 @@ pub struct RenderState {
 impl RenderState {
     /// A fresh state for `scene` over `crop`, starting at sample `first_sample`.
     pub fn new(scene: &Scene, crop: Option<Crop>, first_sample: u32) -> Self {
-        let s = &scene.settings;
+        let s = &scene.settings();
         let tiles = tiles(s.width, s.height, crop);
         RenderState {
             film: Film::new(s.width, s.height),
@@ -180,11 +180,124 @@ fn pass_end(done: u32, end: u32) -> u32 {
     done.saturating_add(step).min(end)
 }
 
-/// Renders `scene` (continuing `resume` if given, which must match the options' crop and sample
-/// range) and returns the state reached.
-pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState>) -> RenderOutput {
+/// Why [`render`] refused to start.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RenderError {
+    /// The crop window is empty or reaches outside the image.
+    #[error("the crop window {crop:?} is empty or outside the {width}x{height} image")]
+    Crop {
+        /// The window asked for.
+        crop: Crop,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+    /// The sample range runs backwards.
+    #[error("the sample range [{first}, {end}) runs backwards")]
+    SampleRange {
+        /// First sample.
+        first: u32,
+        /// End of the range.
+        end: u32,
+    },
+    /// The resumed state's film has another size than the image.
+    #[error("the state to resume has a {film_width}x{film_height} film, the image is {width}x{height}")]
+    ResumeFilm {
+        /// The state's film width.
+        film_width: u32,
+        /// The state's film height.
+        film_height: u32,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+    /// The resumed state covers other tiles than the options' crop window gives.
+    #[error("the state to resume has {state} tiles in another layout than this render's {expected}")]
+    ResumeTiles {
+        /// Tiles (or per-tile sample counts) in the state.
+        state: usize,
+        /// Tiles of this render.
+        expected: usize,
+    },
+    /// A tile of the resumed state is at a sample outside the options' sample range.
+    #[error("tile {tile} of the state to resume is at sample {next}, outside the sample range [{first}, {end}]")]
+    ResumeSamples {
+        /// The tile's index.
+        tile: usize,
+        /// Its next sample.
+        next: u32,
+        /// First sample of the range.
+        first: u32,
+        /// End of the range.
+        end: u32,
+    },
+}
+
+/// Checks the options against the scene, and a state to resume against both.
+fn check_render(
+    scene: &Scene,
+    options: &RenderOptions,
+    resume: Option<&RenderState>,
+) -> Result<(), RenderError> {
+    let (width, height) = (scene.settings().width, scene.settings().height);
+    let (first, end) = options.sample_range.unwrap_or((0, scene.settings().spp));
+    if first > end {
+        return Err(RenderError::SampleRange { first, end });
+    }
+    if let Some(crop) = options.crop {
+        if !(crop.x0 < crop.x1 && crop.y0 < crop.y1 && crop.x1 <= width && crop.y1 <= height) {
+            return Err(RenderError::Crop {
+                crop,
+                width,
+                height,
+            });
+        }
+    }
+    let Some(state) = resume else { return Ok(()) };
+    if (state.film.width(), state.film.height()) != (width, height) {
+        return Err(RenderError::ResumeFilm {
+            film_width: state.film.width(),
+            film_height: state.film.height(),
+            width,
+            height,
+        });
+    }
+    let expected = tiles(width, height, options.crop);
+    if state.tiles != expected || state.tile_samples.len() != expected.len() {
+        return Err(RenderError::ResumeTiles {
+            state: state.tiles.len().max(state.tile_samples.len()),
+            expected: expected.len(),
+        });
+    }
+    if let Some((tile, &next)) = state
+        .tile_samples
+        .iter()
+        .enumerate()
+        .find(|(_, &next)| !(first..=end).contains(&next))
+    {
+        return Err(RenderError::ResumeSamples {
+            tile,
+            next,
+            first,
+            end,
+        });
+    }
+    Ok(())
+}
+
+/// Renders `scene` (continuing `resume` if given) and returns the state reached. Refuses a crop
+/// window outside the image, a backwards sample range, and a state to resume whose film, tiles or
+/// samples do not fit the scene and the options.
+pub fn render(
+    scene: &Scene,
+    options: &RenderOptions,
+    resume: Option<RenderState>,
+) -> Result<RenderOutput, RenderError> {
+    check_render(scene, options, resume.as_ref())?;
     let start = Instant::now();
-    let settings = &scene.settings;
+    let settings = scene.settings();
     let (first_sample, end_sample) = options.sample_range.unwrap_or((0, settings.spp));
     let state = resume.unwrap_or_else(|| RenderState::new(scene, options.crop, first_sample));
     let samples_total = state
@@ -299,11 +412,11 @@ pub fn render(scene: &Scene, options: &RenderOptions, resume: Option<RenderState
             .unwrap()
             .unwrap_or(Outcome::Cancelled)
     };
-    RenderOutput {
+    Ok(RenderOutput {
         state,
         outcome,
         wall_seconds: start.elapsed().as_secs_f64(),
-    }
+    })
 }
 
 /// Samples `[from, to)` of every pixel of `tile`.
@@ -318,8 +431,8 @@ fn render_tile(
     to: u32,
     counters: &mut RayCounters,
 ) -> Vec<PixelSum> {
-    let (width, height) = (scene.settings.width as f32, scene.settings.height as f32);
-    let (uses_lens, uses_time) = (scene.camera.uses_lens(), scene.camera.uses_time());
+    let (width, height) = (scene.settings().width as f32, scene.settings().height as f32);
+    let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
     for y in 0..tile.height {
         for x in 0..tile.width {
@@ -345,7 +458,7 @@ fn render_tile(
                     stream.skip_dimensions(1);
                     0.0
                 };
-                let ray = scene.camera.generate_ray(film, lens, time);
+                let ray = scene.camera().generate_ray(film, lens, time);
                 let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
                 sum.add_sample(radiance, filter_sample.weight);
             }

@@ -10,6 +10,7 @@
 mod aabb;
 mod build;
 mod bvh;
+pub mod kernels;
 mod mesh_accel;
 mod watertight;
 mod wide;
@@ -20,4 +21,5 @@ pub(crate) mod test_util;
 pub use aabb::Aabb;
 pub use build::BuildOptions;
 pub use bvh::{Bvh, LEAF_SIZE};
+pub use kernels::{active_kernels, kernels, set_kernels, Kernels, KERNELS_VARIABLE};
 pub use mesh_accel::{MeshAccel, TriangleHit, MESH_BUILD_OPTIONS};

@@ -221,7 +221,7 @@ impl NodeKernels for Portable {
     }
 }
 
-pub(super) use crate::math::avx2_available;
+pub(super) use super::kernels::avx2_enabled as avx2_available;
 
 /// The node operations with explicit AVX2 intrinsics, operation for operation like the portable
 /// ones (same order, no fused multiply-add), so both give bit-identical results. Only called from

@@ -20,3 +20,42 @@ pub struct TriangleMesh {
 
 /// The acceleration structure of a mesh and its hit record (defined in [`crate::accel`]).
 pub use crate::accel::{MeshAccel, TriangleHit};
+
+impl TriangleMesh {
+    /// Surface details of a hit on triangle `hit.triangle` (object space): the point and normals
+    /// interpolated with the hit's barycentrics, and the point's rounding-error bound.
+    #[inline]
+    pub fn surface(&self, hit: &TriangleHit) -> crate::geometry::SurfaceHit {
+        let [i0, i1, i2] = self.triangles[hit.triangle as usize].map(|i| i as usize);
+        let p = &self.positions;
+        let (u, v, w) = (hit.u, hit.v, 1.0 - hit.u - hit.v);
+        let point = p[i0] * w + p[i1] * u + p[i2] * v;
+        let geometric_normal = (p[i1] - p[i0]).cross(p[i2] - p[i0]).normalize_or_zero();
+        let shading_normal = match &self.normals {
+            Some(n) => {
+                let s = (n[i0] * w + n[i1] * u + n[i2] * v).normalize_or_zero();
+                // keep the interpolated normal on the geometric side
+                if s == Vec3::ZERO {
+                    geometric_normal
+                } else if s.dot(geometric_normal) < 0.0 {
+                    -s
+                } else {
+                    s
+                }
+            }
+            None => geometric_normal,
+        };
+        let uv = match &self.uvs {
+            Some(t) => t[i0] * w + t[i1] * u + t[i2] * v,
+            None => Vec2::new(u, v),
+        };
+        let magnitude = p[i0].abs().max(p[i1].abs()).max(p[i2].abs()).max_element();
+        crate::geometry::SurfaceHit {
+            point,
+            geometric_normal,
+            shading_normal,
+            uv,
+            error: magnitude * 8.0 * f32::EPSILON,
+        }
+    }
+}

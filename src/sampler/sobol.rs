@@ -134,7 +134,7 @@ pub(crate) const CHUNK: usize = 8;
 #[inline]
 pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
     #[cfg(target_arch = "x86_64")]
-    if crate::math::avx2_available() {
+    if crate::accel::kernels::avx2_enabled() {
         // SAFETY: the CPU has AVX2 (checked just above).
         return unsafe { sobol_2d_chunk_avx2(first, seeds) };
     }

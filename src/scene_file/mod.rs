@@ -9,7 +9,7 @@ mod objects;
 mod schema;
 mod strict;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
@@ -21,36 +21,14 @@ use schema::{
 
 use crate::camera::CameraDescription;
 use crate::color::Color;
-use crate::error::{line_column, SceneError};
+use crate::error::{line_column, SceneElement, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
 use crate::light::Light;
 use crate::material::{Material, MaterialId, Texture};
 use crate::math::Vec3;
 use crate::scene::{RenderSettings, Scene, SceneBuilder};
 
-/// Upper bounds that keep a scene from exhausting memory or time by accident.
-#[derive(Clone, Copy, Debug)]
-pub struct Limits {
-    /// Largest width or height in pixels.
-    pub max_resolution: u32,
-    /// Largest samples per pixel.
-    pub max_spp: u32,
-    /// Largest recursion depth.
-    pub max_depth: u32,
-    /// Largest shadow rays per light per shading point, and glossy samples.
-    pub max_light_samples: u32,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            max_resolution: 32_768,
-            max_spp: 1 << 20,
-            max_depth: 64,
-            max_light_samples: 4096,
-        }
-    }
-}
+pub use crate::scene::Limits;
 
 /// Reads and validates the scene at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene> {
@@ -63,11 +41,85 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 
 /// Parses and validates scene text; `path` names the file in messages and anchors relative paths.
 pub fn parse_scene(source: &str, path: &Path) -> Result<Scene> {
-    Ok(parse_scene_builder(source, path)?.build())
+    parse_scene_builder(source, path)?.build()
 }
 
-/// Like [`parse_scene`], but stops before building acceleration structures.
-pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneBuilder> {
+/// A scene file translated onto a [`SceneBuilder`] (which it dereferences to, so settings can be
+/// overridden), remembering which table each builder element came from so that the builder's
+/// checks report the file, line and key path.
+#[derive(Debug)]
+pub struct SceneDraft {
+    /// The builder.
+    pub builder: SceneBuilder,
+    path: PathBuf,
+    source: String,
+    keys: ElementKeys,
+}
+
+/// For each builder element, its key path in the file and the span of its table.
+type ElementKeys = HashMap<SceneElement, (String, Option<std::ops::Range<usize>>)>;
+
+impl std::ops::Deref for SceneDraft {
+    type Target = SceneBuilder;
+    fn deref(&self) -> &SceneBuilder {
+        &self.builder
+    }
+}
+
+impl std::ops::DerefMut for SceneDraft {
+    fn deref_mut(&mut self) -> &mut SceneBuilder {
+        &mut self.builder
+    }
+}
+
+impl SceneDraft {
+    /// Runs the builder's checks and builds the scene; a failed check names the file, the line
+    /// and the key path of the table it came from.
+    pub fn build(self) -> Result<Scene> {
+        let SceneDraft {
+            builder,
+            path,
+            source,
+            keys,
+        } = self;
+        builder.build().map_err(|e| match e {
+            SceneError::Build {
+                element,
+                key,
+                message,
+            } => {
+                let group_member = match element {
+                    // members of a group are named after the group's key
+                    SceneElement::GroupObject { geometry, index } => keys
+                        .get(&SceneElement::Geometry(geometry))
+                        .map(|(k, span)| (format!("{k}.objects[{index}]"), span.clone())),
+                    _ => None,
+                };
+                let (prefix, span) = keys
+                    .get(&element)
+                    .cloned()
+                    .or(group_member)
+                    .unwrap_or_else(|| (element.to_string(), None));
+                let key = format!("{prefix}.{key}");
+                let location = span.map_or(String::new(), |s| {
+                    let at = key_position(&source, s.clone(), &key).unwrap_or(s.start);
+                    let (line, column) = line_column(&source, at);
+                    format!(":{line}:{column}")
+                });
+                SceneError::Invalid {
+                    path,
+                    location,
+                    key,
+                    message,
+                }
+            }
+            other => other,
+        })
+    }
+}
+
+/// Like [`parse_scene`], but stops before the builder's checks and the acceleration structures.
+pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
     // Strict: an array with more elements than the schema reads is an error, not truncated
     let file = toml::Deserializer::parse(source)
         .and_then(|document| SceneFile::deserialize(strict::Strict(document)));
@@ -80,13 +132,20 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneBuilder> {
             message: e.message().trim_end().to_string(),
         }
     })?;
-    Loader {
+    let loader = Loader {
         path: path.to_path_buf(),
         source,
         limits: Limits::default(),
         materials: Default::default(),
-    }
-    .build(file)
+        keys: Default::default(),
+    };
+    let builder = loader.build(file)?;
+    Ok(SceneDraft {
+        builder,
+        path: path.to_path_buf(),
+        source: source.to_string(),
+        keys: loader.keys.into_inner(),
+    })
 }
 
 struct Loader<'a> {
@@ -95,6 +154,8 @@ struct Loader<'a> {
     limits: Limits,
     /// Material ids by name.
     materials: std::cell::RefCell<std::collections::BTreeMap<String, MaterialId>>,
+    /// Where each builder element came from.
+    keys: std::cell::RefCell<ElementKeys>,
 }
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -120,6 +181,11 @@ impl Loader<'_> {
         }
     }
 
+    /// Remembers that builder element `element` came from the table `key` at `span`.
+    fn record(&self, element: SceneElement, key: &str, span: Option<std::ops::Range<usize>>) {
+        self.keys.borrow_mut().insert(element, (key.to_string(), span));
+    }
+
     fn build(&self, file: SceneFile) -> Result<SceneBuilder> {
         let mut builder = SceneBuilder::default();
         let render = match &file.render {
@@ -127,6 +193,13 @@ impl Loader<'_> {
             None => None,
         };
         builder.settings = self.settings(render.as_ref())?;
+        builder.limits = self.limits;
+        self.record(
+            SceneElement::Settings,
+            "render",
+            render.as_ref().map(|r| r.span()),
+        );
+        self.record(SceneElement::Camera, "camera", Some(file.camera.span()));
         let camera = toml::Spanned::new(file.camera.span(), self.typed("camera", &file.camera)?);
         builder.camera = Some(self.camera(&camera)?);
 
@@ -134,13 +207,24 @@ impl Loader<'_> {
             let table: MaterialTable = self.typed(&format!("materials.{name}"), raw)?;
             let material = self.material(name, &table, raw.span())?;
             let id = builder.add_material(material);
+            self.record(
+                SceneElement::Material(id.0 as usize),
+                &format!("materials.{name}"),
+                Some(raw.span()),
+            );
             self.materials.borrow_mut().insert(name.clone(), id);
         }
         for (i, raw) in file.lights.iter().enumerate() {
             let key = format!("lights[{i}]");
             let light: LightTable = self.typed(&key, raw)?;
             let l = self.light(&key, &light, raw.span())?;
+            let emitter = builder.objects().len();
             builder.add_light(l);
+            self.record(SceneElement::Light(i), &key, Some(raw.span()));
+            if builder.objects().len() > emitter {
+                // an area light's visible surface
+                self.record(SceneElement::Object(emitter), &key, Some(raw.span()));
+            }
         }
         let mut geometry = BTreeMap::new();
         for (name, raw) in &file.geometry {
@@ -159,7 +243,8 @@ impl Loader<'_> {
                 &mut builder,
                 0,
             )?;
-            builder.objects.push(o);
+            let index = builder.add_object(o);
+            self.record(SceneElement::Object(index), &key, Some(raw.span()));
         }
         Ok(builder)
     }

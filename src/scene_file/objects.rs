@@ -11,7 +11,7 @@ use toml::Spanned;
 use super::schema::{ObjectTable, ScaleValue, TransformOp};
 use super::{Loader, Result};
 use crate::color::Color;
-use crate::error::SceneError;
+use crate::error::{SceneElement, SceneError};
 use crate::instance::Transform;
 use crate::material::MaterialId;
 use crate::math::Vec3;
@@ -41,6 +41,7 @@ impl<'f> Objects<'f> {
 
 type Span = Option<Range<usize>>;
 
+
 impl Loader<'_> {
     /// The material id for an optional name.
     pub(super) fn material_id(
@@ -68,6 +69,16 @@ impl Loader<'_> {
                     format!("unknown material `{name}` ({known})"),
                 ))
             }
+        }
+    }
+
+    /// Records the key of a group; a group made for one `[geometry.NAME]` object (to give it
+    /// motion or a material) is that object itself.
+    fn record_group(&self, id: GeometryId, key: &str, span: Span, single: bool) {
+        let geometry = id.0 as usize;
+        self.record(SceneElement::Geometry(geometry), key, span.clone());
+        if single {
+            self.record(SceneElement::GroupObject { geometry, index: 0 }, key, span);
         }
     }
 
@@ -151,8 +162,10 @@ impl Loader<'_> {
                         depth + 1,
                     )?);
                 }
+                let id = builder.add_geometry(GeometryDraft::Group(placed));
+                self.record_group(id, key, span.clone(), false);
                 (
-                    builder.add_geometry(GeometryDraft::Group(placed)),
+                    id,
                     material,
                     velocity,
                     transform,
@@ -241,7 +254,9 @@ impl Loader<'_> {
             Some((shape, material, velocity)) => {
                 let material = self.material_id(&gkey, material, gspan.clone())?;
                 if velocity == Vec3::ZERO {
-                    builder.add_geometry(GeometryDraft::Shape(shape, material))
+                    let id = builder.add_geometry(GeometryDraft::Shape(shape, material));
+                    self.record(SceneElement::Geometry(id.0 as usize), &gkey, gspan.clone());
+                    id
                 } else {
                     let object = Object {
                         kind: ObjectKind::Shape(shape),
@@ -249,12 +264,20 @@ impl Loader<'_> {
                         velocity,
                         emission: Color::ZERO,
                     };
-                    builder.add_geometry(GeometryDraft::Group(vec![object]))
+                    let id = builder.add_geometry(GeometryDraft::Group(vec![object]));
+                    self.record_group(id, &gkey, gspan.clone(), true);
+                    id
                 }
             }
             None => {
-                let object =
-                    self.placed_object(&gkey, table.get_ref(), gspan, objects, builder, depth)?;
+                let object = self.placed_object(
+                    &gkey,
+                    table.get_ref(),
+                    gspan.clone(),
+                    objects,
+                    builder,
+                    depth,
+                )?;
                 let plain = object.material.is_none() && object.velocity == Vec3::ZERO;
                 match object.kind {
                     ObjectKind::Mesh(mesh) if plain => mesh,
@@ -262,7 +285,11 @@ impl Loader<'_> {
                         geometry,
                         transform,
                     } if plain && transform.is_identity() => geometry,
-                    _ => builder.add_geometry(GeometryDraft::Group(vec![object])),
+                    _ => {
+                        let id = builder.add_geometry(GeometryDraft::Group(vec![object]));
+                        self.record_group(id, &gkey, gspan, true);
+                        id
+                    }
                 }
             }
         };
@@ -290,7 +317,6 @@ impl Loader<'_> {
         if let Some(id) = objects.meshes.get(&(path.clone(), smooth)) {
             return Ok(*id);
         }
-        let _ = span;
         let loaded = load_mesh(&path, &LoadOptions { smooth }).map_err(|e| SceneError::Mesh {
             path: self.path.clone(),
             key: format!("{key}.file"),
@@ -298,6 +324,11 @@ impl Loader<'_> {
         })?;
         builder.warnings.extend(loaded.warnings);
         let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));
+        self.record(
+            SceneElement::Geometry(id.0 as usize),
+            &format!("{key}.file"),
+            span,
+        );
         objects.meshes.insert((path, smooth), id);
         Ok(id)
     }

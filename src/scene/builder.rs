@@ -1,0 +1,731 @@
+//! The scene builder: collects settings, camera, materials, lights, objects and geometry, checks
+//! that they make a renderable scene, estimates the memory it will take, and builds the
+//! acceleration structures.
+//!
+//! Every importer (the TOML reader, later glTF and OBJ) goes through [`SceneBuilder::build`], so
+//! every scene gets the same checks: ids in range, finite numbers, non-degenerate shapes, group
+//! references that cannot form a cycle, a bounded nesting depth, and resolution, sample and
+//! memory limits. A failed check is a [`SceneError::Build`] naming the element and the field.
+
+use super::graph::{Geometry, GeometryDraft, GeometryId, Mesh, Object, ObjectKind, ObjectSet};
+use super::settings::RenderSettings;
+use super::stats::{mesh_data_bytes, ACCEL_BYTES_PER_TRIANGLE, BVH_BYTES_PER_OBJECT};
+use super::{Scene, DEFAULT_MATERIAL, MAX_INSTANCE_DEPTH};
+use crate::accel::{BuildOptions, MESH_BUILD_OPTIONS};
+use crate::camera::{Camera, CameraDescription};
+use crate::color::Color;
+use crate::error::{SceneElement, SceneError};
+use crate::geometry::{Disk, Quad, Shape, Sphere, TriangleMesh};
+use crate::light::Light;
+use crate::material::{Material, MaterialId, Texture};
+use crate::math::Vec3;
+
+/// Upper bounds that keep a scene from exhausting memory or time by accident.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest width or height in pixels.
+    pub max_resolution: u32,
+    /// Largest samples per pixel.
+    pub max_spp: u32,
+    /// Largest recursion depth.
+    pub max_depth: u32,
+    /// Largest shadow rays per light per shading point, and glossy samples.
+    pub max_light_samples: u32,
+    /// Bytes the film, the output image, geometry and acceleration structures may take
+    /// ([`SceneBuilder::memory_estimate`] plus [`crate::render::memory_estimate`]); `None`: no limit.
+    pub max_memory: Option<u64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_resolution: 32_768,
+            max_spp: 1 << 20,
+            max_depth: 64,
+            max_light_samples: 4096,
+            max_memory: None,
+        }
+    }
+}
+
+/// Collects objects, geometry, lights and materials, then checks them and builds the
+/// acceleration structures.
+#[derive(Debug)]
+pub struct SceneBuilder {
+    /// Settings.
+    pub settings: RenderSettings,
+    /// Camera (`None`: at (0, 0, 5) looking at the origin, 40° field of view).
+    pub camera: Option<CameraDescription>,
+    /// The limits [`SceneBuilder::build`] enforces.
+    pub limits: Limits,
+    /// Build options of the BVHs over objects (the top level and groups). They change the speed
+    /// of a render, never its image or its identity.
+    pub object_bvh: BuildOptions,
+    /// Build options of each mesh's BVH (see [`SceneBuilder::object_bvh`]).
+    pub mesh_bvh: BuildOptions,
+    /// Non-fatal problems found while loading (e.g. degenerate mesh triangles skipped).
+    pub warnings: Vec<String>,
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    objects: Vec<Object>,
+    geometries: Vec<GeometryDraft>,
+    light_objects: Vec<Option<u32>>,
+}
+
+impl Default for SceneBuilder {
+    fn default() -> Self {
+        let grey = Material {
+            name: "<default>".into(),
+            kd: Texture::Constant(Color::splat(0.8)),
+            ka: Texture::Constant(Color::splat(0.8)),
+            ..Material::default()
+        };
+        SceneBuilder {
+            settings: RenderSettings::default(),
+            camera: None,
+            limits: Limits::default(),
+            object_bvh: BuildOptions::OBJECTS,
+            mesh_bvh: MESH_BUILD_OPTIONS,
+            warnings: Vec::new(),
+            materials: vec![grey],
+            lights: Vec::new(),
+            objects: Vec::new(),
+            geometries: Vec::new(),
+            light_objects: Vec::new(),
+        }
+    }
+}
+
+/// The camera of a builder that sets none.
+const DEFAULT_CAMERA: CameraDescription = CameraDescription {
+    position: Vec3::new(0.0, 0.0, 5.0),
+    look_at: Vec3::ZERO,
+    up: Vec3::Y,
+    fov_degrees: 40.0,
+    aperture: 0.0,
+    focus_distance: None,
+    shutter: [0.0, 0.0],
+};
+
+impl SceneBuilder {
+    /// Adds a material and returns its id.
+    pub fn add_material(&mut self, material: Material) -> MaterialId {
+        self.materials.push(material);
+        MaterialId(self.materials.len() as u32 - 1)
+    }
+
+    /// Adds a top-level object and returns its index (the one a [`SceneElement::Object`] error
+    /// names).
+    pub fn add_object(&mut self, object: Object) -> usize {
+        self.objects.push(object);
+        self.objects.len() - 1
+    }
+
+    /// Adds a top-level shape with a material.
+    pub fn add_shape(&mut self, shape: Shape, material: MaterialId) -> usize {
+        self.add_object(Object::shape(shape, material))
+    }
+
+    /// Adds geometry for instances; a group may refer only to geometry added before it, which
+    /// rules out instancing cycles.
+    pub fn add_geometry(&mut self, geometry: GeometryDraft) -> GeometryId {
+        self.geometries.push(geometry);
+        GeometryId(self.geometries.len() as u32 - 1)
+    }
+
+    /// Adds a light; area lights also become visible emitting objects.
+    pub fn add_light(&mut self, light: Light) {
+        let emitter = match light {
+            Light::Rect {
+                corner,
+                edge1,
+                edge2,
+                radiance,
+                ..
+            } => Some((
+                Shape::Quad(Quad {
+                    corner,
+                    edge1,
+                    edge2,
+                }),
+                radiance,
+            )),
+            Light::Disk {
+                center,
+                normal,
+                radius,
+                radiance,
+                ..
+            } => Some((
+                Shape::Disk(Disk {
+                    center,
+                    normal,
+                    radius,
+                }),
+                radiance,
+            )),
+            Light::Sphere {
+                center,
+                radius,
+                radiance,
+                ..
+            } => Some((Shape::Sphere(Sphere { center, radius }), radiance)),
+            Light::Point { .. } | Light::Directional { .. } => None,
+        };
+        self.light_objects
+            .push(emitter.as_ref().map(|_| self.objects.len() as u32));
+        if let Some((shape, radiance)) = emitter {
+            self.objects.push(Object {
+                kind: ObjectKind::Shape(shape),
+                material: Some(DEFAULT_MATERIAL),
+                velocity: Vec3::ZERO,
+                emission: radiance,
+            });
+        }
+        self.lights.push(light);
+    }
+
+    /// The materials added so far (index 0: the default grey).
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The lights added so far.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// The top-level objects added so far (area-light emitters included).
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The geometry added so far.
+    pub fn geometries(&self) -> &[GeometryDraft] {
+        &self.geometries
+    }
+
+    /// The memory the built scene will hold for geometry and acceleration structures, estimated
+    /// before building them: objects and instances, each mesh's data once, and the BVHs (see
+    /// [`ACCEL_BYTES_PER_TRIANGLE`]). With the film's estimate ([`crate::render::memory_estimate`])
+    /// this lets a caller refuse a scene that would not fit before allocating it.
+    pub fn memory_estimate(&self) -> u64 {
+        let per_object = std::mem::size_of::<Object>() as u64 + BVH_BYTES_PER_OBJECT;
+        let mut bytes = self.objects.len() as u64 * per_object;
+        for geometry in &self.geometries {
+            bytes += std::mem::size_of::<Geometry>() as u64;
+            bytes += match geometry {
+                GeometryDraft::Shape(..) => 0,
+                GeometryDraft::Mesh(mesh, _) => {
+                    mesh_data_bytes(mesh) as u64
+                        + mesh.triangles.len() as u64 * ACCEL_BYTES_PER_TRIANGLE
+                }
+                GeometryDraft::Group(objects) => objects.len() as u64 * per_object,
+            };
+        }
+        bytes
+    }
+
+    /// Runs every check of a renderable scene without building anything.
+    pub fn check(&self) -> Result<(), SceneError> {
+        self.check_settings()?;
+        check_camera(self.camera.as_ref().unwrap_or(&DEFAULT_CAMERA))
+            .map_err(|(key, message)| error(SceneElement::Camera, key, message))?;
+        for (i, material) in self.materials.iter().enumerate() {
+            check_material(material)
+                .map_err(|(key, message)| error(SceneElement::Material(i), key, message))?;
+        }
+        for (i, light) in self.lights.iter().enumerate() {
+            check_light(light, &self.limits)
+                .map_err(|(key, message)| error(SceneElement::Light(i), key, message))?;
+        }
+        // depth[g]: how many instance levels geometry g holds (0 for a shape or a mesh)
+        let mut depth: Vec<usize> = Vec::with_capacity(self.geometries.len());
+        for (g, draft) in self.geometries.iter().enumerate() {
+            let element = SceneElement::Geometry(g);
+            let at = |(key, message)| error(element, key, message);
+            let d = match draft {
+                GeometryDraft::Shape(shape, material) => {
+                    check_shape(shape).map_err(at)?;
+                    self.check_material_id(*material).map_err(at)?;
+                    0
+                }
+                GeometryDraft::Mesh(mesh, material) => {
+                    check_mesh(mesh).map_err(at)?;
+                    self.check_material_id(*material).map_err(at)?;
+                    0
+                }
+                GeometryDraft::Group(objects) => {
+                    let mut deepest = 0;
+                    for (index, object) in objects.iter().enumerate() {
+                        let element = SceneElement::GroupObject { geometry: g, index };
+                        let d = self
+                            .check_object(object, g, &depth)
+                            .map_err(|(key, message)| error(element, key, message))?;
+                        deepest = deepest.max(d);
+                    }
+                    deepest
+                }
+            };
+            if d > MAX_INSTANCE_DEPTH {
+                return Err(error(
+                    element,
+                    "objects",
+                    format!("instances are nested more than {MAX_INSTANCE_DEPTH} deep"),
+                ));
+            }
+            depth.push(d);
+        }
+        for (i, object) in self.objects.iter().enumerate() {
+            let d = self
+                .check_object(object, self.geometries.len(), &depth)
+                .map_err(|(key, message)| error(SceneElement::Object(i), key, message))?;
+            if d > MAX_INSTANCE_DEPTH {
+                return Err(error(
+                    SceneElement::Object(i),
+                    "geometry",
+                    format!("instances are nested more than {MAX_INSTANCE_DEPTH} deep"),
+                ));
+            }
+        }
+        if let Some(budget) = self.limits.max_memory {
+            let film = crate::render::memory_estimate(self.settings.width, self.settings.height);
+            let needed = film.saturating_add(self.memory_estimate());
+            if needed > budget {
+                return Err(error(
+                    SceneElement::Settings,
+                    "memory",
+                    format!(
+                        "the render needs about {needed} bytes (film and output {film}), more \
+                         than the limit of {budget}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks everything ([`SceneBuilder::check`]), then builds the BVHs and the camera.
+    pub fn build(self) -> Result<Scene, SceneError> {
+        self.check()?;
+        let start = std::time::Instant::now();
+        let camera_description = self.camera.unwrap_or(DEFAULT_CAMERA);
+        let shutter = camera_description.shutter;
+        let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
+        for draft in self.geometries {
+            let built = match draft {
+                GeometryDraft::Shape(s, m) => Geometry::Shape(s, m),
+                GeometryDraft::Mesh(data, m) => {
+                    Geometry::Mesh(Box::new(Mesh::with_options(data, &self.mesh_bvh)), m)
+                }
+                GeometryDraft::Group(objects) => Geometry::Group(ObjectSet::new(
+                    objects,
+                    &geometries,
+                    shutter,
+                    &self.object_bvh,
+                )),
+            };
+            geometries.push(built);
+        }
+        let top = ObjectSet::new(self.objects, &geometries, shutter, &self.object_bvh);
+        let camera = Camera::new(
+            &camera_description,
+            self.settings.width,
+            self.settings.height,
+        );
+        Ok(Scene {
+            settings: self.settings,
+            camera_description,
+            camera,
+            materials: self.materials,
+            lights: self.lights,
+            geometries,
+            top,
+            light_objects: self.light_objects,
+            build_seconds: start.elapsed().as_secs_f64(),
+            warnings: self.warnings,
+        })
+    }
+
+    fn check_settings(&self) -> Result<(), SceneError> {
+        let s = &self.settings;
+        let l = &self.limits;
+        let fail = |key: &str, message: String| Err(error(SceneElement::Settings, key, message));
+        for (key, value, max) in [
+            ("width", s.width, l.max_resolution),
+            ("height", s.height, l.max_resolution),
+            ("spp", s.spp, l.max_spp),
+            ("glossy_samples", s.glossy_samples, l.max_light_samples),
+        ] {
+            if value == 0 {
+                return fail(key, "must be at least 1".into());
+            }
+            if value > max {
+                return fail(key, format!("{value} exceeds the limit of {max}"));
+            }
+        }
+        if s.max_depth > l.max_depth {
+            return fail(
+                "max_depth",
+                format!("{} exceeds the limit of {}", s.max_depth, l.max_depth),
+            );
+        }
+        check_color(s.background).or_else(|m| fail("background", m))?;
+        check_color(s.ambient).or_else(|m| fail("ambient", m))?;
+        if let Some(radius) = s.filter_radius {
+            if !(radius.is_finite() && radius > 0.0 && radius <= 16.0) {
+                return fail(
+                    "filter_radius",
+                    format!("must be in (0, 16] pixels, got {radius}"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn check_material_id(&self, material: Option<MaterialId>) -> Result<(), Problem> {
+        match material {
+            Some(MaterialId(id)) if id as usize >= self.materials.len() => Err((
+                "material",
+                format!(
+                    "material id {id} does not exist (the scene has {} materials)",
+                    self.materials.len()
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Checks one object that may refer to geometry `[0, geometry_limit)`; returns its instance
+    /// depth (1 for an instance of a mesh, 0 for a shape).
+    fn check_object(
+        &self,
+        object: &Object,
+        geometry_limit: usize,
+        depth: &[usize],
+    ) -> Result<usize, Problem> {
+        self.check_material_id(object.material)?;
+        check_vector(object.velocity).map_err(|m| ("velocity", m))?;
+        check_color(object.emission).map_err(|m| ("emission", m))?;
+        let geometry = match &object.kind {
+            ObjectKind::Shape(shape) => return check_shape(shape).map(|()| 0),
+            ObjectKind::Mesh(g) => *g,
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => {
+                if !transform.matrix().is_finite() {
+                    return Err(("transform", "the transform is not finite".into()));
+                }
+                *geometry
+            }
+        };
+        let g = geometry.0 as usize;
+        if g >= geometry_limit {
+            let message = if g < self.geometries.len() {
+                format!(
+                    "geometry id {g} is not added before this group (geometry {geometry_limit}): \
+                     groups may only place earlier geometry, which rules out instancing cycles"
+                )
+            } else {
+                format!(
+                    "geometry id {g} does not exist (the scene has {} geometries)",
+                    self.geometries.len()
+                )
+            };
+            return Err(("geometry", message));
+        }
+        if matches!(object.kind, ObjectKind::Mesh(_))
+            && !matches!(self.geometries[g], GeometryDraft::Mesh(..))
+        {
+            return Err((
+                "geometry",
+                format!("geometry {g} is not a mesh; place it with an instance"),
+            ));
+        }
+        Ok(depth[g] + 1)
+    }
+}
+
+/// A failed check: the field and the message.
+type Problem = (&'static str, String);
+
+fn error(element: SceneElement, key: &str, message: String) -> SceneError {
+    SceneError::Build {
+        element,
+        key: key.to_string(),
+        message,
+    }
+}
+
+fn check_vector(v: Vec3) -> Result<(), String> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("must be finite numbers within ±3.4e38, got {v:?}"))
+    }
+}
+
+fn check_color(c: Color) -> Result<(), String> {
+    check_vector(c)?;
+    if c.min_element() < 0.0 {
+        return Err(format!("colour components must be non-negative, got {c:?}"));
+    }
+    Ok(())
+}
+
+/// A unit vector, as the shapes and lights assume (the TOML reader normalises what it reads).
+fn check_direction(v: Vec3) -> Result<(), String> {
+    check_vector(v)?;
+    if (v.length() - 1.0).abs() > 1e-4 {
+        return Err(format!(
+            "must be a unit direction (normalise it), got {v:?}"
+        ));
+    }
+    Ok(())
+}
+
+fn check_positive(v: f32) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("must be a positive finite number, got {v}"))
+    }
+}
+
+fn check_non_negative(v: f32) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("must be a non-negative finite number, got {v}"))
+    }
+}
+
+/// Refuses a zero area and an area that overflows `f32`.
+fn check_area(area: f32) -> Result<(), String> {
+    if area.is_finite() && area > 0.0 {
+        Ok(())
+    } else if area == 0.0 {
+        Err("the shape is degenerate (zero area)".into())
+    } else {
+        Err("the shape is too large: its area overflows 32-bit floats".into())
+    }
+}
+
+fn check_camera(c: &CameraDescription) -> Result<(), Problem> {
+    check_vector(c.position).map_err(|m| ("position", m))?;
+    check_vector(c.look_at).map_err(|m| ("look_at", m))?;
+    let offset = c.look_at - c.position;
+    if !(offset.is_finite() && offset.length_squared() >= f32::MIN_POSITIVE) {
+        return Err((
+            "look_at",
+            "must differ from position by at least 1e-18, without overflowing 32-bit floats"
+                .into(),
+        ));
+    }
+    check_vector(c.up).map_err(|m| ("up", m))?;
+    if offset.normalize().cross(c.up.normalize_or_zero()).length() < 1e-6 {
+        return Err((
+            "up",
+            "must be non-zero and not parallel to the viewing direction".into(),
+        ));
+    }
+    if !(c.fov_degrees.is_finite() && c.fov_degrees > 0.0 && c.fov_degrees < 180.0) {
+        return Err((
+            "fov",
+            format!("must be in (0, 180) degrees, got {}", c.fov_degrees),
+        ));
+    }
+    check_non_negative(c.aperture).map_err(|m| ("aperture", m))?;
+    if let Some(f) = c.focus_distance {
+        check_positive(f).map_err(|m| ("focus_distance", m))?;
+    }
+    let [open, close] = c.shutter;
+    if !(open.is_finite() && close.is_finite() && open <= close) {
+        return Err((
+            "shutter",
+            format!(
+                "must be [open, close] with open <= close, got {:?}",
+                c.shutter
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_texture(key: &'static str, t: &Texture) -> Result<(), Problem> {
+    match *t {
+        Texture::Constant(c) => check_color(c).map_err(|m| (key, m)),
+        Texture::Checker { even, odd, size } => {
+            check_color(even).map_err(|m| (key, m))?;
+            check_color(odd).map_err(|m| (key, m))?;
+            check_positive(size).map_err(|m| (key, format!("checker size {m}")))
+        }
+    }
+}
+
+fn check_material(m: &Material) -> Result<(), Problem> {
+    check_texture("ka", &m.ka)?;
+    check_texture("kd", &m.kd)?;
+    check_color(m.ks).map_err(|e| ("ks", e))?;
+    check_color(m.km).map_err(|e| ("km", e))?;
+    check_color(m.kt).map_err(|e| ("kt", e))?;
+    check_non_negative(m.shininess).map_err(|e| ("shininess", e))?;
+    check_non_negative(m.gloss).map_err(|e| ("gloss", e))?;
+    check_positive(m.ior).map_err(|e| ("ior", e))
+}
+
+fn check_light(light: &Light, limits: &Limits) -> Result<(), Problem> {
+    let samples = |n: u32| -> Result<(), Problem> {
+        match n {
+            0 => Err(("samples", "must be at least 1".into())),
+            n if n > limits.max_light_samples => Err((
+                "samples",
+                format!(
+                    "{n} exceeds the limit of {}",
+                    limits.max_light_samples
+                ),
+            )),
+            _ => Ok(()),
+        }
+    };
+    match *light {
+        Light::Point {
+            position,
+            intensity,
+        } => {
+            check_vector(position).map_err(|m| ("position", m))?;
+            check_color(intensity).map_err(|m| ("intensity", m))
+        }
+        Light::Directional {
+            direction,
+            irradiance,
+        } => {
+            check_direction(direction).map_err(|m| ("direction", m))?;
+            check_color(irradiance).map_err(|m| ("irradiance", m))
+        }
+        Light::Rect {
+            corner,
+            edge1,
+            edge2,
+            radiance,
+            samples: n,
+        } => {
+            check_shape(&Shape::Quad(Quad {
+                corner,
+                edge1,
+                edge2,
+            }))?;
+            check_color(radiance).map_err(|m| ("radiance", m))?;
+            samples(n)
+        }
+        Light::Disk {
+            center,
+            normal,
+            radius,
+            radiance,
+            samples: n,
+        } => {
+            check_shape(&Shape::Disk(Disk {
+                center,
+                normal,
+                radius,
+            }))?;
+            check_color(radiance).map_err(|m| ("radiance", m))?;
+            samples(n)
+        }
+        Light::Sphere {
+            center,
+            radius,
+            radiance,
+            samples: n,
+        } => {
+            check_shape(&Shape::Sphere(Sphere { center, radius }))?;
+            check_color(radiance).map_err(|m| ("radiance", m))?;
+            samples(n)
+        }
+    }
+}
+
+fn check_shape(shape: &Shape) -> Result<(), Problem> {
+    match shape {
+        Shape::Sphere(s) => {
+            check_vector(s.center).map_err(|m| ("center", m))?;
+            check_positive(s.radius).map_err(|m| ("radius", m))
+        }
+        Shape::Plane(p) => {
+            check_vector(p.point).map_err(|m| ("point", m))?;
+            check_direction(p.normal).map_err(|m| ("normal", m))
+        }
+        Shape::Triangle(t) => {
+            for v in t.vertices {
+                check_vector(v).map_err(|m| ("vertices", m))?;
+            }
+            check_area(t.double_area()).map_err(|m| ("vertices", m))
+        }
+        Shape::Box(b) => {
+            check_vector(b.min).map_err(|m| ("min", m))?;
+            check_vector(b.max).map_err(|m| ("max", m))?;
+            if !(b.min.x < b.max.x && b.min.y < b.max.y && b.min.z < b.max.z) {
+                return Err((
+                    "max",
+                    format!(
+                        "must exceed min on every axis (min = {:?}, max = {:?})",
+                        b.min, b.max
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        Shape::Quad(q) => {
+            check_vector(q.corner).map_err(|m| ("corner", m))?;
+            check_vector(q.edge1).map_err(|m| ("edge1", m))?;
+            check_vector(q.edge2).map_err(|m| ("edge2", m))?;
+            check_area(q.area()).map_err(|m| ("edge2", m))
+        }
+        Shape::Disk(d) => {
+            check_vector(d.center).map_err(|m| ("center", m))?;
+            check_direction(d.normal).map_err(|m| ("normal", m))?;
+            check_positive(d.radius).map_err(|m| ("radius", m))
+        }
+    }
+}
+
+/// Index ranges and array lengths (the BVH build indexes positions by them), finite normals and
+/// texture coordinates. Non-finite positions are allowed: those triangles are left out of the BVH.
+fn check_mesh(mesh: &TriangleMesh) -> Result<(), Problem> {
+    let n = mesh.positions.len();
+    if let Some(normals) = &mesh.normals {
+        if normals.len() != n {
+            return Err((
+                "normals",
+                format!("{} normals for {n} positions", normals.len()),
+            ));
+        }
+        if let Some(bad) = normals.iter().position(|v| !v.is_finite()) {
+            return Err(("normals", format!("normal {bad} is not finite")));
+        }
+    }
+    if let Some(uvs) = &mesh.uvs {
+        if uvs.len() != n {
+            return Err((
+                "uvs",
+                format!("{} texture coordinates for {n} positions", uvs.len()),
+            ));
+        }
+        if let Some(bad) = uvs.iter().position(|v| !v.is_finite()) {
+            return Err(("uvs", format!("texture coordinate {bad} is not finite")));
+        }
+    }
+    if let Some((t, index)) = mesh.triangles.iter().enumerate().find_map(|(t, tri)| {
+        tri.iter()
+            .find(|&&i| i as usize >= n)
+            .map(|&index| (t, index))
+    }) {
+        return Err((
+            "triangles",
+            format!("triangle {t} refers to vertex {index}, but the mesh has {n} positions"),
+        ));
+    }
+    Ok(())
+}

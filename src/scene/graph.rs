@@ -1,0 +1,365 @@
+//! The object graph: objects, the geometry that instances place (shapes, meshes with their BVH,
+//! groups), and the closest-hit and any-hit traversals through it.
+//!
+//! Each mesh has its own bottom-level BVH; each group and the scene's top level have a BVH over
+//! their objects. An instance stores only its transform and a geometry index, so placing a mesh
+//! many times costs one copy of the mesh.
+
+use super::hit::{Hit, Leaf};
+use super::DEFAULT_MATERIAL;
+use crate::accel::{Aabb, BuildOptions, Bvh, MeshAccel};
+use crate::color::Color;
+use crate::geometry::{Shape, TriangleMesh};
+use crate::instance::Transform;
+use crate::material::MaterialId;
+use crate::math::{Ray, Vec3};
+
+/// Index of a geometry (a mesh, shape or group that instances place).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GeometryId(pub u32);
+
+/// A triangle mesh with its bottom-level BVH.
+#[derive(Debug)]
+pub struct Mesh {
+    /// The vertex and index data.
+    pub data: TriangleMesh,
+    /// Its acceleration structure.
+    pub accel: MeshAccel,
+}
+
+impl Mesh {
+    /// Builds the BVH of a mesh.
+    pub fn new(data: TriangleMesh) -> Self {
+        let accel = MeshAccel::build(&data);
+        Mesh { data, accel }
+    }
+
+    /// Builds the BVH of a mesh with explicit build options.
+    pub fn with_options(data: TriangleMesh, options: &BuildOptions) -> Self {
+        let accel = MeshAccel::build_with(&data, options);
+        Mesh { data, accel }
+    }
+}
+
+/// What an object is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObjectKind {
+    /// An analytic shape.
+    Shape(Shape),
+    /// A mesh geometry placed as it is.
+    Mesh(GeometryId),
+    /// A geometry placed under a transform.
+    Instance {
+        /// What is placed.
+        geometry: GeometryId,
+        /// Object to world.
+        transform: Transform,
+    },
+}
+
+/// One placed thing with its material and motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// What it is.
+    pub kind: ObjectKind,
+    /// Its material; for an instance, an override of everything inside it (`None`: keep theirs).
+    pub material: Option<MaterialId>,
+    /// Linear velocity in scene units per unit of shutter time.
+    pub velocity: Vec3,
+    /// Emitted radiance, for the visible surface of an area light (zero for other objects).
+    pub emission: Color,
+}
+
+impl Object {
+    /// A shape with a material.
+    pub fn shape(shape: Shape, material: MaterialId) -> Self {
+        Object {
+            kind: ObjectKind::Shape(shape),
+            material: Some(material),
+            velocity: Vec3::ZERO,
+            emission: Color::ZERO,
+        }
+    }
+}
+
+/// A set of objects with a BVH over the bounded ones (the scene's top level, or a group).
+#[derive(Debug, Default)]
+pub struct ObjectSet {
+    pub(super) objects: Vec<Object>,
+    bounded: Vec<u32>,
+    unbounded: Vec<u32>,
+    bvh: Bvh,
+    bounds: Option<Aabb>,
+}
+
+/// A named piece of geometry that instances place.
+#[derive(Debug)]
+pub enum Geometry {
+    /// An analytic shape (with an optional material of its own).
+    Shape(Shape, Option<MaterialId>),
+    /// A triangle mesh (with an optional material of its own).
+    Mesh(Box<Mesh>, Option<MaterialId>),
+    /// A group of objects.
+    Group(ObjectSet),
+}
+
+/// Geometry waiting for its acceleration structure.
+#[derive(Debug)]
+pub enum GeometryDraft {
+    /// An analytic shape.
+    Shape(Shape, Option<MaterialId>),
+    /// A mesh.
+    Mesh(TriangleMesh, Option<MaterialId>),
+    /// A group of objects.
+    Group(Vec<Object>),
+}
+
+fn geometry_bounds(geometry: &Geometry) -> Option<Aabb> {
+    match geometry {
+        Geometry::Shape(s, _) => s.bounds(),
+        Geometry::Mesh(m, _) => Some(m.accel.bounds()),
+        Geometry::Group(set) => set.bounds,
+    }
+}
+
+impl ObjectSet {
+    /// The objects of the set, in the order added.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    pub(super) fn new(
+        objects: Vec<Object>,
+        geometries: &[Geometry],
+        shutter: [f32; 2],
+        options: &BuildOptions,
+    ) -> Self {
+        let mut bounded = Vec::new();
+        let mut unbounded = Vec::new();
+        let mut boxes = Vec::new();
+        for (i, object) in objects.iter().enumerate() {
+            let local = match &object.kind {
+                ObjectKind::Shape(s) => s.bounds(),
+                ObjectKind::Mesh(g) => geometry_bounds(&geometries[g.0 as usize]),
+                ObjectKind::Instance {
+                    geometry,
+                    transform,
+                } => geometry_bounds(&geometries[geometry.0 as usize])
+                    .map(|b| transform.bounds_to_world(&b)),
+            };
+            match local {
+                Some(b) => {
+                    let swept = if object.velocity == Vec3::ZERO {
+                        b
+                    } else {
+                        let at = |t: f32| {
+                            Aabb::new(b.min + object.velocity * t, b.max + object.velocity * t)
+                        };
+                        at(shutter[0]).union(&at(shutter[1]))
+                    };
+                    bounded.push(i as u32);
+                    boxes.push(swept);
+                }
+                None => unbounded.push(i as u32),
+            }
+        }
+        let bvh = Bvh::build_with(&boxes, options);
+        let bounds = unbounded
+            .is_empty()
+            .then(|| boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)));
+        ObjectSet {
+            objects,
+            bounded,
+            unbounded,
+            bvh,
+            bounds,
+        }
+    }
+
+    pub(super) fn memory_bytes(&self) -> usize {
+        self.bvh.memory_bytes() + (self.bounded.len() + self.unbounded.len()) * 4
+    }
+
+    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`.
+    #[inline]
+    pub(super) fn intersect<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        ray: &Ray,
+        t_max: f32,
+        material: Option<MaterialId>,
+        best: &mut Option<Hit<'a>>,
+    ) -> f32 {
+        let mut closest = t_max;
+        for &index in &self.unbounded {
+            closest = self.objects[index as usize].intersect(scene, ray, closest, material, best);
+        }
+        self.bvh.closest_hit(ray, closest, |prim, t_max| {
+            let object = &self.objects[self.bounded[prim as usize] as usize];
+            let t = object.intersect(scene, ray, t_max, material, best);
+            (t < t_max).then_some(t)
+        })
+    }
+
+    /// Any hit within `t_max`, ignoring the object with index `skip` (`u32::MAX`: none).
+    #[inline]
+    pub(super) fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32, skip: u32) -> bool {
+        self.unbounded
+            .iter()
+            .any(|&index| index != skip && self.objects[index as usize].occluded(scene, ray, t_max))
+            || self.bvh.any_hit(ray, t_max, |prim, t_max| {
+                let index = self.bounded[prim as usize];
+                index != skip && self.objects[index as usize].occluded(scene, ray, t_max)
+            })
+    }
+}
+
+impl Object {
+    /// The ray in the object's parent frame at the ray's time (a moving object moves the ray the
+    /// other way).
+    #[inline]
+    fn unmoved_ray(&self, ray: &Ray) -> Ray {
+        if self.velocity == Vec3::ZERO {
+            *ray
+        } else {
+            Ray {
+                origin: ray.origin - self.velocity * ray.time,
+                ..*ray
+            }
+        }
+    }
+
+    #[inline]
+    fn motion(&self, time: f32) -> Transform {
+        if self.velocity == Vec3::ZERO {
+            Transform::IDENTITY
+        } else {
+            Transform::translation(self.velocity * time)
+        }
+    }
+
+    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`. `outer` is the
+    /// material override of an enclosing instance, which wins over everything inside it.
+    #[inline]
+    fn intersect<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        ray: &Ray,
+        t_max: f32,
+        outer: Option<MaterialId>,
+        best: &mut Option<Hit<'a>>,
+    ) -> f32 {
+        let local = self.unmoved_ray(ray);
+        let found = match &self.kind {
+            ObjectKind::Shape(shape) => match shape.intersect(&local, t_max) {
+                Some(h) => {
+                    *best = Some(Hit::on_leaf(
+                        h.t,
+                        Leaf::Shape(shape, h),
+                        local,
+                        outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
+                        self.emission,
+                    ));
+                    h.t
+                }
+                None => return t_max,
+            },
+            ObjectKind::Mesh(g) => {
+                let t = intersect_geometry(scene, *g, &local, t_max, outer.or(self.material), best);
+                if t >= t_max {
+                    return t_max;
+                }
+                t
+            }
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => {
+                let object_ray = transform.ray_to_object(&local);
+                let t = intersect_geometry(
+                    scene,
+                    *geometry,
+                    &object_ray,
+                    t_max,
+                    outer.or(self.material),
+                    best,
+                );
+                if t >= t_max {
+                    return t_max;
+                }
+                if let Some(hit) = best.as_mut() {
+                    hit.compose_outer(transform);
+                }
+                t
+            }
+        };
+        if self.velocity != Vec3::ZERO {
+            if let Some(hit) = best.as_mut() {
+                hit.compose_outer(&self.motion(ray.time));
+            }
+        }
+        found
+    }
+
+    #[inline]
+    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32) -> bool {
+        let local = self.unmoved_ray(ray);
+        match &self.kind {
+            ObjectKind::Shape(shape) => shape.intersect(&local, t_max).is_some(),
+            ObjectKind::Mesh(g) => occluded_geometry(scene, *g, &local, t_max),
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => occluded_geometry(scene, *geometry, &transform.ray_to_object(&local), t_max),
+        }
+    }
+}
+
+#[inline]
+fn intersect_geometry<'a>(
+    scene: &'a [Geometry],
+    id: GeometryId,
+    ray: &Ray,
+    t_max: f32,
+    outer: Option<MaterialId>,
+    best: &mut Option<Hit<'a>>,
+) -> f32 {
+    match &scene[id.0 as usize] {
+        Geometry::Shape(shape, own) => match shape.intersect(ray, t_max) {
+            Some(h) => {
+                *best = Some(Hit::on_leaf(
+                    h.t,
+                    Leaf::Shape(shape, h),
+                    *ray,
+                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    Color::ZERO,
+                ));
+                h.t
+            }
+            None => t_max,
+        },
+        Geometry::Mesh(mesh, own) => match mesh.accel.intersect(ray, t_max) {
+            Some(h) => {
+                *best = Some(Hit::on_leaf(
+                    h.t,
+                    Leaf::Mesh(mesh, h),
+                    *ray,
+                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    Color::ZERO,
+                ));
+                h.t
+            }
+            None => t_max,
+        },
+        Geometry::Group(set) => set.intersect(scene, ray, t_max, outer, best),
+    }
+}
+
+#[inline]
+fn occluded_geometry(scene: &[Geometry], id: GeometryId, ray: &Ray, t_max: f32) -> bool {
+    match &scene[id.0 as usize] {
+        Geometry::Shape(shape, _) => shape.intersect(ray, t_max).is_some(),
+        Geometry::Mesh(mesh, _) => mesh.accel.occluded(ray, t_max),
+        Geometry::Group(set) => set.occluded(scene, ray, t_max, u32::MAX),
+    }
+}

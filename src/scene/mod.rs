@@ -1,0 +1,140 @@
+//! The render-ready world: settings, camera, materials, lights, and objects behind a two-level BVH.
+//!
+//! Objects are analytic shapes, meshes, or instances of named geometry (a shape, a mesh or a group
+//! of objects, which may itself hold instances). The module is split by concern: [`settings`]
+//! (the `[render]` table), [`graph`] (objects, geometry and the traversals), [`hit`] (hit records
+//! and transform composition), [`builder`] (every check and the memory estimate), [`stats`]
+//! (counts and byte counts) and [`identity`] (the canonical content hash that checkpoints and
+//! farm parts carry).
+//!
+//! Built by [`crate::scene_file`] from a description, or directly through [`SceneBuilder`], whose
+//! [`SceneBuilder::build`] checks everything a renderable scene needs. A [`Scene`]'s fields are
+//! private: it can only be made by the builder, and changed only by [`Scene::set_resolution`].
+
+pub mod builder;
+pub mod graph;
+pub mod hit;
+pub mod identity;
+pub mod settings;
+pub mod stats;
+
+pub use builder::{Limits, SceneBuilder};
+pub use graph::{Geometry, GeometryDraft, GeometryId, Mesh, Object, ObjectKind, ObjectSet};
+pub use hit::Hit;
+pub use identity::{ContentHash, IDENTITY_VERSION};
+pub use settings::RenderSettings;
+pub use stats::{SceneCounts, ACCEL_BYTES_PER_TRIANGLE};
+
+use crate::camera::{Camera, CameraDescription};
+use crate::light::Light;
+use crate::material::{Material, MaterialId};
+use crate::math::Ray;
+
+/// The default material for objects that name none: index 0 of every scene's material list.
+pub const DEFAULT_MATERIAL: MaterialId = MaterialId(0);
+
+/// The deepest nesting of instances in groups.
+pub const MAX_INSTANCE_DEPTH: usize = 32;
+
+/// A scene ready to render, made by [`SceneBuilder::build`].
+#[derive(Debug)]
+pub struct Scene {
+    settings: RenderSettings,
+    /// Kept for summaries and re-building the camera at another size.
+    camera_description: CameraDescription,
+    /// The camera for `settings.width × settings.height`.
+    camera: Camera,
+    /// Indexed by [`MaterialId`]; index 0 is the default grey.
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    geometries: Vec<Geometry>,
+    top: ObjectSet,
+    /// For each light, the index of its emitting object among the top-level objects.
+    light_objects: Vec<Option<u32>>,
+    build_seconds: f64,
+    warnings: Vec<String>,
+}
+
+impl Scene {
+    /// Image and sampling settings.
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// The camera description (as given to the builder).
+    pub fn camera_description(&self) -> &CameraDescription {
+        &self.camera_description
+    }
+
+    /// The camera for the current resolution.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Materials, indexed by [`MaterialId`]; index 0 is the default grey.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// Lights, in the order added.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// Non-fatal problems found while loading.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The top-level objects.
+    pub fn objects(&self) -> &[Object] {
+        &self.top.objects
+    }
+
+    /// The geometries that instances place.
+    pub fn geometries(&self) -> &[Geometry] {
+        &self.geometries
+    }
+
+    /// Changes the image size (keeps the field of view vertical).
+    pub fn set_resolution(&mut self, width: u32, height: u32) {
+        self.settings.width = width;
+        self.settings.height = height;
+        self.camera = Camera::new(&self.camera_description, width, height);
+    }
+
+    /// The closest hit along `ray` in `(0, t_max)`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
+        let mut best = None;
+        self.top
+            .intersect(&self.geometries, ray, t_max, None, &mut best);
+        best
+    }
+
+    /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        self.top.occluded(&self.geometries, ray, t_max, u32::MAX)
+    }
+
+    /// Like [`Scene::occluded`], for a shadow ray towards light `light`: the light's own emitting
+    /// surface does not count as a blocker (the ray ends on it, and rounding must not make it
+    /// shadow itself).
+    #[inline]
+    pub fn occluded_towards_light(&self, ray: &Ray, t_max: f32, light: usize) -> bool {
+        let skip = self
+            .light_objects
+            .get(light)
+            .copied()
+            .flatten()
+            .unwrap_or(u32::MAX);
+        self.top.occluded(&self.geometries, ray, t_max, skip)
+    }
+
+    /// The material of an id.
+    #[inline]
+    pub fn material(&self, id: MaterialId) -> &Material {
+        &self.materials[id.0 as usize]
+    }
+}
