@@ -13,10 +13,11 @@ fn example(name: &str, width: u32, height: u32, spp: u32) -> glint::scene::Scene
         .join("examples")
         .join(format!("{name}.toml"));
     let text = std::fs::read_to_string(&path).expect("example scene");
-    let mut scene = glint::scene_file::parse_scene(&text, &path).expect("valid example");
-    scene.set_resolution(width, height);
-    scene.settings.spp = spp;
-    scene
+    let mut builder = glint::scene_file::parse_scene_builder(&text, &path).expect("valid example");
+    builder.settings.width = width;
+    builder.settings.height = height;
+    builder.settings.spp = spp;
+    builder.build().expect("valid example")
 }
 
 fn renders(c: &mut Criterion) {
@@ -38,7 +39,7 @@ fn renders(c: &mut Criterion) {
                 "all_threads"
             };
             group.bench_function(format!("{name}_128x128_{spp}spp_{label}"), |b| {
-                b.iter(|| black_box(render(&scene, &options, None).state.counters))
+                b.iter(|| black_box(render(&scene, &options, None).unwrap().state.counters))
             });
         }
     }

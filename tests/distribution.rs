@@ -212,8 +212,8 @@ fn an_aperture_of_zero_is_exactly_the_pinhole() {
     let mut lens = scene(&base.replace("fov = 38", "fov = 38\naperture = 0\nfocus_distance = 3"));
     pinhole.set_resolution(40, 30);
     lens.set_resolution(40, 30);
-    let a = render(&pinhole, &RenderOptions::default(), None).state.film;
-    let b = render(&lens, &RenderOptions::default(), None).state.film;
+    let a = render(&pinhole, &RenderOptions::default(), None).unwrap().state.film;
+    let b = render(&lens, &RenderOptions::default(), None).unwrap().state.film;
     assert_eq!(a, b);
 }
 
@@ -268,6 +268,7 @@ samples = 1
         let (cx, cy, rms_lens) = spot(
             65,
             &render(&lens, &RenderOptions::default(), None)
+    .unwrap()
                 .state
                 .film
                 .to_rgb(),
@@ -275,6 +276,7 @@ samples = 1
         let (_, _, rms_pinhole) = spot(
             65,
             &render(&make(depth, 0.0), &RenderOptions::default(), None)
+    .unwrap()
                 .state
                 .film
                 .to_rgb(),
@@ -286,7 +288,7 @@ samples = 1
         // predicted blur radius in pixels: R·|z − f| / (z·f) on the unit image plane
         let radius =
             0.5 * (depth as f64 - 5.0).abs() / (depth as f64 * 5.0) * 65.0 / (2.0 * tan_half);
-        let predicted = lens.camera.circle_of_confusion(depth) as f64 * 65.0;
+        let predicted = lens.camera().circle_of_confusion(depth) as f64 * 65.0;
         assert!(
             (radius - predicted).abs() < 1e-3 * radius.max(1.0),
             "camera's own prediction agrees: {radius} vs {predicted}"
@@ -342,9 +344,7 @@ velocity = [4, 0, 0]
         covered / n as f64
     );
     // and the camera samples the shutter uniformly: the rendered centre pixel converges too
-    let mut small = scene(text);
-    small.set_resolution(9, 9);
-    small.settings.spp = 1024;
+    let small = common::scene_sized(text, 9, 9, 1024);
     let film = render(
         &small,
         &RenderOptions {
@@ -358,6 +358,7 @@ velocity = [4, 0, 0]
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     let centre = film.pixel(4, 4).value().x;
@@ -400,6 +401,7 @@ material = "flat"
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     let sphere = glint::geometry::Sphere {
@@ -417,7 +419,7 @@ material = "flat"
                     (13.0 + (j as f32 + 0.5) / 64.0) / 32.0,
                 );
                 let ray = s
-                    .camera
+                    .camera()
                     .generate_ray(film_pos, glint::math::Vec2::ZERO, 0.0);
                 hits += sphere.intersect(&ray, f32::INFINITY).is_some() as u32;
             }
@@ -442,10 +444,8 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
         "/examples/whitted.toml"
     ))
     .unwrap();
-    let mut s = scene(&base);
-    s.set_resolution(48, 36);
-    s.settings.spp = 6;
-    let full = render(&s, &RenderOptions::default(), None).state.film;
+    let s = common::scene_sized(&base, 48, 36, 6);
+    let full = render(&s, &RenderOptions::default(), None).unwrap().state.film;
     let left = render(
         &s,
         &RenderOptions {
@@ -459,6 +459,7 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     let mut right = render(
@@ -475,6 +476,7 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     right.merge(&left);
@@ -487,6 +489,7 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     let mut second = render(
@@ -497,6 +500,7 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
         },
         None,
     )
+    .unwrap()
     .state
     .film;
     second.merge(&first);

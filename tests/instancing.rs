@@ -331,7 +331,7 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_few_hundred_bytes_each() {
                 Vec3::new((k % 100) as f32 * 1.5, (k / 100) as f32 * 1.5, 0.0),
             ))
             .unwrap();
-            b.objects.push(Object {
+            b.add_object(Object {
                 kind: ObjectKind::Instance {
                     geometry: mesh,
                     transform: t,
@@ -342,7 +342,7 @@ fn ten_thousand_instances_cost_one_mesh_plus_a_few_hundred_bytes_each() {
             });
         }
         let estimate = b.memory_estimate() as f64;
-        let s = b.build();
+        let s = b.build().unwrap();
         let actual = s.geometry_bytes() + s.acceleration_bytes();
         // the estimate made before building (for the memory budget) is close to what is built
         let ratio = estimate / actual as f64;

@@ -7,7 +7,6 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use glint::checkpoint::{self, RenderIdentity};
-use glint::light::Light;
 use glint::mesh_io::{parse_mesh, LoadOptions, MeshFormat};
 use glint::render::{render, RenderOptions, RenderState};
 use glint::scene::Scene;
@@ -71,16 +70,14 @@ pub fn render_tiny(data: &[u8]) {
     settings.spp = 2;
     settings.max_depth = settings.max_depth.min(4);
     settings.glossy_samples = settings.glossy_samples.min(2);
-    for light in &mut builder.lights {
-        if let Light::Rect { samples, .. }
-        | Light::Disk { samples, .. }
-        | Light::Sphere { samples, .. } = light
-        {
-            *samples = (*samples).min(2);
-        }
+    // a builder's lights are fixed once added (their emitters are made from them): skip costly ones
+    if builder.lights().iter().any(|light| light.sample_count() > 2) {
+        return;
     }
-    let scene = builder.build();
-    let output = render(&scene, &RenderOptions::default(), None);
+    let Ok(scene) = builder.build() else {
+        return;
+    };
+    let output = render(&scene, &RenderOptions::default(), None).expect("a fresh render starts");
     let pixels = output.state.film.to_rgb();
     assert!(
         pixels.iter().all(|p| p.is_finite()),
@@ -132,7 +129,8 @@ pub fn checkpoint_decoder(data: &[u8]) {
     }
     match checkpoint::decode(&bytes, identity) {
         Ok(state) => {
-            let output = render(scene, &RenderOptions::default(), Some(state));
+            let output = render(scene, &RenderOptions::default(), Some(state))
+                .expect("a decoded checkpoint fits its render");
             assert_eq!(output.outcome, glint::render::Outcome::Complete);
         }
         Err(problem) => {

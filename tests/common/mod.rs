@@ -14,6 +14,17 @@ pub fn scene(toml: &str) -> Scene {
     glint::scene_file::parse_scene(toml, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Parses a scene given as TOML text with the image size and samples per pixel replaced.
+#[allow(dead_code)]
+pub fn scene_sized(toml: &str, width: u32, height: u32, spp: u32) -> Scene {
+    let mut builder = glint::scene_file::parse_scene_builder(toml, Path::new("test.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    builder.settings.width = width;
+    builder.settings.height = height;
+    builder.settings.spp = spp;
+    builder.build().unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Radiance along the ray from `from` towards `to`, as `ComputeShading` returns it for a camera ray.
 pub fn radiance_between(scene: &Scene, from: Vec3, to: Vec3) -> Color {
     radiance(scene, Ray::new(from, (to - from).normalize()))
@@ -26,7 +37,7 @@ pub fn radiance(scene: &Scene, ray: Ray) -> Color {
 
 /// Radiance along a camera ray for pixel sample `index` of pixel (0, 0).
 pub fn radiance_sample(scene: &Scene, ray: Ray, index: u32) -> Color {
-    let s = &scene.settings;
+    let s = scene.settings();
     let sampler = Sampler::new(s.sampler, s.seed, s.spp);
     let mut stream = sampler.pixel_sample(0, 0, index);
     let mut counters = RayCounters::default();

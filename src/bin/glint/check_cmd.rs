@@ -11,8 +11,8 @@ use crate::Failure;
 /// Parses and validates the scene and prints a one-screen summary.
 pub fn run(path: &Path) -> Result<(), Failure> {
     let scene = load_scene(path).map_err(Failure::usage)?;
-    let s = &scene.settings;
-    let c = &scene.camera_description;
+    let s = &scene.settings();
+    let c = &scene.camera_description();
     println!("{}: ok", path.display());
     println!(
         "render:    {}x{}, {} spp, max depth {}, sampler {:?}, filter {:?}, seed {}",
@@ -27,7 +27,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         c.shutter
     );
     let lights: Vec<String> = scene
-        .lights
+        .lights()
         .iter()
         .map(|l| match l {
             Light::Point { .. } => "point".to_string(),
@@ -64,11 +64,11 @@ pub fn run(path: &Path) -> Result<(), Failure> {
             c.geometries, c.instances, c.triangles
         );
     }
-    for warning in &scene.warnings {
+    for warning in scene.warnings() {
         println!("warning:   {warning}");
     }
     let materials: Vec<&str> = scene
-        .materials
+        .materials()
         .iter()
         .map(|m| m.name.as_str())
         .filter(|n| !n.starts_with('<'))

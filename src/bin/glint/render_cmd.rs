@@ -113,6 +113,8 @@ fn override_u32(
 /// Loads the scene with the command line's overrides applied, refusing renders over the memory
 /// budget before anything large is allocated.
 fn load(args: &RenderArgs) -> Result<Scene, Failure> {
+    // before any BVH is built: the switch selects their kernels
+    glint::accel::Kernels::from_env().map_err(Failure::usage)?;
     let source = std::fs::read_to_string(&args.scene).map_err(|e| {
         Failure::usage(format!(
             "{}: cannot read the scene file: {e}",
@@ -152,7 +154,7 @@ fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     }
     let (width, height) = (s.width, s.height);
     check_memory(args, width, height, builder.memory_estimate())?;
-    Ok(builder.build())
+    builder.build().map_err(Failure::usage)
 }
 
 /// Parses a command-line value by the same lowercase names as the scene format uses.
@@ -306,7 +308,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
     let scene = load(&args)?;
-    let settings = scene.settings.clone();
+    let settings = scene.settings().clone();
     let identity = RenderIdentity::of(&scene, None, None);
     let checkpoint_path = checkpoint_path_for(&output);
     let resume_state = match &args.resume {
@@ -382,6 +384,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
+    let result = result.map_err(Failure::runtime)?;
 
     if result.outcome != Outcome::Complete {
         // the checkpoint first: it is what lets the work continue
@@ -530,7 +533,7 @@ fn write_stats(
     threads: Option<usize>,
 ) -> Result<(), Failure> {
     let c = &result.state.counters;
-    let s = &scene.settings;
+    let s = &scene.settings();
     let samples = result.state.samples_done(0);
     let json = serde_json::json!({
         "wall_seconds": result.wall_seconds,
