@@ -36,7 +36,7 @@ use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::film::{Film, PixelSum};
-use crate::image_io::write_atomically;
+use crate::image_io::{write_atomically, WriteError};
 use crate::integrator::RayCounters;
 use crate::render::{tiles, Crop, RenderState, Tile, TILE_SIZE};
 use crate::scene::{Geometry, Scene};
@@ -251,24 +251,20 @@ pub enum CheckpointProblem {
     Read(io::Error),
     /// The file could not be written.
     #[error("cannot write the checkpoint: {0}")]
-    Write(String),
+    Write(#[source] WriteError),
     /// The file does not start with [`MAGIC`].
     #[error("not a glint checkpoint (it does not start with the bytes GLINTCKP)")]
     NotACheckpoint,
     /// The file has another layout version.
     #[error(
-        "checkpoint format version {0} cannot be read by this glint (it reads version {FORMAT_VERSION}); \
-         render afresh without --resume"
+        "checkpoint format version {0} cannot be read by this glint (it reads version {FORMAT_VERSION})"
     )]
     UnsupportedVersion(u32),
     /// Truncated, damaged or internally inconsistent.
-    #[error("the checkpoint is damaged ({0}); it was not used — render afresh without --resume")]
+    #[error("the checkpoint is damaged ({0}); it was not used")]
     Corrupt(String),
     /// A valid checkpoint of another render.
-    #[error(
-        "the checkpoint belongs to a different render ({0}); it was not used — resume with the same \
-         scene and settings, or render afresh without --resume"
-    )]
+    #[error("the checkpoint belongs to a different render ({0}); it was not used")]
     Mismatch(String),
 }
 
@@ -288,27 +284,17 @@ pub fn save(
     state: &RenderState,
 ) -> Result<(), CheckpointError> {
     write_atomically(path, |temporary| {
-        let file = File::create(temporary).map_err(|e| e.to_string())?;
+        let file = File::create(temporary)?;
         let mut writer = ChecksumWriter::new(BufWriter::with_capacity(1 << 20, file));
-        encode(identity, state, &mut writer).map_err(|e| e.to_string())?;
+        encode(identity, state, &mut writer)?;
         let checksum = writer.checksum();
         let mut inner = writer.into_inner();
-        inner
-            .write_all(&checksum.to_le_bytes())
-            .map_err(|e| e.to_string())?;
-        let file = inner.into_inner().map_err(|e| e.to_string())?;
+        inner.write_all(&checksum.to_le_bytes())?;
+        let file = inner.into_inner().map_err(|e| e.into_error())?;
         // on disk before the rename, so that a power loss cannot leave an empty checkpoint
-        file.sync_all().map_err(|e| e.to_string())
+        Ok(file.sync_all()?)
     })
-    .map_err(|e| CheckpointProblem::Write(error_message(&e)).at(path))
-}
-
-/// The message of a write error without the path it already names.
-fn error_message(error: &crate::image_io::ImageError) -> String {
-    match error {
-        crate::image_io::ImageError::Write { message, .. } => message.clone(),
-        other => other.to_string(),
-    }
+    .map_err(|e| CheckpointProblem::Write(e).at(path))
 }
 
 /// The complete checkpoint bytes (including the checksum) of `state`, for tests and tools.

@@ -39,14 +39,15 @@ pub enum SceneError {
         message: String,
     },
     /// A mesh file referenced by the scene could not be loaded.
-    #[error("{path}: {key}: {message}")]
+    #[error("{}: {key}: {source}", path.display())]
     Mesh {
         /// The scene file.
         path: PathBuf,
         /// Key path of the object that names the mesh.
         key: String,
-        /// The loader's message (which names the mesh file and line).
-        message: String,
+        /// Why the mesh could not be loaded (its message names the mesh file and line).
+        #[source]
+        source: crate::mesh_io::MeshError,
     },
 }
 

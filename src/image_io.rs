@@ -35,13 +35,51 @@ pub enum ImageError {
     #[error("{0}: unsupported output format (use .png or .exr)")]
     UnsupportedFormat(PathBuf),
     /// Encoding or file-system failure.
-    #[error("{path}: cannot write: {message}")]
+    #[error("{}: cannot write: {source}", path.display())]
     Write {
         /// The destination.
         path: PathBuf,
         /// What failed.
-        message: String,
+        #[source]
+        source: WriteError,
     },
+}
+
+/// What failed while writing a file (an image, a checkpoint or any other output written through
+/// [`write_atomically`]). A caller matches on it to tell a full disk or a missing folder
+/// ([`WriteError::Io`] with its [`std::io::ErrorKind`]) from an encoder failure.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The file system refused: missing folder, no permission, disk full, …
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// The PNG encoder failed.
+    #[error("PNG encoding failed: {0}")]
+    Png(#[source] image::ImageError),
+    /// The EXR encoder failed.
+    #[error("EXR encoding failed: {0}")]
+    Exr(#[source] exr::error::Error),
+    /// A value could not be serialised (e.g. statistics as JSON).
+    #[error("serialisation failed: {0}")]
+    Serialize(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl From<image::ImageError> for WriteError {
+    fn from(error: image::ImageError) -> Self {
+        match error {
+            image::ImageError::IoError(e) => WriteError::Io(e),
+            other => WriteError::Png(other),
+        }
+    }
+}
+
+impl From<exr::error::Error> for WriteError {
+    fn from(error: exr::error::Error) -> Self {
+        match error {
+            exr::error::Error::Io(e) => WriteError::Io(e),
+            other => WriteError::Exr(other),
+        }
+    }
 }
 
 /// A temporary path in the same folder as `path` (so the final rename stays on one file system).
@@ -53,21 +91,35 @@ pub fn temporary_path_for(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// Writes `bytes` to `path` atomically.
+/// Checks, without leaving anything behind, that a file can be created at `path`: its folder
+/// exists and is writable. Callers run it for every output before a long computation, so that a
+/// typo in a folder name fails at once rather than after the work is done.
+pub fn check_writable(path: &Path) -> Result<(), WriteError> {
+    if path.is_dir() {
+        return Err(WriteError::Io(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "it is a folder",
+        )));
+    }
+    let temporary = temporary_path_for(path);
+    std::fs::File::create(&temporary)?;
+    let _ = std::fs::remove_file(&temporary);
+    Ok(())
+}
+
+/// Writes a file at `path` atomically: `write` fills a temporary file beside it, which is then
+/// renamed over `path`. On failure the temporary is removed and `path` is untouched.
 pub fn write_atomically(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), ImageError> {
+    write: impl FnOnce(&Path) -> Result<(), WriteError>,
+) -> Result<(), WriteError> {
     let temporary = temporary_path_for(path);
-    let fail = |message: String| {
+    let fail = |error: WriteError| {
         let _ = std::fs::remove_file(&temporary);
-        ImageError::Write {
-            path: path.to_path_buf(),
-            message,
-        }
+        error
     };
     write(&temporary).map_err(fail)?;
-    std::fs::rename(&temporary, path).map_err(|e| fail(e.to_string()))?;
+    std::fs::rename(&temporary, path).map_err(|e| fail(e.into()))?;
     // Make the rename itself durable (a power loss could otherwise undo it on some file
     // systems). Best effort: not every platform or file system can sync a folder.
     let folder = match path.parent() {
@@ -97,26 +149,27 @@ pub fn write_image(
     write_atomically(path, |temporary| match format {
         ImageFormat::Png => {
             let bytes = encode_png(width, height, pixels)?;
-            let mut file = std::fs::File::create(temporary).map_err(|e| e.to_string())?;
-            file.write_all(&bytes).map_err(|e| e.to_string())?;
-            file.sync_all().map_err(|e| e.to_string())
+            let mut file = std::fs::File::create(temporary)?;
+            file.write_all(&bytes)?;
+            Ok(file.sync_all()?)
         }
         ImageFormat::Exr => {
             exr::prelude::write_rgb_file(temporary, width as usize, height as usize, |x, y| {
                 let c = pixels[y * width as usize + x];
                 (c.x, c.y, c.z)
-            })
-            .map_err(|e| e.to_string())?;
+            })?;
             // on disk before the rename, like the PNG
-            std::fs::File::open(temporary)
-                .and_then(|file| file.sync_all())
-                .map_err(|e| e.to_string())
+            Ok(std::fs::File::open(temporary).and_then(|file| file.sync_all())?)
         }
+    })
+    .map_err(|source| ImageError::Write {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
 /// The PNG bytes of an image (8-bit sRGB).
-pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, String> {
+pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, WriteError> {
     use image::ImageEncoder;
     let rgb: Vec<u8> = pixels
         .iter()
@@ -130,8 +183,7 @@ pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, 
         .collect();
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new(&mut bytes)
-        .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| e.to_string())?;
+        .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)?;
     Ok(bytes)
 }
 
@@ -190,6 +242,28 @@ mod tests {
             write_image(&path, 1, 1, &[Color::ONE]),
             Err(ImageError::UnsupportedFormat(_))
         ));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_missing_folder_is_a_typed_io_error_found_before_and_after() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("no-such-folder").join("a.png");
+        let early = check_writable(&path).unwrap_err();
+        assert!(
+            matches!(&early, WriteError::Io(e) if e.kind() == std::io::ErrorKind::NotFound),
+            "{early:?}"
+        );
+        match write_image(&path, 1, 1, &[Color::ONE]) {
+            Err(ImageError::Write {
+                source: WriteError::Io(e),
+                ..
+            }) => assert_eq!(e.kind(), std::io::ErrorKind::NotFound),
+            other => panic!("expected a typed I/O error, got {other:?}"),
+        }
+        // a writable folder passes and keeps nothing
+        check_writable(&dir.path().join("a.png")).unwrap();
+        assert!(check_writable(dir.path()).is_err(), "a folder is no file");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 }

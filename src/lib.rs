@@ -5,6 +5,11 @@
 //! [`geometry`]), using [`material`]s, [`optics`] and [`light`]s; the [`film`] accumulates the
 //! results and [`image_io`] writes them. [`scene_file`] turns a TOML description into a scene;
 //! [`render`] drives it all over every core.
+//!
+//! An embedder needs only the items re-exported here: [`load_scene`] / [`parse_scene`] (or a
+//! [`SceneBuilder`]), [`render()`] with [`RenderOptions`], [`write_image`], and the error types
+//! [`SceneError`], [`MeshError`], [`ImageError`] and [`CheckpointError`]. Build with
+//! `default-features = false` to leave out the command line's dependencies (the `cli` feature).
 #![warn(missing_docs)]
 
 pub mod accel;
@@ -29,3 +34,16 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod scene_file;
+
+pub use checkpoint::{CheckpointError, CheckpointProblem};
+pub use error::SceneError;
+pub use image_io::{write_image, ImageError, ImageFormat, WriteError};
+pub use mesh_io::{load_mesh, MeshError};
+pub use render::{render, Outcome, RenderOptions, RenderOutput};
+pub use scene::{RenderSettings, Scene, SceneBuilder};
+pub use scene_file::{load_scene, parse_scene};
+
+/// The README's examples, compiled and run as doctests so that they cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

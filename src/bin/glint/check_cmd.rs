@@ -2,15 +2,14 @@
 
 use std::path::Path;
 
-use glint::light::Light;
 use glint::scene::ObjectKind;
 use glint::scene_file::load_scene;
 
-use crate::Failure;
+use crate::{check_lights, Failure};
 
 /// Parses and validates the scene and prints a one-screen summary.
 pub fn run(path: &Path) -> Result<(), Failure> {
-    let scene = load_scene(path).map_err(Failure::usage)?;
+    let scene = load_scene(path).map_err(crate::advice::scene_failure)?;
     let s = &scene.settings;
     let c = &scene.camera_description;
     println!("{}: ok", path.display());
@@ -26,17 +25,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         c.aperture,
         c.shutter
     );
-    let lights: Vec<String> = scene
-        .lights
-        .iter()
-        .map(|l| match l {
-            Light::Point { .. } => "point".to_string(),
-            Light::Directional { .. } => "directional".to_string(),
-            Light::Rect { samples, .. } => format!("rect ({samples} samples)"),
-            Light::Disk { samples, .. } => format!("disk ({samples} samples)"),
-            Light::Sphere { samples, .. } => format!("sphere ({samples} samples)"),
-        })
-        .collect();
+    let lights: Vec<String> = scene.lights.iter().map(check_lights::describe).collect();
     println!("lights:    {} [{}]", lights.len(), lights.join(", "));
     let mut counts = std::collections::BTreeMap::new();
     for o in scene
@@ -64,7 +53,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
             c.geometries, c.instances, c.triangles
         );
     }
-    for warning in &scene.warnings {
+    for warning in scene.warnings.iter().cloned().chain(check_lights::warnings(&scene)) {
         println!("warning:   {warning}");
     }
     let materials: Vec<&str> = scene

@@ -1,8 +1,11 @@
 //! The `glint` command line: a thin layer over the library (argument parsing, progress bar,
 //! Ctrl-C, error reports and exit statuses).
 
+mod advice;
+mod args;
 mod bench_cmd;
 mod check_cmd;
+mod check_lights;
 mod compare_cmd;
 mod render_cmd;
 
@@ -10,6 +13,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// When the command started, for the statistics' `wall_seconds`.
+pub static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
 
 /// Exit status for a runtime failure (e.g. the output cannot be written).
 pub const EXIT_RUNTIME: u8 = 1;
@@ -71,7 +77,22 @@ impl Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    STARTED.get_or_init(std::time::Instant::now);
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => {
+            let subcommand = std::env::args()
+                .nth(1)
+                .filter(|a| ["render", "check", "bench", "compare"].contains(&a.as_str()));
+            match args::refusal(error, subcommand.as_deref()) {
+                args::Refusal::Show(shown) => shown.exit(),
+                args::Refusal::Error(message) => {
+                    eprintln!("glint: error: {message}");
+                    return ExitCode::from(EXIT_USAGE);
+                }
+            }
+        }
+    };
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
         Command::Check { scene } => check_cmd::run(&scene),

@@ -9,7 +9,9 @@ use std::time::Duration;
 
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
 use glint::filter::FilterKind;
-use glint::image_io::{temporary_path_for, write_atomically, write_image, ImageFormat};
+use glint::image_io::{
+    check_writable, temporary_path_for, write_atomically, write_image, ImageFormat,
+};
 use glint::render::{
     memory_estimate, render, CheckpointFn, Outcome, Progress, RenderOptions, RenderState,
 };
@@ -17,7 +19,7 @@ use glint::sampler::SamplerKind;
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder, Limits};
 
-use crate::Failure;
+use crate::{advice, args, Failure};
 
 /// Arguments of `glint render`.
 #[derive(clap::Args, Debug)]
@@ -29,19 +31,19 @@ pub struct RenderArgs {
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Image width in pixels (overrides [render] width).
-    #[arg(long)]
+    #[arg(long, value_parser = args::resolution, allow_hyphen_values = true)]
     pub width: Option<u32>,
     /// Image height in pixels (overrides [render] height).
-    #[arg(long)]
+    #[arg(long, value_parser = args::resolution, allow_hyphen_values = true)]
     pub height: Option<u32>,
     /// Samples per pixel (overrides [render] spp).
-    #[arg(long)]
+    #[arg(long, value_parser = args::spp, allow_hyphen_values = true)]
     pub spp: Option<u32>,
     /// Recursion limit for reflection and refraction (overrides [render] max_depth).
-    #[arg(long)]
+    #[arg(long, value_parser = args::max_depth, allow_hyphen_values = true)]
     pub max_depth: Option<u32>,
     /// Seed of all sampling (overrides [render] seed).
-    #[arg(long)]
+    #[arg(long, value_parser = args::seed, allow_hyphen_values = true)]
     pub seed: Option<u64>,
     /// Sample generator: sobol (default), stratified or independent (overrides [render] sampler).
     #[arg(long, value_parser = parse_lowercase::<SamplerKind>)]
@@ -50,8 +52,8 @@ pub struct RenderArgs {
     /// filter; the radius becomes the filter's default unless [render] filter_radius is set).
     #[arg(long, value_parser = parse_lowercase::<FilterKind>)]
     pub filter: Option<FilterKind>,
-    /// Worker threads (default: one per core). The image does not depend on it.
-    #[arg(long)]
+    /// Worker threads; 0 or absent: one per core. The image does not depend on it.
+    #[arg(long, value_parser = args::threads, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Write render statistics as JSON to this file.
     #[arg(long)]
@@ -66,11 +68,11 @@ pub struct RenderArgs {
     pub resume: Option<PathBuf>,
     /// Also write the checkpoint OUT.ckpt every SECONDS while rendering, so that a killed render
     /// loses at most that much work.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = args::seconds, allow_hyphen_values = true)]
     pub checkpoint_every: Option<f64>,
     /// Stop after SECONDS (once every pixel has at least one sample) with the image so far and the
     /// checkpoint OUT.ckpt; the exit status is 0.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = args::seconds, allow_hyphen_values = true)]
     pub time_limit: Option<f64>,
     /// Memory the film, the output image, geometry and acceleration structures may use, e.g.
     /// 512M, 8G or 1.5GiB (default: half of the physical memory; the environment variable
@@ -110,16 +112,34 @@ fn override_u32(
     Ok(())
 }
 
+/// Seconds spent in each part of the run, for `--stats`.
+#[derive(Default)]
+struct Timings {
+    /// Reading and parsing the scene file, loading the meshes it names.
+    parse: f64,
+    /// Validating the scene and building its acceleration structures.
+    build: f64,
+    /// Reading the `--resume` checkpoint.
+    resume: f64,
+    /// Rendering.
+    render: f64,
+    /// Writing the image and the checkpoint.
+    write: f64,
+}
+
 /// Loads the scene with the command line's overrides applied, refusing renders over the memory
 /// budget before anything large is allocated.
-fn load(args: &RenderArgs) -> Result<Scene, Failure> {
+fn load(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure> {
+    let started = std::time::Instant::now();
     let source = std::fs::read_to_string(&args.scene).map_err(|e| {
         Failure::usage(format!(
             "{}: cannot read the scene file: {e}",
             args.scene.display()
         ))
     })?;
-    let mut builder = parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?;
+    let mut builder =
+        parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?;
+    timings.parse = started.elapsed().as_secs_f64();
     let limits = Limits::default();
     let s = &mut builder.settings;
     override_u32(&mut s.width, args.width, "width", 1, limits.max_resolution)?;
@@ -147,12 +167,12 @@ fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(filter) = args.filter {
         s.filter = filter;
     }
-    if args.threads == Some(0) {
-        return Err(Failure::usage("--threads must be at least 1"));
-    }
     let (width, height) = (s.width, s.height);
     check_memory(args, width, height, builder.memory_estimate())?;
-    Ok(builder.build())
+    let started = std::time::Instant::now();
+    let scene = builder.build();
+    timings.build = started.elapsed().as_secs_f64();
+    Ok(scene)
 }
 
 /// Parses a command-line value by the same lowercase names as the scene format uses.
@@ -300,17 +320,51 @@ fn output_path(args: &RenderArgs) -> Result<PathBuf, Failure> {
     Ok(path)
 }
 
+/// Refuses, before any work, outputs that could not be written at the end: a missing folder, an
+/// unwritable one, or a folder in the way. The checkpoint is checked too, since an interruption
+/// or a time limit writes it.
+fn check_outputs(output: &Path, checkpoint: &Path, stats: Option<&Path>) -> Result<(), Failure> {
+    let outputs = [
+        (Some(output), "the output image"),
+        (Some(checkpoint), "the checkpoint"),
+        (stats, "the statistics (--stats)"),
+    ];
+    for (path, what) in outputs {
+        let Some(path) = path else { continue };
+        if let Err(e) = check_writable(path) {
+            let folder = match path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let why = if !folder.is_dir() {
+                format!("the folder {} does not exist", folder.display())
+            } else {
+                e.to_string()
+            };
+            return Err(Failure::usage(format!(
+                "{}: cannot create {what}: {why}; nothing was rendered",
+                path.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let output = output_path(&args)?;
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
-    let scene = load(&args)?;
+    let checkpoint_path = checkpoint_path_for(&output);
+    check_outputs(&output, &checkpoint_path, args.stats.as_deref())?;
+    let threads = args.threads.filter(|&n| n > 0);
+    let mut timings = Timings::default();
+    let scene = load(&args, &mut timings)?;
     let settings = scene.settings.clone();
     let identity = RenderIdentity::of(&scene, None, None);
-    let checkpoint_path = checkpoint_path_for(&output);
+    let resume_started = std::time::Instant::now();
     let resume_state = match &args.resume {
-        Some(path) => Some(checkpoint::load(path, &identity).map_err(Failure::usage)?),
+        Some(path) => Some(checkpoint::load(path, &identity).map_err(advice::resume_failure)?),
         None => {
             if !args.quiet && belongs_to(&checkpoint_path, &identity) {
                 eprintln!(
@@ -324,9 +378,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
 
+    timings.resume = resume_started.elapsed().as_secs_f64();
+
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let cancel = Arc::new(AtomicBool::new(false));
     install_interrupt_handler(
         cancel.clone(),
+        show_progress,
         [Some(&output), Some(&checkpoint_path), args.stats.as_ref()]
             .into_iter()
             .flatten()
@@ -334,7 +392,6 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .collect(),
     );
 
-    let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let bar = show_progress.then(|| {
         let bar = indicatif::ProgressBar::new(1000);
         bar.set_style(
@@ -371,7 +428,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
     let options = RenderOptions {
-        threads: args.threads,
+        threads,
         cancel: Some(&cancel),
         time_limit,
         progress: Some(&progress_callback),
@@ -379,18 +436,21 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         ..RenderOptions::default()
     };
     let result = render(&scene, &options, resume_state);
+    timings.render = result.wall_seconds;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
 
+    let write_started = std::time::Instant::now();
     if result.outcome != Outcome::Complete {
         // the checkpoint first: it is what lets the work continue
         checkpoint::save(&checkpoint_path, &identity, &result.state).map_err(Failure::runtime)?;
     }
     let pixels = result.state.film.to_rgb();
     write_image(&output, settings.width, settings.height, &pixels).map_err(Failure::runtime)?;
+    timings.write = write_started.elapsed().as_secs_f64();
     if let Some(stats) = &args.stats {
-        write_stats(stats, &scene, &result, args.threads)?;
+        write_stats(stats, &scene, &result, threads, &timings)?;
     }
     match result.outcome {
         Outcome::Complete => {
@@ -449,20 +509,24 @@ fn belongs_to(path: &Path, identity: &RenderIdentity) -> bool {
 /// Ctrl-C, SIGTERM and SIGHUP raise `cancel`, so the render stops after the tiles in progress and
 /// saves its work; a second one exits at once, removing the temporaries being written, so that
 /// nothing more appears.
-fn install_interrupt_handler(cancel: Arc<AtomicBool>, temporaries: Vec<PathBuf>) {
+///
+/// The messages start on a line of their own: after the progress bar when there is one, and with
+/// no blank line when stderr is a file or a pipe.
+fn install_interrupt_handler(cancel: Arc<AtomicBool>, progress_bar: bool, temporaries: Vec<PathBuf>) {
     let presses = AtomicUsize::new(0);
+    let newline = if progress_bar { "\n" } else { "" };
     let _ = ctrlc::set_handler(move || {
         if presses.fetch_add(1, Ordering::SeqCst) > 0 {
             for temporary in &temporaries {
                 let _ = std::fs::remove_file(temporary);
             }
-            eprintln!("\nglint: aborted; nothing more was written");
+            eprintln!("{newline}glint: aborted; nothing more was written");
             std::process::exit(EXIT_INTERRUPTED.into());
         }
         cancel.store(true, Ordering::SeqCst);
         eprintln!(
-            "\nglint: stopping after the tiles in progress to save the image and a checkpoint \
-             (press Ctrl-C again to abort without saving)"
+            "{newline}glint: stopping after the tiles in progress to save the image and a \
+             checkpoint (press Ctrl-C again to abort without saving)"
         );
     });
 }
@@ -528,14 +592,20 @@ fn write_stats(
     scene: &Scene,
     result: &glint::render::RenderOutput,
     threads: Option<usize>,
+    timings: &Timings,
 ) -> Result<(), Failure> {
     let c = &result.state.counters;
     let s = &scene.settings;
     let samples = result.state.samples_done(0);
     let json = serde_json::json!({
-        "wall_seconds": result.wall_seconds,
-        "build_seconds": scene.build_seconds(),
-        "render_seconds": result.wall_seconds,
+        // the whole command up to now: everything but writing this file
+        "wall_seconds": crate::STARTED.get().map_or(0.0, |t| t.elapsed().as_secs_f64()),
+        "parse_seconds": timings.parse,
+        "build_seconds": timings.build,
+        "acceleration_build_seconds": scene.build_seconds(),
+        "resume_seconds": timings.resume,
+        "render_seconds": timings.render,
+        "write_seconds": timings.write,
         "width": s.width,
         "height": s.height,
         "pixels": s.width as u64 * s.height as u64,
@@ -557,10 +627,9 @@ fn write_stats(
     let text = serde_json::to_string_pretty(&json).map_err(Failure::runtime)?;
     write_atomically(path, |tmp| {
         use std::io::Write;
-        let mut file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
-        file.write_all(text.as_bytes())
-            .and_then(|()| file.sync_all())
-            .map_err(|e| e.to_string())
+        let mut file = std::fs::File::create(tmp)?;
+        file.write_all(text.as_bytes())?;
+        Ok(file.sync_all()?)
     })
-    .map_err(Failure::runtime)
+    .map_err(|e| Failure::runtime(format!("{}: cannot write the statistics: {e}", path.display())))
 }
