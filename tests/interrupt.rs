@@ -248,6 +248,8 @@ fn sigint_saves_the_image_and_a_checkpoint_within_a_second_and_resume_matches() 
             message.contains("wrote image.png") && message.contains("image.png.ckpt"),
             "{message}"
         );
+        // stderr is a pipe here, with no progress bar to end: no blank line before the notice
+        assert!(message.starts_with("glint: stopping"), "{message:?}");
         assert!(image::open(ws.path("image.png")).is_ok(), "a complete PNG");
         let out = ws.run("image.png", &["--resume", "image.png.ckpt"]);
         assert_status(&out, 0);

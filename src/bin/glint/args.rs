@@ -82,14 +82,21 @@ pub fn refusal(error: clap::Error, subcommand: Option<&str>) -> Refusal {
     }
 }
 
-/// clap's first line without its `error: ` prefix (the tips after it suggest `-- VALUE`, which
-/// glint does not take), followed by where to read the usage.
+/// clap's first paragraph on one line without its `error: ` prefix (the tips after it suggest
+/// `-- VALUE`, which glint does not take), followed by where to read the usage.
 fn one_line(rendered: &str, subcommand: Option<&str>) -> String {
-    let first = rendered
+    let paragraph: Vec<&str> = rendered
         .lines()
         .map(str::trim)
-        .find(|l| !l.is_empty())
-        .unwrap_or("bad command line");
+        .skip_while(|l| l.is_empty())
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let joined = paragraph.join(" ");
+    let first = if joined.is_empty() {
+        "bad command line"
+    } else {
+        joined.as_str()
+    };
     let first = first.strip_prefix("error:").unwrap_or(first).trim();
     let help = match subcommand {
         Some(name) => format!("glint {name} --help"),
@@ -127,6 +134,12 @@ mod tests {
         assert_eq!(
             one_line(rendered, Some("render")),
             "unexpected argument '-5' found (see `glint render --help`)"
+        );
+        let missing = "error: the following required arguments were not provided:\n  <SCENE>\n\n\
+                       Usage: glint render <SCENE>\n";
+        assert_eq!(
+            one_line(missing, None),
+            "the following required arguments were not provided: <SCENE> (see `glint --help`)"
         );
     }
 }

@@ -362,9 +362,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let scene = load(&args, &mut timings)?;
     let settings = scene.settings.clone();
     let identity = RenderIdentity::of(&scene, None, None);
-    let resume_started = std::time::Instant::now();
     let resume_state = match &args.resume {
-        Some(path) => Some(checkpoint::load(path, &identity).map_err(advice::resume_failure)?),
+        Some(path) => {
+            let started = std::time::Instant::now();
+            let state = checkpoint::load(path, &identity).map_err(advice::resume_failure)?;
+            timings.resume = started.elapsed().as_secs_f64();
+            Some(state)
+        }
         None => {
             if !args.quiet && belongs_to(&checkpoint_path, &identity) {
                 eprintln!(
@@ -378,7 +382,6 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
 
-    timings.resume = resume_started.elapsed().as_secs_f64();
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let cancel = Arc::new(AtomicBool::new(false));
