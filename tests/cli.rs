@@ -302,3 +302,44 @@ fn check_warns_about_a_scene_without_lights_or_objects() {
 
     assert!(!check(SCENE).contains("warning"), "{}", check(SCENE));
 }
+
+#[test]
+fn the_instancing_example_has_the_3200_instances_the_readme_promises_and_shows_its_mirrors() {
+    // the bunny comes from scripts/fetch-assets.sh; any mesh gives the same counts
+    let source = std::fs::read_to_string("examples/instancing.toml")
+        .unwrap()
+        .replace("../assets/bunny.ply", "../tests/data/meshes/tetrahedron.ply");
+    let scene = glint::parse_scene(&source, Path::new("examples/instancing.toml")).unwrap();
+    let counts = scene.counts();
+    assert_eq!(counts.instances, 3200);
+    assert_eq!(counts.geometries, 2, "one mesh and one sphere, each stored once");
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    assert!(readme.contains("`instancing.toml`: 3,200 instances"));
+    let mirror = scene
+        .materials
+        .iter()
+        .position(|m| m.name == "mirror")
+        .unwrap();
+    let mirrored = scene
+        .objects()
+        .iter()
+        .filter(|o| o.material.is_some_and(|id| id.0 as usize == mirror))
+        .count();
+    assert_eq!(mirrored, 1600, "every sphere keeps the mirror material");
+}
+
+#[test]
+fn the_minimal_scene_in_the_scene_format_guide_renders() {
+    let guide = std::fs::read_to_string("docs/scene-format.md").unwrap();
+    let section = &guide[guide.find("## A complete minimal scene").unwrap()..];
+    let start = section.find("```toml\n").unwrap() + "```toml\n".len();
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    let ws = workspace(block);
+    let out = glint(ws.path(), &["render", "scene.toml", "-o", "out.exr", "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let (w, h, pixels) = glint::image_io::read_exr(&ws.path().join("out.exr")).unwrap();
+    assert_eq!((w, h), (320, 240));
+    // the comment's I/r² ≈ 1: kd·E peaks at 0.8 · 20 / 4.52² ≈ 0.78 where the ball faces the light
+    let brightest = pixels.iter().map(|c| c.x).fold(0.0f32, f32::max);
+    assert!(brightest > 0.5 && brightest < 0.8, "brightest {brightest}");
+}
