@@ -45,9 +45,10 @@ pub enum SceneError {
         path: PathBuf,
         /// Key path of the object that names the mesh.
         key: String,
-        /// Why the mesh could not be loaded (its message names the mesh file and line).
+        /// Why the mesh could not be loaded (its message names the mesh file and line); boxed to
+        /// keep every `Result<_, SceneError>` small.
         #[source]
-        source: crate::mesh_io::MeshError,
+        source: Box<crate::mesh_io::MeshError>,
     },
 }
 

@@ -182,8 +182,12 @@ pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, 
         })
         .collect();
     let mut bytes = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut bytes)
-        .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)?;
+    image::codecs::png::PngEncoder::new(&mut bytes).write_image(
+        &rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+    )?;
     Ok(bytes)
 }
 

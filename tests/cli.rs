@@ -137,7 +137,15 @@ fn threads_zero_means_one_per_core_and_gives_the_same_image() {
     for (threads, name) in [("0", "zero.png"), ("1", "one.png")] {
         let out = glint(
             ws.path(),
-            &["render", "scene.toml", "-o", name, "--threads", threads, "--quiet"],
+            &[
+                "render",
+                "scene.toml",
+                "-o",
+                name,
+                "--threads",
+                threads,
+                "--quiet",
+            ],
         );
         assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     }
@@ -145,7 +153,10 @@ fn threads_zero_means_one_per_core_and_gives_the_same_image() {
         std::fs::read(ws.path().join("zero.png")).unwrap(),
         std::fs::read(ws.path().join("one.png")).unwrap()
     );
-    let message = one_line_error(&glint(ws.path(), &["render", "scene.toml", "--threads", "-1"]));
+    let message = one_line_error(&glint(
+        ws.path(),
+        &["render", "scene.toml", "--threads", "-1"],
+    ));
     assert!(message.contains("from 0 to"), "{message}");
 }
 
@@ -155,11 +166,23 @@ fn outputs_that_cannot_be_created_fail_before_rendering() {
     let ws = workspace(&SCENE.replace("spp = 2", "spp = 4096"));
     std::fs::create_dir(ws.path().join("image.png.ckpt")).unwrap();
     let cases: [(&[&str], &str); 4] = [
-        (&["-o", "missing/out.png"], "the folder missing does not exist"),
-        (&["-o", "out.png", "--stats", "nowhere/stats.json"], "the folder nowhere does not exist"),
+        (
+            &["-o", "missing/out.png"],
+            "the folder missing does not exist",
+        ),
+        (
+            &["-o", "out.png", "--stats", "nowhere/stats.json"],
+            "the folder nowhere does not exist",
+        ),
         // the checkpoint is written beside the output on an interruption
-        (&["-o", "image.png"], "image.png.ckpt: cannot create the checkpoint"),
-        (&["-o", "out.png", "--stats", "."], "cannot create the statistics"),
+        (
+            &["-o", "image.png"],
+            "image.png.ckpt: cannot create the checkpoint",
+        ),
+        (
+            &["-o", "out.png", "--stats", "."],
+            "cannot create the statistics",
+        ),
     ];
     for (args, expected) in cases {
         let mut all = vec!["render", "scene.toml", "--quiet"];
@@ -173,7 +196,11 @@ fn outputs_that_cannot_be_created_fail_before_rendering() {
             "{args:?} took {:?}: it rendered first",
             started.elapsed()
         );
-        assert_eq!(files(ws.path()), ["image.png.ckpt", "scene.toml"], "{args:?}");
+        assert_eq!(
+            files(ws.path()),
+            ["image.png.ckpt", "scene.toml"],
+            "{args:?}"
+        );
     }
 }
 
@@ -182,7 +209,15 @@ fn stats_report_the_whole_run_and_each_part() {
     let ws = workspace(SCENE);
     let out = glint(
         ws.path(),
-        &["render", "scene.toml", "-o", "out.exr", "--stats", "stats.json", "--quiet"],
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "out.exr",
+            "--stats",
+            "stats.json",
+            "--quiet",
+        ],
     );
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = std::fs::read_to_string(ws.path().join("stats.json")).unwrap();
@@ -218,11 +253,14 @@ fn stats_report_the_whole_run_and_each_part() {
 fn a_missing_mesh_under_assets_names_the_fetch_script() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("examples")).unwrap();
-    let scene = format!(
-        "{SCENE}\n[[objects]]\ntype = \"mesh\"\nfile = \"../assets/not-fetched.ply\"\n"
-    );
+    let scene =
+        format!("{SCENE}\n[[objects]]\ntype = \"mesh\"\nfile = \"../assets/not-fetched.ply\"\n");
     std::fs::write(dir.path().join("examples/scene.toml"), &scene).unwrap();
-    std::fs::write(dir.path().join("elsewhere.toml"), scene.replace("../assets/", "")).unwrap();
+    std::fs::write(
+        dir.path().join("elsewhere.toml"),
+        scene.replace("../assets/", ""),
+    )
+    .unwrap();
     for command in ["check", "render"] {
         let message = one_line_error(&glint(dir.path(), &[command, "examples/scene.toml"]));
         assert!(
@@ -264,7 +302,10 @@ fn rect_lit(facing_down: bool) -> String {
 #[test]
 fn check_shows_where_area_lights_emit_and_warns_when_they_light_nothing() {
     let down = check(&rect_lit(true));
-    assert!(down.contains("rect (16 samples) emitting towards [0, -1, 0]"), "{down}");
+    assert!(
+        down.contains("rect (16 samples) emitting towards [0, -1, 0]"),
+        "{down}"
+    );
     assert!(!down.contains("warning"), "{down}");
 
     // facing up, away from the floor (an infinite plane below it, parallel) and the sphere
@@ -275,7 +316,9 @@ fn check_shows_where_area_lights_emit_and_warns_when_they_light_nothing() {
     let report = check(&up);
     assert!(report.contains("emitting towards [0, 1, 0]"), "{report}");
     assert!(
-        report.contains("warning:   lights[0] (rect) emits towards [0, 1, 0] and no object lies on that side"),
+        report.contains(
+            "warning:   lights[0] (rect) emits towards [0, 1, 0] and no object lies on that side"
+        ),
         "{report}"
     );
     // an infinite plane that is not parallel reaches the light's front side
@@ -292,12 +335,18 @@ fn check_warns_about_a_scene_without_lights_or_objects() {
         "",
     );
     let report = check(&no_lights);
-    assert!(report.contains("warning:   the scene has no lights"), "{report}");
+    assert!(
+        report.contains("warning:   the scene has no lights"),
+        "{report}"
+    );
     assert!(!report.contains("no objects"), "{report}");
 
     let objects_start = SCENE.find("[[objects]]").unwrap();
     let report = check(&SCENE[..objects_start]);
-    assert!(report.contains("warning:   the scene has no objects"), "{report}");
+    assert!(
+        report.contains("warning:   the scene has no objects"),
+        "{report}"
+    );
     assert!(!report.contains("no lights"), "{report}");
 
     assert!(!check(SCENE).contains("warning"), "{}", check(SCENE));
@@ -308,11 +357,17 @@ fn the_instancing_example_has_the_3200_instances_the_readme_promises_and_shows_i
     // the bunny comes from scripts/fetch-assets.sh; any mesh gives the same counts
     let source = std::fs::read_to_string("examples/instancing.toml")
         .unwrap()
-        .replace("../assets/bunny.ply", "../tests/data/meshes/tetrahedron.ply");
+        .replace(
+            "../assets/bunny.ply",
+            "../tests/data/meshes/tetrahedron.ply",
+        );
     let scene = glint::parse_scene(&source, Path::new("examples/instancing.toml")).unwrap();
     let counts = scene.counts();
     assert_eq!(counts.instances, 3200);
-    assert_eq!(counts.geometries, 2, "one mesh and one sphere, each stored once");
+    assert_eq!(
+        counts.geometries, 2,
+        "one mesh and one sphere, each stored once"
+    );
     let readme = std::fs::read_to_string("README.md").unwrap();
     assert!(readme.contains("`instancing.toml`: 3,200 instances"));
     let mirror = scene
@@ -335,7 +390,10 @@ fn the_minimal_scene_in_the_scene_format_guide_renders() {
     let start = section.find("```toml\n").unwrap() + "```toml\n".len();
     let block = &section[start..start + section[start..].find("```").unwrap()];
     let ws = workspace(block);
-    let out = glint(ws.path(), &["render", "scene.toml", "-o", "out.exr", "--quiet"]);
+    let out = glint(
+        ws.path(),
+        &["render", "scene.toml", "-o", "out.exr", "--quiet"],
+    );
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let (w, h, pixels) = glint::image_io::read_exr(&ws.path().join("out.exr")).unwrap();
     assert_eq!((w, h), (320, 240));

@@ -294,7 +294,7 @@ impl Loader<'_> {
         let loaded = load_mesh(&path, &LoadOptions { smooth }).map_err(|e| SceneError::Mesh {
             path: self.path.clone(),
             key: format!("{key}.file"),
-            source: e,
+            source: Box::new(e),
         })?;
         builder.warnings.extend(loaded.warnings);
         let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));

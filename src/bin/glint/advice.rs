@@ -15,16 +15,20 @@ pub const FETCH_ASSETS: &str = "bash scripts/fetch-assets.sh";
 /// A scene that cannot be loaded (exit 2); a missing mesh under an `assets/` folder gets the hint
 /// to fetch the assets.
 pub fn scene_failure(error: SceneError) -> Failure {
-    let hint = match &error {
-        SceneError::Mesh {
-            source: MeshError::Io { path, source },
-            ..
-        } if source.kind() == std::io::ErrorKind::NotFound && under_assets(path) => Some(format!(
+    let missing_asset = match &error {
+        SceneError::Mesh { source, .. } => matches!(
+            source.as_ref(),
+            MeshError::Io { path, source }
+                if source.kind() == std::io::ErrorKind::NotFound && under_assets(path)
+        ),
+        _ => false,
+    };
+    let hint = missing_asset.then(|| {
+        format!(
             "; the meshes under assets/ are not in the repository: fetch them with \
              `{FETCH_ASSETS}` (needs npm, node and tar)"
-        )),
-        _ => None,
-    };
+        )
+    });
     Failure::usage(format!("{error}{}", hint.unwrap_or_default()))
 }
 

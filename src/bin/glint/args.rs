@@ -23,7 +23,9 @@ fn whole_number(text: &str, min: u64, max: u64) -> Result<u64, String> {
     if trimmed.parse::<i128>().is_ok() {
         Err(out_of_range())
     } else {
-        Err(format!("expected a whole number from {min} to {max}, got `{text}`"))
+        Err(format!(
+            "expected a whole number from {min} to {max}, got `{text}`"
+        ))
     }
 }
 
@@ -119,7 +121,9 @@ mod tests {
             assert!(e.contains(&format!("from 1 to {max}")), "{bad}: {e}");
             assert!(!e.contains("4294967295"), "{e}");
         }
-        assert!(resolution("wide").unwrap_err().starts_with("expected a whole number"));
+        assert!(resolution("wide")
+            .unwrap_err()
+            .starts_with("expected a whole number"));
         assert_eq!(max_depth("0"), Ok(0));
         assert_eq!(threads("0"), Ok(0));
         assert!(threads("-1").is_err());

@@ -53,7 +53,12 @@ pub fn run(path: &Path) -> Result<(), Failure> {
             c.geometries, c.instances, c.triangles
         );
     }
-    for warning in scene.warnings.iter().cloned().chain(check_lights::warnings(&scene)) {
+    for warning in scene
+        .warnings
+        .iter()
+        .cloned()
+        .chain(check_lights::warnings(&scene))
+    {
         println!("warning:   {warning}");
     }
     let materials: Vec<&str> = scene

@@ -25,7 +25,10 @@ pub fn describe(light: &Light) -> String {
         ),
         Light::Disk {
             normal, samples, ..
-        } => format!("disk ({samples} samples) emitting towards {}", vector(*normal)),
+        } => format!(
+            "disk ({samples} samples) emitting towards {}",
+            vector(*normal)
+        ),
         Light::Sphere { samples, .. } => format!("sphere ({samples} samples) emitting all around"),
     }
 }

@@ -137,8 +137,7 @@ fn load(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure> {
             args.scene.display()
         ))
     })?;
-    let mut builder =
-        parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?;
+    let mut builder = parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?;
     timings.parse = started.elapsed().as_secs_f64();
     let limits = Limits::default();
     let s = &mut builder.settings;
@@ -382,7 +381,6 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
 
-
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let cancel = Arc::new(AtomicBool::new(false));
     install_interrupt_handler(
@@ -515,7 +513,11 @@ fn belongs_to(path: &Path, identity: &RenderIdentity) -> bool {
 ///
 /// The messages start on a line of their own: after the progress bar when there is one, and with
 /// no blank line when stderr is a file or a pipe.
-fn install_interrupt_handler(cancel: Arc<AtomicBool>, progress_bar: bool, temporaries: Vec<PathBuf>) {
+fn install_interrupt_handler(
+    cancel: Arc<AtomicBool>,
+    progress_bar: bool,
+    temporaries: Vec<PathBuf>,
+) {
     let presses = AtomicUsize::new(0);
     let newline = if progress_bar { "\n" } else { "" };
     let _ = ctrlc::set_handler(move || {
@@ -634,5 +636,10 @@ fn write_stats(
         file.write_all(text.as_bytes())?;
         Ok(file.sync_all()?)
     })
-    .map_err(|e| Failure::runtime(format!("{}: cannot write the statistics: {e}", path.display())))
+    .map_err(|e| {
+        Failure::runtime(format!(
+            "{}: cannot write the statistics: {e}",
+            path.display()
+        ))
+    })
 }
