@@ -149,7 +149,9 @@ class GlintRunner:
         self.last_stats = stats
         self.last_image = image
         result = {
-            "wall_seconds": float(stats["wall_seconds"]),
+            # the render alone, comparable with Mitsuba's render_seconds: glint's own wall_seconds
+            # covers the whole run (parse, build, write) since it reports each part separately
+            "wall_seconds": float(stats.get("render_seconds", stats["wall_seconds"])),
             "process_seconds": process_seconds,
             "cpu_seconds": cpu_seconds,
         }

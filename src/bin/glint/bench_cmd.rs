@@ -18,8 +18,8 @@ pub struct BenchArgs {
     /// Ray set: coherent (a camera looking at the mesh) or incoherent (random chords).
     #[arg(long, value_enum, default_value = "coherent")]
     pub kind: KindArg,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads; 0 or absent: one per core.
+    #[arg(long, value_parser = crate::args::threads, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Seed of the incoherent ray set.
     #[arg(long, default_value_t = 1)]
@@ -47,9 +47,6 @@ pub enum KindArg {
 
 /// Runs the benchmark and prints one JSON object.
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
-    if args.threads == Some(0) {
-        return Err(Failure::usage("--threads must be at least 1"));
-    }
     if args.rays == Some(0) {
         return Err(Failure::usage("--rays must be at least 1"));
     }
@@ -63,7 +60,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             KindArg::Coherent => RayKind::Coherent,
             KindArg::Incoherent => RayKind::Incoherent,
         },
-        threads: args.threads,
+        threads: args.threads.filter(|&n| n > 0),
         seed: args.seed,
     };
     let outcome = run_detailed(&loaded.mesh, &options);
