@@ -39,14 +39,16 @@ pub enum SceneError {
         message: String,
     },
     /// A mesh file referenced by the scene could not be loaded.
-    #[error("{path}: {key}: {message}")]
+    #[error("{}: {key}: {source}", path.display())]
     Mesh {
         /// The scene file.
         path: PathBuf,
         /// Key path of the object that names the mesh.
         key: String,
-        /// The loader's message (which names the mesh file and line).
-        message: String,
+        /// Why the mesh could not be loaded (its message names the mesh file and line); boxed to
+        /// keep every `Result<_, SceneError>` small.
+        #[source]
+        source: Box<crate::mesh_io::MeshError>,
     },
     /// A scene assembled through [`crate::scene::SceneBuilder`] that fails one of its checks
     /// (every importer's scene goes through them; the TOML reader maps them back to its keys).
