@@ -506,6 +506,86 @@ mod tests {
         assert!(memory_estimate(u32::MAX, u32::MAX) > 1 << 60);
     }
 
+    fn small_scene(width: u32, height: u32) -> Scene {
+        let mut b = crate::scene::SceneBuilder::default();
+        b.settings.width = width;
+        b.settings.height = height;
+        b.settings.spp = 4;
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn a_resume_state_that_does_not_fit_is_an_error_not_a_panic() {
+        let scene = small_scene(40, 20);
+        let options = RenderOptions::default();
+        // a state of another image size
+        let other = RenderState::new(&small_scene(20, 20), None, 0);
+        assert!(matches!(
+            render(&scene, &options, Some(other)),
+            Err(RenderError::ResumeFilm {
+                film_width: 20,
+                width: 40,
+                ..
+            })
+        ));
+        // a state of a crop window resumed without it
+        let crop = Crop {
+            x0: 0,
+            y0: 0,
+            x1: 16,
+            y1: 16,
+        };
+        let cropped = RenderState::new(&scene, Some(crop), 0);
+        assert!(matches!(
+            render(&scene, &options, Some(cropped)),
+            Err(RenderError::ResumeTiles {
+                state: 1,
+                expected: 6
+            })
+        ));
+        // a tile past the end of the sample range
+        let mut beyond = RenderState::new(&scene, None, 0);
+        beyond.tile_samples[2] = 5;
+        assert_eq!(
+            render(&scene, &options, Some(beyond)).err(),
+            Some(RenderError::ResumeSamples {
+                tile: 2,
+                next: 5,
+                first: 0,
+                end: 4
+            })
+        );
+        // a tile count that disagrees with the tile list
+        let mut short = RenderState::new(&scene, None, 0);
+        short.tile_samples.pop();
+        assert!(matches!(
+            render(&scene, &options, Some(short)),
+            Err(RenderError::ResumeTiles { .. })
+        ));
+        // the options themselves
+        let outside = RenderOptions {
+            crop: Some(Crop { x1: 41, ..crop }),
+            ..RenderOptions::default()
+        };
+        assert!(matches!(
+            render(&scene, &outside, None),
+            Err(RenderError::Crop { .. })
+        ));
+        let backwards = RenderOptions {
+            sample_range: Some((3, 2)),
+            ..RenderOptions::default()
+        };
+        assert!(matches!(
+            render(&scene, &backwards, None),
+            Err(RenderError::SampleRange { first: 3, end: 2 })
+        ));
+        // and a state that fits is resumed to the end
+        let mut half = RenderState::new(&scene, None, 0);
+        half.tile_samples.fill(0);
+        let done = render(&scene, &options, Some(half)).unwrap();
+        assert_eq!(done.outcome, Outcome::Complete);
+    }
+
     #[test]
     fn pass_schedule_reaches_the_end() {
         let mut done = 0;

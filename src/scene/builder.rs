@@ -729,3 +729,237 @@ fn check_mesh(mesh: &TriangleMesh) -> Result<(), Problem> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Plane, Triangle};
+    use crate::instance::Transform;
+
+    fn sphere() -> Shape {
+        Shape::Sphere(Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+        })
+    }
+
+    /// The element and key of a builder's error (panics if it builds).
+    fn refusal(builder: SceneBuilder) -> (SceneElement, String, String) {
+        match builder.build() {
+            Err(SceneError::Build {
+                element,
+                key,
+                message,
+            }) => (element, key, message),
+            Err(other) => panic!("expected a build error, got {other}"),
+            Ok(_) => panic!("the scene was accepted"),
+        }
+    }
+
+    fn instance(geometry: GeometryId) -> Object {
+        Object {
+            kind: ObjectKind::Instance {
+                geometry,
+                transform: Transform::translation(Vec3::X),
+            },
+            material: None,
+            velocity: Vec3::ZERO,
+            emission: Color::ZERO,
+        }
+    }
+
+    #[test]
+    fn a_good_scene_builds() {
+        let mut b = SceneBuilder::default();
+        let m = b.add_material(Material::default());
+        b.add_shape(sphere(), m);
+        let g = b.add_geometry(GeometryDraft::Shape(sphere(), Some(m)));
+        b.add_object(instance(g));
+        let scene = b.build().unwrap();
+        assert_eq!(scene.objects().len(), 2);
+    }
+
+    #[test]
+    fn a_bad_material_id_is_an_error_not_a_panic() {
+        let mut b = SceneBuilder::default();
+        b.add_shape(sphere(), MaterialId(7));
+        let (element, key, message) = refusal(b);
+        assert_eq!(element, SceneElement::Object(0));
+        assert_eq!(key, "material");
+        assert!(message.contains("material id 7 does not exist"), "{message}");
+        let mut b = SceneBuilder::default();
+        b.add_geometry(GeometryDraft::Shape(sphere(), Some(MaterialId(2))));
+        assert_eq!(refusal(b).0, SceneElement::Geometry(0));
+    }
+
+    #[test]
+    fn a_missing_geometry_and_a_forward_reference_are_refused() {
+        let mut b = SceneBuilder::default();
+        b.add_object(instance(GeometryId(3)));
+        let (element, key, message) = refusal(b);
+        assert_eq!((element, key.as_str()), (SceneElement::Object(0), "geometry"));
+        assert!(message.contains("does not exist"), "{message}");
+        // a group may only place geometry added before it: no cycle can be built
+        let mut b = SceneBuilder::default();
+        b.add_geometry(GeometryDraft::Group(vec![instance(GeometryId(0))]));
+        let (element, _, message) = refusal(b);
+        assert_eq!(
+            element,
+            SceneElement::GroupObject {
+                geometry: 0,
+                index: 0
+            }
+        );
+        assert!(message.contains("cycles"), "{message}");
+        // a mesh object must name a mesh
+        let mut b = SceneBuilder::default();
+        let g = b.add_geometry(GeometryDraft::Shape(sphere(), None));
+        b.add_object(Object {
+            kind: ObjectKind::Mesh(g),
+            ..instance(g)
+        });
+        assert!(refusal(b).2.contains("not a mesh"));
+    }
+
+    #[test]
+    fn nesting_deeper_than_the_limit_is_refused_and_at_the_limit_accepted() {
+        let nested = |levels: usize| {
+            let mut b = SceneBuilder::default();
+            let mut g = b.add_geometry(GeometryDraft::Shape(sphere(), None));
+            for _ in 1..levels {
+                g = b.add_geometry(GeometryDraft::Group(vec![instance(g)]));
+            }
+            b.add_object(instance(g));
+            b
+        };
+        assert!(nested(MAX_INSTANCE_DEPTH).build().is_ok());
+        let (element, _, message) = refusal(nested(MAX_INSTANCE_DEPTH + 1));
+        assert_eq!(element, SceneElement::Object(0));
+        assert!(message.contains("nested more than 32"), "{message}");
+    }
+
+    #[test]
+    fn non_finite_and_degenerate_numbers_are_refused() {
+        let mut b = SceneBuilder::default();
+        b.add_shape(
+            Shape::Sphere(Sphere {
+                center: Vec3::new(f32::NAN, 0.0, 0.0),
+                radius: 1.0,
+            }),
+            DEFAULT_MATERIAL,
+        );
+        assert_eq!(refusal(b).1, "center");
+        let mut b = SceneBuilder::default();
+        b.add_shape(
+            Shape::Sphere(Sphere {
+                center: Vec3::ZERO,
+                radius: -1.0,
+            }),
+            DEFAULT_MATERIAL,
+        );
+        assert_eq!(refusal(b).1, "radius");
+        let mut b = SceneBuilder::default();
+        b.add_shape(
+            Shape::Plane(Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::new(0.0, 2.0, 0.0),
+            }),
+            DEFAULT_MATERIAL,
+        );
+        assert!(refusal(b).2.contains("unit direction"));
+        let mut b = SceneBuilder::default();
+        b.add_shape(
+            Shape::Triangle(Triangle {
+                vertices: [Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
+            }),
+            DEFAULT_MATERIAL,
+        );
+        assert!(refusal(b).2.contains("degenerate"));
+        let mut b = SceneBuilder::default();
+        b.add_light(Light::Point {
+            position: Vec3::ZERO,
+            intensity: Vec3::new(1.0, -1.0, 1.0),
+        });
+        assert_eq!(refusal(b).0, SceneElement::Light(0));
+        let mut b = SceneBuilder::default();
+        let mut glass = Material::default();
+        glass.ior = f32::INFINITY;
+        b.add_material(glass);
+        assert_eq!(refusal(b).0, SceneElement::Material(1));
+        let mut b = SceneBuilder::default();
+        b.camera = Some(CameraDescription {
+            fov_degrees: 180.0,
+            ..DEFAULT_CAMERA
+        });
+        assert_eq!(refusal(b).1, "fov");
+        let mut b = SceneBuilder::default();
+        b.camera = Some(CameraDescription {
+            look_at: DEFAULT_CAMERA.position,
+            ..DEFAULT_CAMERA
+        });
+        assert_eq!(refusal(b).1, "look_at");
+        let mut b = SceneBuilder::default();
+        b.add_object(Object {
+            velocity: Vec3::splat(f32::INFINITY),
+            ..Object::shape(sphere(), DEFAULT_MATERIAL)
+        });
+        assert_eq!(refusal(b).1, "velocity");
+    }
+
+    #[test]
+    fn mesh_indices_and_array_lengths_are_checked_before_the_bvh_indexes_them() {
+        let mesh = |triangles: Vec<[u32; 3]>, normals: usize| TriangleMesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals: (normals > 0).then(|| vec![Vec3::Z; normals]),
+            uvs: None,
+            triangles,
+        };
+        let mut b = SceneBuilder::default();
+        b.add_geometry(GeometryDraft::Mesh(mesh(vec![[0, 1, 3]], 0), None));
+        let (element, key, message) = refusal(b);
+        assert_eq!((element, key.as_str()), (SceneElement::Geometry(0), "triangles"));
+        assert!(message.contains("vertex 3"), "{message}");
+        let mut b = SceneBuilder::default();
+        b.add_geometry(GeometryDraft::Mesh(mesh(vec![[0, 1, 2]], 2), None));
+        assert_eq!(refusal(b).1, "normals");
+        let mut b = SceneBuilder::default();
+        b.add_geometry(GeometryDraft::Mesh(mesh(vec![[0, 1, 2]], 3), None));
+        assert!(b.build().is_ok());
+    }
+
+    #[test]
+    fn resolution_sample_and_memory_limits_are_enforced() {
+        let mut b = SceneBuilder::default();
+        b.settings.width = 0;
+        assert_eq!(
+            refusal(b),
+            (
+                SceneElement::Settings,
+                "width".into(),
+                "must be at least 1".into()
+            )
+        );
+        let mut b = SceneBuilder::default();
+        b.settings.spp = b.limits.max_spp + 1;
+        assert!(refusal(b).2.contains("exceeds the limit"));
+        let mut b = SceneBuilder::default();
+        b.limits.max_depth = 3;
+        b.settings.max_depth = 4;
+        assert_eq!(refusal(b).1, "max_depth");
+        let mut b = SceneBuilder::default();
+        b.add_light(Light::Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            radiance: Vec3::ONE,
+            samples: 0,
+        });
+        assert_eq!(refusal(b).1, "samples");
+        // a 640x480 film alone takes more than a megabyte
+        let mut b = SceneBuilder::default();
+        b.limits.max_memory = Some(1 << 20);
+        assert_eq!(refusal(b).1, "memory");
+        let mut b = SceneBuilder::default();
+        b.limits.max_memory = Some(1 << 30);
+        assert!(b.build().is_ok());
+    }
+}
