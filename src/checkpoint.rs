@@ -153,7 +153,9 @@ impl RenderIdentity {
             let follows_spp = |list: &[(String, String)]| {
                 value(list, "sample range") == format!("[0, {})", value(list, "spp"))
             };
-            if name == "sample range" && follows_spp(&self.settings) && follows_spp(&current.settings)
+            if name == "sample range"
+                && follows_spp(&self.settings)
+                && follows_spp(&current.settings)
             {
                 continue;
             }

@@ -202,7 +202,9 @@ pub enum RenderError {
         end: u32,
     },
     /// The resumed state's film has another size than the image.
-    #[error("the state to resume has a {film_width}x{film_height} film, the image is {width}x{height}")]
+    #[error(
+        "the state to resume has a {film_width}x{film_height} film, the image is {width}x{height}"
+    )]
     ResumeFilm {
         /// The state's film width.
         film_width: u32,
@@ -214,7 +216,9 @@ pub enum RenderError {
         height: u32,
     },
     /// The resumed state covers other tiles than the options' crop window gives.
-    #[error("the state to resume has {state} tiles in another layout than this render's {expected}")]
+    #[error(
+        "the state to resume has {state} tiles in another layout than this render's {expected}"
+    )]
     ResumeTiles {
         /// Tiles (or per-tile sample counts) in the state.
         state: usize,
@@ -431,7 +435,10 @@ fn render_tile(
     to: u32,
     counters: &mut RayCounters,
 ) -> Vec<PixelSum> {
-    let (width, height) = (scene.settings().width as f32, scene.settings().height as f32);
+    let (width, height) = (
+        scene.settings().width as f32,
+        scene.settings().height as f32,
+    );
     let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
     for y in 0..tile.height {

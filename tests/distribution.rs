@@ -212,8 +212,14 @@ fn an_aperture_of_zero_is_exactly_the_pinhole() {
     let mut lens = scene(&base.replace("fov = 38", "fov = 38\naperture = 0\nfocus_distance = 3"));
     pinhole.set_resolution(40, 30);
     lens.set_resolution(40, 30);
-    let a = render(&pinhole, &RenderOptions::default(), None).unwrap().state.film;
-    let b = render(&lens, &RenderOptions::default(), None).unwrap().state.film;
+    let a = render(&pinhole, &RenderOptions::default(), None)
+        .unwrap()
+        .state
+        .film;
+    let b = render(&lens, &RenderOptions::default(), None)
+        .unwrap()
+        .state
+        .film;
     assert_eq!(a, b);
 }
 
@@ -268,7 +274,7 @@ samples = 1
         let (cx, cy, rms_lens) = spot(
             65,
             &render(&lens, &RenderOptions::default(), None)
-    .unwrap()
+                .unwrap()
                 .state
                 .film
                 .to_rgb(),
@@ -276,7 +282,7 @@ samples = 1
         let (_, _, rms_pinhole) = spot(
             65,
             &render(&make(depth, 0.0), &RenderOptions::default(), None)
-    .unwrap()
+                .unwrap()
                 .state
                 .film
                 .to_rgb(),
@@ -445,7 +451,10 @@ fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
     ))
     .unwrap();
     let s = common::scene_sized(&base, 48, 36, 6);
-    let full = render(&s, &RenderOptions::default(), None).unwrap().state.film;
+    let full = render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .state
+        .film;
     let left = render(
         &s,
         &RenderOptions {

@@ -519,8 +519,7 @@ fn check_camera(c: &CameraDescription) -> Result<(), Problem> {
     if !(offset.is_finite() && offset.length_squared() >= f32::MIN_POSITIVE) {
         return Err((
             "look_at",
-            "must differ from position by at least 1e-18, without overflowing 32-bit floats"
-                .into(),
+            "must differ from position by at least 1e-18, without overflowing 32-bit floats".into(),
         ));
     }
     check_vector(c.up).map_err(|m| ("up", m))?;
@@ -581,10 +580,7 @@ fn check_light(light: &Light, limits: &Limits) -> Result<(), Problem> {
             0 => Err(("samples", "must be at least 1".into())),
             n if n > limits.max_light_samples => Err((
                 "samples",
-                format!(
-                    "{n} exceeds the limit of {}",
-                    limits.max_light_samples
-                ),
+                format!("{n} exceeds the limit of {}", limits.max_light_samples),
             )),
             _ => Ok(()),
         }
@@ -786,7 +782,10 @@ mod tests {
         let (element, key, message) = refusal(b);
         assert_eq!(element, SceneElement::Object(0));
         assert_eq!(key, "material");
-        assert!(message.contains("material id 7 does not exist"), "{message}");
+        assert!(
+            message.contains("material id 7 does not exist"),
+            "{message}"
+        );
         let mut b = SceneBuilder::default();
         b.add_geometry(GeometryDraft::Shape(sphere(), Some(MaterialId(2))));
         assert_eq!(refusal(b).0, SceneElement::Geometry(0));
@@ -797,7 +796,10 @@ mod tests {
         let mut b = SceneBuilder::default();
         b.add_object(instance(GeometryId(3)));
         let (element, key, message) = refusal(b);
-        assert_eq!((element, key.as_str()), (SceneElement::Object(0), "geometry"));
+        assert_eq!(
+            (element, key.as_str()),
+            (SceneElement::Object(0), "geometry")
+        );
         assert!(message.contains("does not exist"), "{message}");
         // a group may only place geometry added before it: no cycle can be built
         let mut b = SceneBuilder::default();
@@ -917,7 +919,10 @@ mod tests {
         let mut b = SceneBuilder::default();
         b.add_geometry(GeometryDraft::Mesh(mesh(vec![[0, 1, 3]], 0), None));
         let (element, key, message) = refusal(b);
-        assert_eq!((element, key.as_str()), (SceneElement::Geometry(0), "triangles"));
+        assert_eq!(
+            (element, key.as_str()),
+            (SceneElement::Geometry(0), "triangles")
+        );
         assert!(message.contains("vertex 3"), "{message}");
         let mut b = SceneBuilder::default();
         b.add_geometry(GeometryDraft::Mesh(mesh(vec![[0, 1, 2]], 2), None));

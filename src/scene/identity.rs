@@ -232,7 +232,11 @@ impl Scene {
     pub fn content_hash(&self) -> ContentHash {
         let mut h = ContentHasher::new();
         h.bytes(&scene_hash(self).0.to_le_bytes());
-        h.bytes(&settings_hash(&setting_fields(self.settings())).0.to_le_bytes());
+        h.bytes(
+            &settings_hash(&setting_fields(self.settings()))
+                .0
+                .to_le_bytes(),
+        );
         h.finish()
     }
 }

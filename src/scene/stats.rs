@@ -103,5 +103,4 @@ impl Scene {
                 })
                 .sum::<usize>()
     }
-
 }

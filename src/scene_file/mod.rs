@@ -183,7 +183,9 @@ impl Loader<'_> {
 
     /// Remembers that builder element `element` came from the table `key` at `span`.
     fn record(&self, element: SceneElement, key: &str, span: Option<std::ops::Range<usize>>) {
-        self.keys.borrow_mut().insert(element, (key.to_string(), span));
+        self.keys
+            .borrow_mut()
+            .insert(element, (key.to_string(), span));
     }
 
     fn build(&self, file: SceneFile) -> Result<SceneBuilder> {

@@ -41,7 +41,6 @@ impl<'f> Objects<'f> {
 
 type Span = Option<Range<usize>>;
 
-
 impl Loader<'_> {
     /// The material id for an optional name.
     pub(super) fn material_id(
@@ -164,13 +163,7 @@ impl Loader<'_> {
                 }
                 let id = builder.add_geometry(GeometryDraft::Group(placed));
                 self.record_group(id, key, span.clone(), false);
-                (
-                    id,
-                    material,
-                    velocity,
-                    transform,
-                    matrix,
-                )
+                (id, material, velocity, transform, matrix)
             }
             _ => unreachable!("shapes are handled above"),
         };

@@ -538,6 +538,7 @@ fn write_stats(
     let json = serde_json::json!({
         "wall_seconds": result.wall_seconds,
         "build_seconds": scene.build_seconds(),
+        "kernels": glint::accel::active_kernels(),
         "render_seconds": result.wall_seconds,
         "width": s.width,
         "height": s.height,
