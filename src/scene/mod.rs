@@ -3,7 +3,7 @@
 //! Objects are analytic shapes, meshes, or instances of named geometry (a shape, a mesh or a group
 //! of objects, which may itself hold instances). The module is split by concern: [`settings`]
 //! (the `[render]` table), [`graph`] (objects, geometry and the traversals), [`hit`] (hit records
-//! and transform composition), [`builder`] (every check and the memory estimate), [`stats`]
+//! and transform composition), [`builder`] (the checks, with `checks`, and the memory estimate), [`stats`]
 //! (counts and byte counts) and [`identity`] (the canonical content hash that checkpoints and
 //! farm parts carry).
 //!
@@ -12,6 +12,7 @@
 //! private: it can only be made by the builder, and changed only by [`Scene::set_resolution`].
 
 pub mod builder;
+mod checks;
 pub mod graph;
 pub mod hit;
 pub mod identity;
