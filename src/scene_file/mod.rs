@@ -297,39 +297,12 @@ impl Loader<'_> {
         };
         let span = Some(table.span());
         let r = table.get_ref();
-        let positive = |key: &str, v: Option<u32>, max: u32, default: u32| -> Result<u32> {
-            match v {
-                None => Ok(default),
-                Some(0) => {
-                    Err(self.invalid(span.clone(), format!("render.{key}"), "must be at least 1"))
-                }
-                Some(v) if v > max => Err(self.invalid(
-                    span.clone(),
-                    format!("render.{key}"),
-                    format!("{v} exceeds the limit of {max}"),
-                )),
-                Some(v) => Ok(v),
-            }
-        };
-        s.width = positive("width", r.width, self.limits.max_resolution, s.width)?;
-        s.height = positive("height", r.height, self.limits.max_resolution, s.height)?;
-        s.spp = positive("spp", r.spp, self.limits.max_spp, s.spp)?;
-        s.glossy_samples = positive(
-            "glossy_samples",
-            r.glossy_samples,
-            self.limits.max_light_samples,
-            s.glossy_samples,
-        )?;
-        if let Some(d) = r.max_depth {
-            if d > self.limits.max_depth {
-                return Err(self.invalid(
-                    span,
-                    "render.max_depth",
-                    format!("{d} exceeds the limit of {}", self.limits.max_depth),
-                ));
-            }
-            s.max_depth = d;
-        }
+        // ranges and limits are the builder's checks (mapped back to these keys)
+        s.width = r.width.unwrap_or(s.width);
+        s.height = r.height.unwrap_or(s.height);
+        s.spp = r.spp.unwrap_or(s.spp);
+        s.glossy_samples = r.glossy_samples.unwrap_or(s.glossy_samples);
+        s.max_depth = r.max_depth.unwrap_or(s.max_depth);
         if let Some(c) = r.background {
             s.background = self.color(span.clone(), "render.background", c)?;
         }
@@ -337,16 +310,7 @@ impl Loader<'_> {
             s.ambient = self.color(span.clone(), "render.ambient", c)?;
         }
         s.filter = r.filter.unwrap_or_default();
-        if let Some(radius) = r.filter_radius {
-            if !(radius.is_finite() && radius > 0.0 && radius <= 16.0) {
-                return Err(self.invalid(
-                    span,
-                    "render.filter_radius",
-                    format!("must be in (0, 16] pixels, got {radius}"),
-                ));
-            }
-            s.filter_radius = Some(radius);
-        }
+        s.filter_radius = r.filter_radius;
         s.sampler = r.sampler.unwrap_or_default();
         s.seed = r.seed.unwrap_or(0);
         Ok(s)
@@ -495,17 +459,8 @@ impl Loader<'_> {
     fn light(&self, key: &str, l: &LightTable, span: std::ops::Range<usize>) -> Result<Light> {
         let span = Some(span);
         let k = |f: &str| format!("{key}.{f}");
-        let samples = |s: Option<u32>| -> Result<u32> {
-            match s.unwrap_or(16) {
-                0 => Err(self.invalid(span.clone(), k("samples"), "must be at least 1")),
-                n if n > self.limits.max_light_samples => Err(self.invalid(
-                    span.clone(),
-                    k("samples"),
-                    format!("{n} exceeds the limit of {}", self.limits.max_light_samples),
-                )),
-                n => Ok(n),
-            }
-        };
+        // the count's range is the builder's check
+        let samples = |s: Option<u32>| -> Result<u32> { Ok(s.unwrap_or(16)) };
         Ok(match *l {
             LightTable::Point {
                 position,
