@@ -39,7 +39,7 @@ pub use checkpoint::{CheckpointError, CheckpointProblem};
 pub use error::SceneError;
 pub use image_io::{write_image, ImageError, ImageFormat, WriteError};
 pub use mesh_io::{load_mesh, MeshError};
-pub use render::{render, Outcome, RenderOptions, RenderOutput};
+pub use render::{render, Outcome, RenderError, RenderOptions, RenderOutput};
 pub use scene::{RenderSettings, Scene, SceneBuilder};
 pub use scene_file::{load_scene, parse_scene};
 

@@ -614,6 +614,7 @@ fn write_stats(
         "resume_seconds": timings.resume,
         "render_seconds": timings.render,
         "write_seconds": timings.write,
+        "kernels": glint::accel::active_kernels(),
         "width": s.width,
         "height": s.height,
         "pixels": s.width as u64 * s.height as u64,
