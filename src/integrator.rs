@@ -72,7 +72,7 @@ struct Bounce {
     point: Vec3,
     /// Geometric normal on the incoming side.
     ng: Vec3,
-    error: f32,
+    error: Vec3,
     time: f32,
     depth: u32,
     /// Glossy lobe exponent (infinite: perfectly specular).
@@ -287,7 +287,7 @@ impl<'a> Integrator<'a> {
         point: Vec3,
         n: Vec3,
         ng: Vec3,
-        error: f32,
+        error: Vec3,
         d: Vec3,
         time: f32,
         all_samples: bool,
@@ -301,9 +301,10 @@ impl<'a> Integrator<'a> {
         for (light_index, light) in self.scene.lights.iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
+            let from_point = light.from_point(point);
             let mut sum = Color::ZERO;
             for u in set.points() {
-                let Some(sample) = light.sample(point, u) else {
+                let Some(sample) = from_point.sample(u) else {
                     continue;
                 };
                 let cosine = n.dot(sample.wi);

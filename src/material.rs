@@ -60,14 +60,6 @@ impl Texture {
     pub fn uses_uv(&self) -> bool {
         !matches!(self, Texture::Constant(_))
     }
-
-    /// True when the texture is black everywhere.
-    pub fn is_black(&self) -> bool {
-        match *self {
-            Texture::Constant(c) => c == Color::ZERO,
-            Texture::Checker { even, odd, .. } => even == Color::ZERO && odd == Color::ZERO,
-        }
-    }
 }
 
 /// What a surface does to light, in the lecture's terms.

@@ -1,9 +1,10 @@
 //! Vectors, rays, orthonormal frames and robust ray-origin offsetting.
 //!
-//! Geometry is `f32` throughout (glam's `Vec3`). Secondary rays start from a point nudged off the
-//! surface along the geometric normal by an amount proportional to the magnitude of the point's
-//! coordinates ([`offset_ray_origin`]), so the same code is free of self-intersection whether a scene
-//! is a millimetre or ten kilometres across.
+//! Geometry is `f32` throughout (glam's `Vec3`). Every hit point carries a conservative bound on
+//! its rounding error, computed by its shape ([`gamma`] terms); secondary rays start from the point
+//! moved along the geometric normal just out of that error box ([`offset_ray_origin`]), so the
+//! same code is free of self-intersection whether a scene is a millimetre or ten kilometres
+//! across, and thin geometry far from the origin keeps its contact shadows.
 
 pub use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
@@ -49,37 +50,67 @@ impl Ray {
     }
 }
 
-/// Relative size of the origin offset, in units of the largest coordinate magnitude.
-///
-/// `f32` has a 24-bit mantissa (ε ≈ 6e-8); intersection points computed by the shapes carry an
-/// error of a few ulps of the coordinates involved, so a nudge of ~2^-17 of their magnitude clears
-/// it with a wide margin while staying far below any visible contact gap.
-const ORIGIN_OFFSET_RELATIVE: f32 = 1.0 / 131_072.0;
-/// Floor for the offset near the world origin, where the relative term vanishes.
-const ORIGIN_OFFSET_ABSOLUTE: f32 = 1.0e-30;
-
-/// Moves `point` off its surface so that a ray leaving along `direction` does not hit the surface
-/// it starts on. `normal` is the geometric normal (either orientation); the point goes to the side
-/// `direction` points to. The offset scales with the point's coordinates and with the shape's own
-/// error bound `error` (an absolute distance the shape reports; 0 when the point is exact enough).
+/// `γ(n) = n·u/(1 − n·u)`, `u = ε/2` the unit roundoff of `f32`: the relative error bound of `n`
+/// successive rounded operations (Higham; pbrt-v4 §6.8). The error bounds of hit points are sums
+/// of such terms.
 #[inline]
-pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: f32, direction: Vec3) -> Vec3 {
-    let magnitude = point.abs().max_element();
-    let distance = magnitude * ORIGIN_OFFSET_RELATIVE + error + ORIGIN_OFFSET_ABSOLUTE;
-    let n = if normal.dot(direction) < 0.0 {
-        -normal
-    } else {
-        normal
-    };
-    point + n * distance
+pub const fn gamma(n: i32) -> f32 {
+    let nu = n as f32 * (f32::EPSILON * 0.5);
+    nu / (1.0 - nu)
 }
 
-/// Shortens a segment's far end by the same relative amount, so a shadow ray towards a point on a
-/// light does not hit the light's own surface.
+/// Moves `point` off its surface so that a ray leaving along `direction` does not hit the surface
+/// it starts on (pbrt-v4 §6.8.6). `normal` is the geometric normal (either orientation), `error`
+/// the per-component absolute error bound of `point` that the shape computed
+/// ([`crate::geometry::SurfaceHit::error`]): the point is moved along the normal just out of that
+/// error box (by `|n|·error`) to the side `direction` points to, and each moved coordinate is
+/// rounded one more ulp away from the surface, so the true surface lies behind the new origin.
+/// Nothing else scales the offset, so thin geometry keeps its contact shadows at any distance
+/// from the world origin.
+#[inline]
+pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3) -> Vec3 {
+    let distance = normal.abs().dot(error);
+    let mut offset = normal * distance;
+    if normal.dot(direction) < 0.0 {
+        offset = -offset;
+    }
+    let moved = point + offset;
+    let away = |p: f32, o: f32| {
+        if o > 0.0 {
+            p.next_up()
+        } else if o < 0.0 {
+            p.next_down()
+        } else {
+            p
+        }
+    };
+    Vec3::new(
+        away(moved.x, offset.x),
+        away(moved.y, offset.y),
+        away(moved.z, offset.z),
+    )
+}
+
+/// Where a shadow ray of length `distance` towards `target` (a point sampled on a light) stops:
+/// short of the target by the target's own rounding error (a few ulps of its coordinates, from
+/// the sampling arithmetic) and by the error of a hit distance computed near it (a few ulps of
+/// `distance`), so that a surface the light lies on does not shadow it.
 #[inline]
 pub fn shadow_ray_limit(distance: f32, target: Vec3) -> f32 {
-    let magnitude = target.abs().max_element();
-    (distance - 2.0 * magnitude * ORIGIN_OFFSET_RELATIVE - ORIGIN_OFFSET_ABSOLUTE).max(0.0)
+    let margin = gamma(4) * target.abs().max_element() + gamma(3) * distance;
+    (distance - margin).max(0.0)
+}
+
+/// The error bound of `m·p + translation` in world space, for a point `p` with per-component
+/// error bound `error` (pbrt-v4 §6.8.4): the object-space error carried through the matrix and
+/// the rounding of the product itself. Instances compose their matrices before transforming, so a
+/// few more ulps cover the composition's own rounding.
+#[inline]
+pub fn transformed_point_error(to_world: &Mat4, p: Vec3, error: Vec3) -> Vec3 {
+    let m = Mat3::from_mat4(*to_world);
+    let abs = Mat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+    let translation = to_world.w_axis.truncate().abs();
+    abs * error * (1.0 + gamma(3)) + (abs * p.abs() + translation) * gamma(5)
 }
 
 /// An orthonormal basis whose `z` axis is a given unit vector.
@@ -158,13 +189,51 @@ mod tests {
     }
 
     #[test]
-    fn offset_scales_with_coordinates_and_goes_to_the_direction_side() {
-        let n = Vec3::Y;
-        let small = offset_ray_origin(Vec3::new(1e-3, 0.0, 0.0), n, 0.0, Vec3::Y);
-        let large = offset_ray_origin(Vec3::new(1e4, 0.0, 0.0), n, 0.0, -Vec3::Y);
-        assert!(small.y > 0.0 && small.y < 1e-7);
-        assert!(large.y < 0.0 && large.y > -1.0);
-        // the large offset must exceed one ulp of the coordinate magnitude
-        assert!(-large.y > 1e4 * f32::EPSILON);
+    fn offset_clears_the_error_box_by_the_normal_and_goes_to_the_direction_side() {
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let p = Vec3::new(1e4, 2.0, -3.0);
+        let error = Vec3::new(1e-3, 2e-6, 3e-6);
+        // |n|·error = 0.6·2e-6 + 0.8·3e-6 = 3.6e-6, whatever the size of x
+        let up = offset_ray_origin(p, n, error, Vec3::Y);
+        let along = (up - p).dot(n);
+        assert!(along >= 3.6e-6 * 0.999 && along < 3.6e-6 + 1e-5, "{along}");
+        assert_eq!(up.x, p.x, "no offset along x, so no rounding either");
+        assert!(up.y > p.y + 0.6 * 3.6e-6 * 0.999 && up.z > p.z);
+        let down = offset_ray_origin(p, n, error, -Vec3::Z);
+        assert!((down - p).dot(n) < -3.6e-6 * 0.999);
+        // an exact point on an axis-aligned surface stays where it is (its own test gives t = 0)
+        let exact = offset_ray_origin(Vec3::new(1e4, 0.0, 5.0), Vec3::Y, Vec3::new(1e-3, 0.0, 1e-6), Vec3::Y);
+        assert_eq!(exact, Vec3::new(1e4, 0.0, 5.0));
+        // a tiny offset is still rounded one ulp away from the surface
+        let tiny = offset_ray_origin(Vec3::new(0.0, 1.0, 0.0), Vec3::Y, Vec3::splat(1e-12), Vec3::Y);
+        assert_eq!(tiny.y, 1.0f32.next_up());
+    }
+
+    #[test]
+    fn gamma_and_the_shadow_margin_are_a_few_ulps() {
+        assert!((gamma(1) - f32::EPSILON / 2.0).abs() < 1e-12);
+        assert!(gamma(7) > 7.0 * f32::EPSILON / 2.0 && gamma(7) < 7.01 * f32::EPSILON / 2.0);
+        let far = Vec3::new(1e4, 0.0, 0.0);
+        let limit = shadow_ray_limit(2.0, far);
+        // 4·2^-24·1e4 ≈ 2.4e-3: far less than the old 2^-16·1e4 ≈ 0.15
+        assert!(limit < 2.0 && limit > 2.0 - 3e-3, "{limit}");
+        assert_eq!(shadow_ray_limit(0.0, far), 0.0);
+    }
+
+    #[test]
+    fn transformed_error_carries_the_object_error_and_the_product_rounding() {
+        let m = Mat4::from_scale_rotation_translation(
+            Vec3::new(2.0, 1.0, 3.0),
+            glam::Quat::from_rotation_y(0.5),
+            Vec3::new(100.0, 0.0, 0.0),
+        );
+        let p = Vec3::new(1.0, 1.0, 1.0);
+        let zero = transformed_point_error(&m, p, Vec3::ZERO);
+        // the product's own rounding: a few ulps of 100
+        assert!(zero.x > 0.0 && zero.x < 100.0 * 1e-6);
+        let with = transformed_point_error(&m, p, Vec3::new(0.0, 0.0, 1e-3));
+        // z error 1e-3 stretched by the scale 3 along z, rotated into x and z
+        assert!(with.x >= 3e-3 * 0.5f32.sin() && with.z >= 3e-3 * 0.5f32.cos());
+        assert!(with.y < 1e-5, "y does not see the z error");
     }
 }

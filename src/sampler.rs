@@ -20,8 +20,7 @@
 //! [`SampleStream::next_2d_set`] consumes one dimension. A dimension is stratified *across the
 //! pixel's samples* (sample `i` of pixel p in dimension d is point `i` of a well-distributed set
 //! that belongs to (p, d)), so consumers should use dimensions in the same order in every sample
-//! (camera first, then each bounce); [`SampleStream::seek_dimension`] lets an integrator pin each
-//! bounce to a fixed range. Different dimensions and different pixels use independently seeded
+//! (camera first, then each bounce). Different dimensions and different pixels use independently seeded
 //! sets, so they are decorrelated.
 //!
 //! # Choice of default
@@ -203,11 +202,9 @@ impl SampleStream {
         self.dimension
     }
 
-    /// Continues at dimension `dimension`, e.g. to give every bounce a fixed dimension range so that
-    /// the same event of different pixel samples draws from the same stratified set even when an
-    /// earlier event used a varying number of dimensions.
-    #[inline]
-    pub fn seek_dimension(&mut self, dimension: u32) {
+    /// Continues at dimension `dimension` (the tests read one dimension across a pixel's samples).
+    #[cfg(test)]
+    pub(crate) fn seek_dimension(&mut self, dimension: u32) {
         self.dimension = dimension;
     }
 

@@ -1,26 +1,19 @@
-//! Stateless warps from `[0, 1)²` to disks, directions, triangles and rectangles, each with its
-//! probability density.
+//! Stateless warps from `[0, 1)²` to the domains glint samples: the lens and disk lights (a
+//! concentric disk), sphere lights (a cone), glossy lobes (a power-cosine lobe) and rect lights
+//! (a spherical rectangle, uniform in solid angle).
 //!
 //! Every `sample_*` function maps a uniform point `u` (from the [`crate::sampler`]) to a point of a
-//! domain, and the matching `*_pdf` function gives the density of the result with respect to the
-//! measure stated in its documentation: **area** (per unit area of the shape) or **solid angle**
-//! (per steradian). The warps are continuous and, where possible, low in distortion, so that
-//! stratified or low-discrepancy input stays well distributed in the domain. Directions are in a
-//! local frame with `+z` as the axis (the normal, the cone axis or the lobe axis); use
+//! domain; its documentation states the density of the result with respect to **area** (per unit
+//! area of the shape) or **solid angle** (per steradian). The warps are continuous and low in
+//! distortion, so that stratified or low-discrepancy input stays well distributed in the domain.
+//! Directions are in a local frame with `+z` as the axis (the cone axis or the lobe axis); use
 //! [`crate::math::Frame`] to bring them to world space.
-//!
-//! To turn an area density into a solid-angle density seen from a point, use
-//! [`area_to_solid_angle_pdf`].
 
 use crate::math::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
-/// `1/π`.
-const INV_PI: f32 = 1.0 / PI;
 /// `1/(2π)`.
 const INV_TWO_PI: f32 = 0.5 / PI;
-/// `1/(4π)`.
-const INV_FOUR_PI: f32 = 0.25 / PI;
 
 /// A unit vector around `+z` from `1 − cos θ` (passed instead of `cos θ` so that directions a
 /// tiny angle off the axis keep their precision) and `u_phi ∈ [0, 1)` for the azimuth.
@@ -36,8 +29,7 @@ fn direction_from_one_minus_cos(one_minus_cos: f32, u_phi: f32) -> Vec3 {
 /// A uniform point on the unit disk by Shirley and Chiu's concentric map (1997), which sends
 /// concentric squares to concentric circles, so strata stay compact.
 ///
-/// Density: [`uniform_disk_pdf`] = `1/π` per unit **area** of the unit disk (scale by `1/r²` for
-/// a disk of radius `r`).
+/// Density: `1/π` per unit **area** of the unit disk (`1/(π r²)` for a disk of radius `r`).
 #[inline]
 pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     let offset = 2.0 * u - Vec2::ONE;
@@ -53,73 +45,22 @@ pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     Vec2::new(radius * cos, radius * sin)
 }
 
-/// Density of [`sample_uniform_disk_concentric`]: `1/π` per unit **area** of the unit disk.
-#[inline]
-pub fn uniform_disk_pdf() -> f32 {
-    INV_PI
-}
-
-/// A uniform direction on the unit sphere (`z = 1 − 2u.x`, Archimedes' hat-box theorem).
-///
-/// Density: [`uniform_sphere_pdf`] = `1/(4π)` per unit **solid angle**.
-#[inline]
-pub fn sample_uniform_sphere(u: Vec2) -> Vec3 {
-    direction_from_one_minus_cos(2.0 * u.x, u.y)
-}
-
-/// Density of [`sample_uniform_sphere`]: `1/(4π)` per unit **solid angle**.
-#[inline]
-pub fn uniform_sphere_pdf() -> f32 {
-    INV_FOUR_PI
-}
-
-/// A uniform direction on the hemisphere `z > 0`.
-///
-/// Density: [`uniform_hemisphere_pdf`] = `1/(2π)` per unit **solid angle**.
-#[inline]
-pub fn sample_uniform_hemisphere(u: Vec2) -> Vec3 {
-    direction_from_one_minus_cos(u.x, u.y)
-}
-
-/// Density of [`sample_uniform_hemisphere`]: `1/(2π)` per unit **solid angle** (for `z > 0`).
-#[inline]
-pub fn uniform_hemisphere_pdf() -> f32 {
-    INV_TWO_PI
-}
-
-/// A cosine-weighted direction on the hemisphere `z ≥ 0` (Malley's method: a concentric disk
-/// point lifted to the hemisphere). Ideal for Lambertian reflection: `f·cos θ / pdf` is constant.
-///
-/// Density: [`cosine_hemisphere_pdf`] = `cos θ / π` per unit **solid angle**.
-#[inline]
-pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
-    let disk = sample_uniform_disk_concentric(u);
-    let z = (1.0 - disk.length_squared()).max(0.0).sqrt();
-    Vec3::new(disk.x, disk.y, z)
-}
-
-/// Density of [`sample_cosine_hemisphere`]: `cos θ / π` per unit **solid angle**, 0 below the
-/// horizon.
-#[inline]
-pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
-    cos_theta.max(0.0) * INV_PI
-}
-
-/// A uniform direction in the cone of half-angle `θ_max` around `+z` (`cos_theta_max` in
-/// `[-1, 1)`), e.g. the cone a sphere light of radius `r` fills as seen from distance `d`:
-/// `sin² θ_max = r²/d²`.
+/// A uniform direction in the cone of half-angle `θ_max` around `+z`, given `1 − cos θ_max` in
+/// `(0, 2]` rather than the cosine, so that narrow cones keep their width in `f32`: e.g. the cone
+/// a sphere light of radius `r` fills as seen from distance `d`, `sin² θ_max = r²/d²`, whose
+/// `1 − cos θ_max` comes from [`one_minus_cos_from_sin_squared`].
 ///
 /// Density: [`uniform_cone_pdf`] = `1/(2π(1 − cos θ_max))` per unit **solid angle** inside the cone.
 #[inline]
-pub fn sample_uniform_cone(u: Vec2, cos_theta_max: f32) -> Vec3 {
-    direction_from_one_minus_cos(u.x * (1.0 - cos_theta_max), u.y)
+pub fn sample_uniform_cone(u: Vec2, one_minus_cos_theta_max: f32) -> Vec3 {
+    direction_from_one_minus_cos(u.x * one_minus_cos_theta_max, u.y)
 }
 
-/// Density of [`sample_uniform_cone`]: `1/(2π(1 − cos θ_max))` per unit **solid angle**, i.e.
-/// one over the cone's solid angle.
+/// Density of [`sample_uniform_cone`]: `1/(2π(1 − cos θ_max))` per unit **solid angle**, one over
+/// the cone's solid angle, from `1 − cos θ_max`.
 #[inline]
-pub fn uniform_cone_pdf(cos_theta_max: f32) -> f32 {
-    INV_TWO_PI / (1.0 - cos_theta_max)
+pub fn uniform_cone_pdf(one_minus_cos_theta_max: f32) -> f32 {
+    INV_TWO_PI / one_minus_cos_theta_max
 }
 
 /// `1 − cos θ` of a cone given `sin² θ` (`θ ≤ 90°`) without the cancellation of `1 − √(1 − s)`,
@@ -128,60 +69,6 @@ pub fn uniform_cone_pdf(cos_theta_max: f32) -> f32 {
 pub fn one_minus_cos_from_sin_squared(sin_squared: f32) -> f32 {
     let sin_squared = sin_squared.clamp(0.0, 1.0);
     sin_squared / (1.0 + (1.0 - sin_squared).sqrt())
-}
-
-/// Uniform barycentric coordinates `(b0, b1, b2)` (non-negative, summing to 1) on a triangle, by
-/// Heitz's low-distortion square-to-triangle map (2019, "A Low-Distortion Map Between Triangle and
-/// Square"): it shears one half of the square onto the triangle and keeps neighbouring strata
-/// neighbours, unlike the square-root map. The point is `b0·p0 + b1·p1 + b2·p2`.
-///
-/// Density: `1/area` per unit **area** of the triangle (see [`triangle_area`]).
-#[inline]
-pub fn sample_uniform_triangle(u: Vec2) -> Vec3 {
-    // Both halves of the square map affinely with Jacobian 1/2, the area of the
-    // barycentric triangle, so the density is uniform.
-    let (b0, b1) = if u.y > u.x {
-        (0.5 * u.x, u.y - 0.5 * u.x)
-    } else {
-        (u.x - 0.5 * u.y, 0.5 * u.y)
-    };
-    Vec3::new(b0, b1, (1.0 - b0 - b1).max(0.0))
-}
-
-/// A uniform point on the triangle `p0 p1 p2`; density `1/area` per unit **area**.
-#[inline]
-pub fn sample_triangle_point(u: Vec2, p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
-    let b = sample_uniform_triangle(u);
-    p0 * b.x + p1 * b.y + p2 * b.z
-}
-
-/// The area of triangle `p0 p1 p2`, the reciprocal of the uniform density on it.
-#[inline]
-pub fn triangle_area(p0: Vec3, p1: Vec3, p2: Vec3) -> f32 {
-    0.5 * (p1 - p0).cross(p2 - p0).length()
-}
-
-/// A uniform point `corner + u.x·edge1 + u.y·edge2` on a parallelogram (a rectangle when the
-/// edges are perpendicular).
-///
-/// Density: [`parallelogram_pdf`] = `1/|edge1 × edge2|` per unit **area**.
-#[inline]
-pub fn sample_parallelogram(u: Vec2, corner: Vec3, edge1: Vec3, edge2: Vec3) -> Vec3 {
-    corner + edge1 * u.x + edge2 * u.y
-}
-
-/// Density of [`sample_parallelogram`]: `1/|edge1 × edge2|` per unit **area**.
-#[inline]
-pub fn parallelogram_pdf(edge1: Vec3, edge2: Vec3) -> f32 {
-    1.0 / edge1.cross(edge2).length()
-}
-
-/// Converts a density per unit area at a point on a surface into a density per unit solid angle
-/// as seen from another point: `pdf_area · distance² / |cos θ_surface|` (θ between the surface
-/// normal and the line of sight). Infinite when the surface is seen edge-on.
-#[inline]
-pub fn area_to_solid_angle_pdf(pdf_area: f32, distance_squared: f32, cos_at_surface: f32) -> f32 {
-    pdf_area * distance_squared / cos_at_surface.abs()
 }
 
 /// A direction from the power-cosine (Phong) lobe `∝ cos^n θ` around `+z`, `n = exponent ≥ 0`
@@ -195,58 +82,20 @@ pub fn area_to_solid_angle_pdf(pdf_area: f32, distance_squared: f32, cos_at_surf
 /// lobe's root-mean-square angle in radians (0.05 ≈ 3°, 0.2 ≈ 11°, 0.5 ≈ 29°);
 /// `gloss = 0` is the perfect mirror or clear glass, and `gloss ≥ 1` gives the uniform
 /// hemisphere around the mirror direction, so every `gloss ∈ [0, ∞)` is valid. Against the
-/// alternative [`sample_von_mises_fisher`] (the same Gaussian near the axis, `κ = 1/gloss²`) it has
+/// alternative von Mises–Fisher lobe (the same Gaussian near the axis, `κ = 1/gloss²`) it has
 /// the advantage of never straying more than 90° from the mirror or refracted direction, so at
 /// most half of the rays need the integrator's below-the-surface handling (only at grazing
 /// incidence) and no ray goes back against the ideal direction. GGX-like microfacet lobes would be
 /// more physical, but they need a microfacet BSDF with shadowing terms that the lecture's
 /// `km·reflected` model does not have.
 ///
-/// Density: [`power_cosine_pdf`] = `(n + 1)/(2π) · cos^n θ` per unit **solid angle**.
+/// Density: `(n + 1)/(2π) · cos^n θ` per unit **solid angle** (0 below the horizon).
 #[inline]
 pub fn sample_power_cosine(u: Vec2, exponent: f32) -> Vec3 {
     // ξ = 1 − u.x lies in (0, 1], so its logarithm is finite.
     let log_xi = (-u.x).ln_1p();
     let one_minus_cos = -(log_xi / (exponent + 1.0)).exp_m1();
     direction_from_one_minus_cos(one_minus_cos, u.y)
-}
-
-/// Density of [`sample_power_cosine`]: `(n + 1)/(2π) · cos^n θ` per unit **solid angle**, 0 for
-/// `cos θ ≤ 0`. For finite exponents (an infinite one is a delta distribution).
-#[inline]
-pub fn power_cosine_pdf(cos_theta: f32, exponent: f32) -> f32 {
-    if cos_theta <= 0.0 {
-        return 0.0;
-    }
-    (exponent + 1.0) * INV_TWO_PI * cos_theta.powf(exponent)
-}
-
-/// A direction from the von Mises–Fisher distribution `∝ exp(κ cos θ)` on the whole sphere around
-/// `+z`, concentration `kappa ≥ 0` (0 is the uniform sphere, ∞ exactly `+z`): the spherical
-/// Gaussian, with angular standard deviation `≈ 1/√κ` per axis for large κ. Sampled by inverting
-/// the CDF of `cos θ` in the numerically stable form of Jakob 2012 ("Numerically stable sampling
-/// of the von Mises–Fisher distribution on S²"): `1 − cos θ = −ln(1 + u·(e^(−2κ) − 1))/κ`.
-///
-/// Density: [`von_mises_fisher_pdf`] = `κ/(2π(1 − e^(−2κ))) · e^(κ(cos θ − 1))` per unit
-/// **solid angle**.
-#[inline]
-pub fn sample_von_mises_fisher(u: Vec2, kappa: f32) -> Vec3 {
-    let one_minus_cos = if kappa > 0.0 {
-        -(u.x * (-2.0 * kappa).exp_m1()).ln_1p() / kappa
-    } else {
-        2.0 * u.x
-    };
-    direction_from_one_minus_cos(one_minus_cos, u.y)
-}
-
-/// Density of [`sample_von_mises_fisher`]: `κ/(2π(1 − e^(−2κ))) · e^(κ(cos θ − 1))` per unit
-/// **solid angle** (`1/(4π)` for κ = 0). For finite κ.
-#[inline]
-pub fn von_mises_fisher_pdf(cos_theta: f32, kappa: f32) -> f32 {
-    if kappa <= 0.0 {
-        return INV_FOUR_PI;
-    }
-    kappa * INV_TWO_PI / -(-2.0 * kappa).exp_m1() * (kappa * (cos_theta - 1.0)).exp()
 }
 
 /// A rectangle as seen from a point, for sampling it uniformly by **solid angle** (Ureña, Fajardo
@@ -409,6 +258,14 @@ mod tests {
     use super::*;
     use crate::sampler::{Sampler, SamplerKind};
 
+    /// The density of [`sample_power_cosine`], per unit solid angle.
+    fn power_cosine_pdf(cos_theta: f32, exponent: f32) -> f32 {
+        if cos_theta <= 0.0 {
+            return 0.0;
+        }
+        (exponent + 1.0) * INV_TWO_PI * cos_theta.powf(exponent)
+    }
+
     /// Independent uniform points for statistical tests (a chi-square test assumes independence).
     fn uniform_points(n: u32, seed: u64) -> impl Iterator<Item = Vec2> {
         let sampler = Sampler::new(SamplerKind::Independent, seed, 1);
@@ -534,41 +391,12 @@ mod tests {
     }
 
     #[test]
-    fn uniform_sphere_and_hemisphere() {
-        check_direction_warp(
-            "sphere",
-            &sample_uniform_sphere,
-            &|_| uniform_sphere_pdf() as f64,
-            &|z| 1.0 + z,
-            -1.0,
-        );
-        check_direction_warp(
-            "hemisphere",
-            &sample_uniform_hemisphere,
-            &|_| uniform_hemisphere_pdf() as f64,
-            &|z| z,
-            0.0,
-        );
-    }
-
-    #[test]
-    fn cosine_hemisphere_needs_its_cosine() {
-        check_direction_warp(
-            "cosine",
-            &sample_cosine_hemisphere,
-            &|z| cosine_hemisphere_pdf(z as f32) as f64,
-            &|_| 1.0,
-            0.0,
-        );
-    }
-
-    #[test]
     fn uniform_cone_fills_its_cone() {
         for cos_max in [0.9f32, 0.2, -0.5] {
             check_direction_warp(
                 "cone",
-                &|u| sample_uniform_cone(u, cos_max),
-                &|_| uniform_cone_pdf(cos_max) as f64,
+                &|u| sample_uniform_cone(u, 1.0 - cos_max),
+                &|_| uniform_cone_pdf(1.0 - cos_max) as f64,
                 &|z| z - cos_max as f64 + 0.1,
                 cos_max as f64,
             );
@@ -577,6 +405,10 @@ mod tests {
         let sin2 = 1e-8f32;
         let exact = 1.0 - (1.0 - 1e-8f64).sqrt();
         assert!((one_minus_cos_from_sin_squared(sin2) as f64 / exact - 1.0).abs() < 1e-6);
+        // and its cone keeps its width: θ ≈ 1e-4, where cos θ alone would round to 1
+        let d = sample_uniform_cone(Vec2::new(0.999, 0.25), one_minus_cos_from_sin_squared(sin2));
+        let theta = (d.x * d.x + d.y * d.y).sqrt();
+        assert!((theta / (0.999f32.sqrt() * 1e-4) - 1.0).abs() < 1e-3, "{theta}");
     }
 
     #[test]
@@ -625,35 +457,6 @@ mod tests {
     }
 
     #[test]
-    fn von_mises_fisher_lobes_match_their_pdf() {
-        for kappa in [0.0f32, 0.5, 5.0, 100.0] {
-            check_direction_warp(
-                "von Mises-Fisher",
-                &|u| sample_von_mises_fisher(u, kappa),
-                &|z| von_mises_fisher_pdf(z as f32, kappa) as f64,
-                // A concentration off by half (κ = 0: a linear tilt instead).
-                &|z| {
-                    if kappa == 0.0 {
-                        z + 2.0
-                    } else {
-                        (1.5 * kappa as f64 * (z - 1.0)).exp()
-                    }
-                },
-                -1.0,
-            );
-        }
-        for u in [Vec2::ZERO, Vec2::splat(0.999_999_9)] {
-            for kappa in [1e-30, 1e-3, 1e9, f32::INFINITY] {
-                let d = sample_von_mises_fisher(u, kappa);
-                assert!(
-                    d.is_finite() && (d.length() - 1.0).abs() < 1e-5,
-                    "{kappa} {d}"
-                );
-            }
-        }
-    }
-
-    #[test]
     fn concentric_disk_is_uniform_in_area() {
         // Under a uniform disk density, r² and φ are independent and uniform: equal-probability bins.
         let bins = 8;
@@ -674,54 +477,6 @@ mod tests {
         assert!(chi2(&counts, &equal) < limit);
         assert!(chi2(&wrong_counts, &equal) > 10.0 * limit);
         assert_eq!(sample_uniform_disk_concentric(Vec2::splat(0.5)), Vec2::ZERO);
-        assert!((uniform_disk_pdf() * PI - 1.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn triangle_barycentrics_are_uniform() {
-        // Uniform on the triangle: b0 has density 2(1 − b0), and b1/(1 − b0) is uniform given b0.
-        let bins = 8;
-        let mut counts = vec![0u32; bins * bins];
-        for u in uniform_points(100_000, 4) {
-            let b = sample_uniform_triangle(u);
-            assert!(b.min_element() >= 0.0 && (b.x + b.y + b.z - 1.0).abs() < 1e-6);
-            let i = ((b.x * bins as f32) as usize).min(bins - 1);
-            let j = ((b.y / (1.0 - b.x) * bins as f32) as usize).min(bins - 1);
-            counts[i * bins + j] += 1;
-        }
-        let probabilities: Vec<f64> = (0..bins * bins)
-            .map(|cell| {
-                let (a, b) = (
-                    (cell / bins) as f64 / bins as f64,
-                    (cell / bins + 1) as f64 / bins as f64,
-                );
-                ((1.0 - a).powi(2) - (1.0 - b).powi(2)) / bins as f64
-            })
-            .collect();
-        let value = chi2(&counts, &probabilities);
-        assert!(value < chi2_limit(bins * bins - 1), "chi2 {value}");
-        let (p0, p1, p2) = (
-            Vec3::ZERO,
-            Vec3::new(2.0, 0.0, 0.0),
-            Vec3::new(0.0, 3.0, 0.0),
-        );
-        assert!((triangle_area(p0, p1, p2) - 3.0).abs() < 1e-6);
-        let p = sample_triangle_point(Vec2::new(0.3, 0.8), p0, p1, p2);
-        assert!(p.x >= 0.0 && p.y >= 0.0 && p.x / 2.0 + p.y / 3.0 <= 1.0 + 1e-6);
-    }
-
-    #[test]
-    fn parallelogram_points_and_density() {
-        let (corner, e1, e2) = (
-            Vec3::new(1.0, 2.0, 3.0),
-            Vec3::new(2.0, 0.0, 0.0),
-            Vec3::new(1.0, 0.0, 3.0),
-        );
-        assert!((parallelogram_pdf(e1, e2) - 1.0 / 6.0).abs() < 1e-7);
-        let p = sample_parallelogram(Vec2::new(0.25, 0.5), corner, e1, e2);
-        assert!((p - Vec3::new(2.0, 2.0, 4.5)).length() < 1e-6);
-        // 1/area per m² becomes distance²/cos per steradian.
-        assert!((area_to_solid_angle_pdf(0.5, 4.0, -0.5) - 4.0).abs() < 1e-6);
     }
 
     /// Solid angle of the rectangle `[0, a] × [0, b]` seen from height `h` above its corner.

@@ -108,13 +108,12 @@ impl Mesh {
             Some(t) => t[i0] * w + t[i1] * u + t[i2] * v,
             None => Vec2::new(u, v),
         };
-        let magnitude = p[i0].abs().max(p[i1].abs()).max(p[i2].abs()).max_element();
         SurfaceHit {
             point,
             geometric_normal,
             shading_normal,
             uv,
-            error: magnitude * 8.0 * f32::EPSILON,
+            error: crate::geometry::barycentric_point_error([p[i0], p[i1], p[i2]], [w, u, v]),
         }
     }
 }
@@ -722,8 +721,7 @@ impl<'a> Hit<'a> {
             _ => return local,
         };
         let point = transform.point_to_world(local.point);
-        let error =
-            local.error * transform.max_stretch() + point.abs().max_element() * 4.0 * f32::EPSILON;
+        let error = crate::math::transformed_point_error(&transform.matrix(), local.point, local.error);
         SurfaceHit {
             point,
             geometric_normal: transform.normal_to_world(local.geometric_normal),

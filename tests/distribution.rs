@@ -95,6 +95,19 @@ fn sphere_light_irradiance_below_it() {
 }
 
 #[test]
+fn small_and_far_sphere_lights_keep_their_irradiance() {
+    // A unit sphere light straight above the floor at 10 to 10⁶ radii, its radiance set so that
+    // E = π·L·sin²θmax = 1; the white floor reflects E. In f32, 1 − √(1 − sin²θmax) gave 1.073 at
+    // 10³ radii and 0 from 10⁴ on.
+    for radii in [10.0f64, 1e2, 1e3, 1e4, 1e5, 1e6] {
+        let radiance = radii * radii / std::f64::consts::PI;
+        let s = floor_under(&format!("[[lights]]\ntype = \"sphere\"\ncenter = [0, {radii}, 0]\nradius = 1\nradiance = [{radiance}, {radiance}, {radiance}]\nsamples = 4\n"));
+        let got = mean_radiance(&s, ray_to(Vec3::ZERO), 16);
+        assert_close(got, Color::ONE, 5e-3);
+    }
+}
+
+#[test]
 fn a_point_light_is_the_limit_of_a_small_area_light() {
     // a tiny disk of radiance L and area A acts like a point of intensity L·A (facing down)
     let (radius, radiance) = (0.01f32, 1000.0f32);

@@ -274,6 +274,56 @@ material = "white"
 }
 
 #[test]
+fn a_thin_slab_far_from_the_origin_keeps_its_contact_shadow() {
+    // A 0.05-thick slab floats 0.01 above the floor at x = 10⁴ under a point light straight above.
+    // The old offset (2⁻¹⁷·|x| ≈ 0.076) lifted shadow rays from the floor over the whole slab, so
+    // the floor under it came out lit (1.05); an offset from the hit's own error bound keeps it
+    // in shadow.
+    let s = scene(
+        r#"
+[render]
+ambient = [0.1, 0.1, 0.1]
+[camera]
+position = [9997, 1, 0]
+look_at = [10000, 0, 0]
+[materials.white]
+kd = [0.5, 0.5, 0.5]
+[[lights]]
+type = "point"
+position = [10000, 2, 0]
+intensity = 8
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "white"
+[[objects]]
+type = "box"
+min = [9999, 0.01, -1]
+max = [10001, 0.06, 1]
+material = "white"
+"#,
+    );
+    let light = Vec3::new(1e4, 2.0, 0.0);
+    // kd·I·cosθ/r² + ka·ambient (ka = kd)
+    let lit = |p: Vec3| {
+        let d = light - p;
+        0.5 * 8.0 * (d.y / d.length()) / d.length_squared() + 0.05
+    };
+    // the floor under the slab, seen through the 0.01 gap from the side: ambient only
+    let low_eye = Vec3::new(1e4 - 3.0, 0.005, 0.0);
+    for p in [Vec3::new(1e4, 0.0, 0.0), Vec3::new(1e4 - 0.9, 0.0, 0.2)] {
+        assert_close(radiance_between(&s, low_eye, p), Color::splat(0.05), 1e-4);
+    }
+    // the floor beyond the slab's shadow, and the slab's top (no acne on either)
+    let eye = Vec3::new(1e4 - 1.0, 1.0, 0.0);
+    for p in [Vec3::new(1e4 + 1.5, 0.0, 0.0), Vec3::new(1e4 + 0.5, 0.06, 0.3)] {
+        assert_close(radiance_between(&s, eye, p), Color::splat(lit(p)), 1e-3);
+    }
+    assert!((lit(Vec3::new(1e4 + 1.5, 0.0, 0.0)) - 0.562).abs() < 1e-6);
+}
+
+#[test]
 fn one_thread_and_two_threads_give_identical_bytes() {
     let whitted = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -11,7 +11,7 @@ mod aabb;
 mod build;
 mod bvh;
 mod mesh_accel;
-mod watertight;
+pub(crate) mod watertight;
 mod wide;
 
 #[cfg(test)]

@@ -9,9 +9,7 @@
 //! in `f64`, where the products of `f32`s are exact. So a ray through an edge or a vertex always
 //! hits at least one of the triangles sharing it: no cracks.
 
-use crate::math::Ray;
-#[cfg(test)]
-use crate::math::Vec3;
+use crate::math::{Ray, Vec3};
 
 /// The per-ray constants of the watertight test.
 #[derive(Clone, Copy, Debug)]
@@ -57,7 +55,7 @@ impl RayShear {
 
     /// A vertex in sheared ray space: `(x, y)` in the plane across the ray and `z` along it
     /// (not yet scaled by `sz`).
-    #[cfg(test)]
+    #[inline(always)]
     pub fn transform(&self, x: f32, y: f32, z: f32) -> (f32, f32, f32) {
         let (ax, ay, az) = (x - self.origin[0], y - self.origin[1], z - self.origin[2]);
         (ax - self.sx * az, ay - self.sy * az, az)
@@ -96,8 +94,9 @@ impl ScalarHit {
 
 /// The watertight test of one triangle, two-sided; a hit needs `0 < t < t_max`. The scalar reference
 /// that the vectorised pack test of `MeshAccel` follows operation for operation (tests compare them
-/// bit for bit).
-#[cfg(test)]
+/// bit for bit), and the test of the single triangles and quads of [`crate::geometry`], so every
+/// triangle in a scene is hit the same way.
+#[inline]
 pub(crate) fn intersect_triangle(shear: &RayShear, p: [Vec3; 3], t_max: f32) -> Option<ScalarHit> {
     let (kx, ky, kz) = (shear.kx, shear.ky, shear.kz);
     let (ax, ay, az) = shear.transform(p[0][kx], p[0][ky], p[0][kz]);

@@ -1,8 +1,8 @@
 //! Axis-aligned boxes as solids.
 
-use super::{error_of, ShapeHit, SurfaceHit};
+use super::{ShapeHit, SurfaceHit};
 use crate::accel::Aabb;
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::{gamma, Ray, Vec2, Vec3};
 
 /// A solid axis-aligned box `[min, max]` with outward face normals.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +68,9 @@ impl AxisBox {
         let axis = (hit.part / 2) as usize;
         let is_max = hit.part % 2 == 1;
         let mut point = ray.at(hit.t);
+        // o + t·d rounds twice per coordinate; the face coordinate is then exact
+        let mut error = (ray.origin.abs() + (ray.direction * hit.t).abs()) * gamma(2);
+        error[axis] = 0.0;
         point[axis] = if is_max {
             self.max[axis]
         } else {
@@ -86,7 +89,7 @@ impl AxisBox {
             geometric_normal: normal,
             shading_normal: normal,
             uv,
-            error: error_of(point),
+            error,
         }
     }
 

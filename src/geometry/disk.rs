@@ -1,6 +1,6 @@
 //! Flat disks (used by disk lights).
 
-use super::{error_of, ShapeHit, SurfaceHit};
+use super::{plane_projection_error, ShapeHit, SurfaceHit};
 use crate::accel::Aabb;
 use crate::math::{Ray, Vec2, Vec3};
 
@@ -46,7 +46,7 @@ impl Disk {
             geometric_normal: self.normal,
             shading_normal: self.normal,
             uv: Vec2::new(r, 0.0),
-            error: error_of(point),
+            error: plane_projection_error(raw, self.center, self.normal),
         }
     }
 

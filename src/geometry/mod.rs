@@ -29,7 +29,7 @@ pub use sphere::Sphere;
 pub use triangle::Triangle;
 
 use crate::accel::Aabb;
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::{gamma, Ray, Vec2, Vec3};
 
 /// The cheap result of an intersection test: the distance plus whatever the shape needs to finish
 /// the surface details later (barycentrics, which face).
@@ -55,8 +55,10 @@ pub struct SurfaceHit {
     pub shading_normal: Vec3,
     /// Texture coordinates.
     pub uv: Vec2,
-    /// Absolute error bound of `point`, for offsetting new rays.
-    pub error: f32,
+    /// Per-component absolute bound on the rounding error of `point` (pbrt-v4 §6.8): the exact
+    /// surface passes within this box around `point`. New rays leave from the point moved just
+    /// out of the box ([`crate::math::offset_ray_origin`]).
+    pub error: Vec3,
 }
 
 /// A closed set of analytic shapes (meshes enter the scene through their own accelerator).
@@ -122,11 +124,6 @@ impl Shape {
         }
     }
 
-    /// True for shapes that enclose a volume, so that refraction can enter and leave them.
-    pub fn is_solid(&self) -> bool {
-        matches!(self, Shape::Sphere(_) | Shape::Box(_))
-    }
-
     /// Short name, as in the scene format.
     pub fn type_name(&self) -> &'static str {
         match self {
@@ -140,9 +137,23 @@ impl Shape {
     }
 }
 
-/// The point `ray.at(t)` recomputed robustly: the shapes report a conservative absolute error so
-/// that the origin offset can clear it (see [`crate::math::offset_ray_origin`]).
+/// The error bound of a barycentric point `b0·p0 + b1·p1 + b2·p2` (pbrt-v4 §6.8.5): six rounded
+/// operations on the products, so `γ(7)·Σ|bᵢ·pᵢ|` per component. The barycentrics' own errors move
+/// the point within the triangle's plane, not off it, and need no bound for offsetting. Used by
+/// single triangles, quads (two triangles) and meshes.
 #[inline]
-pub(crate) fn error_of(point: Vec3) -> f32 {
-    point.abs().max_element() * 4.0 * f32::EPSILON
+pub fn barycentric_point_error(p: [Vec3; 3], b: [f32; 3]) -> Vec3 {
+    ((p[0] * b[0]).abs() + (p[1] * b[1]).abs() + (p[2] * b[2]).abs()) * gamma(7)
+}
+
+/// The error bound of `raw` projected onto the plane through `origin` with unit normal `n`, as
+/// `raw − n·((raw − origin)·n)`: the dot product of the differences carries `γ(4)` of
+/// `s = Σ(|rawⱼ| + |originⱼ|)·|nⱼ|`, and the product and difference `γ(2)` more. This also
+/// exceeds the rounding of a plane test from a moved origin, so a ray leaving the plane does not
+/// find it again. An axis-aligned plane through an exact coordinate gets an exact one back
+/// (the bound along its normal is then only `γ(6)·|raw|` along that axis).
+#[inline]
+pub(crate) fn plane_projection_error(raw: Vec3, origin: Vec3, n: Vec3) -> Vec3 {
+    let s = (raw.abs() + origin.abs()).dot(n.abs());
+    raw.abs() * gamma(2) + n.abs() * (gamma(6) * s)
 }

@@ -1,6 +1,6 @@
 //! Infinite planes.
 
-use super::{error_of, ShapeHit, SurfaceHit};
+use super::{plane_projection_error, ShapeHit, SurfaceHit};
 use crate::math::{Frame, Ray, Vec2, Vec3};
 
 /// The plane through `point` with unit `normal` (the normal defines its outside).
@@ -42,7 +42,7 @@ impl Plane {
             geometric_normal: self.normal,
             shading_normal: self.normal,
             uv,
-            error: error_of(point),
+            error: plane_projection_error(raw, self.point, self.normal),
         }
     }
 }

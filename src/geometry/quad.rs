@@ -1,6 +1,7 @@
 //! Parallelograms `corner + s·edge1 + t·edge2`, `s, t ∈ [0, 1]`.
 
-use super::{error_of, ShapeHit, SurfaceHit};
+use super::{barycentric_point_error, ShapeHit, SurfaceHit};
+use crate::accel::watertight::{intersect_triangle, RayShear};
 use crate::accel::Aabb;
 use crate::math::{Ray, Vec2, Vec3};
 
@@ -22,45 +23,55 @@ impl Quad {
         self.edge1.cross(self.edge2).normalize()
     }
 
-    /// Hit distance, with the parallelogram coordinates `(s, t)` in `uv`.
+    /// The two triangles `(c, c + e1, c + e1 + e2)` and `(c, c + e1 + e2, c + e2)` that make the
+    /// parallelogram, sharing the diagonal; the watertight test leaves no crack along it.
+    #[inline]
+    fn halves(&self) -> [[Vec3; 3]; 2] {
+        let c = self.corner;
+        let (c1, c2) = (c + self.edge1, c + self.edge2);
+        let c12 = c1 + self.edge2;
+        [[c, c1, c12], [c, c12, c2]]
+    }
+
+    /// Hit distance, by the watertight triangle test of meshes on each half; `uv` holds the
+    /// parallelogram coordinates `(s, t)` and `part` the half that was hit.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit> {
-        // Möller–Trumbore without the u + v ≤ 1 test
-        let pvec = ray.direction.cross(self.edge2);
-        let det = self.edge1.dot(pvec);
-        if det == 0.0 || !det.is_finite() {
-            return None;
+        let shear = RayShear::new(ray);
+        let [first, second] = self.halves();
+        if let Some(h) = intersect_triangle(&shear, first, t_max) {
+            // point = c + (u + v)·e1 + v·e2
+            return Some(ShapeHit {
+                t: h.t,
+                uv: Vec2::new(h.u + h.v, h.v),
+                part: 0,
+            });
         }
-        let inv_det = 1.0 / det;
-        let tvec = ray.origin - self.corner;
-        let s = tvec.dot(pvec) * inv_det;
-        if !(0.0..=1.0).contains(&s) {
-            return None;
-        }
-        let qvec = tvec.cross(self.edge1);
-        let t_param = ray.direction.dot(qvec) * inv_det;
-        if !(0.0..=1.0).contains(&t_param) {
-            return None;
-        }
-        let t = self.edge2.dot(qvec) * inv_det;
-        (t > 0.0 && t < t_max).then_some(ShapeHit {
-            t,
-            uv: Vec2::new(s, t_param),
-            part: 0,
+        let h = intersect_triangle(&shear, second, t_max)?;
+        // point = c + u·e1 + (u + v)·e2
+        Some(ShapeHit {
+            t: h.t,
+            uv: Vec2::new(h.u, h.u + h.v),
+            part: 1,
         })
     }
 
-    /// Surface details.
+    /// Surface details; the point is rebuilt from the barycentrics of the half that was hit.
     #[inline]
     pub fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
-        let point = self.corner + self.edge1 * hit.uv.x + self.edge2 * hit.uv.y;
+        let (s, t) = (hit.uv.x, hit.uv.y);
+        let vertices = self.halves()[hit.part as usize & 1];
+        // back from (s, t) to the half's barycentrics (u weighs vertex 1, v vertex 2)
+        let (u, v) = if hit.part == 0 { (s - t, t) } else { (s, t - s) };
+        let w = 1.0 - u - v;
+        let point = vertices[0] * w + vertices[1] * u + vertices[2] * v;
         let normal = self.normal();
         SurfaceHit {
             point,
             geometric_normal: normal,
             shading_normal: normal,
             uv: hit.uv,
-            error: error_of(point),
+            error: barycentric_point_error(vertices, [w, u, v]),
         }
     }
 
@@ -102,5 +113,19 @@ mod tests {
             .is_none());
         assert_eq!(q.normal(), -Vec3::Y, "x × z points down");
         assert_eq!(q.area(), 4.0);
+        // both halves: (s, t) and the rebuilt point agree with the ray
+        for (x, z) in [(0.5f32, -0.5f32), (-0.5, 0.5), (0.0, 0.0)] {
+            let ray = Ray::new(Vec3::new(x, 1.0, z), -Vec3::Y);
+            let hit = q.intersect(&ray, f32::INFINITY).unwrap();
+            let expected = Vec2::new((x + 1.0) / 2.0, (z + 1.0) / 2.0);
+            assert!((hit.uv - expected).length() < 1e-6, "{hit:?}");
+            let s = q.surface(&ray, &hit);
+            assert!((s.point - Vec3::new(x, 0.0, z)).length() < 1e-6);
+            assert!(s.error.max_element() < 1e-6 && s.error.y >= 0.0);
+        }
+        assert_ne!(
+            q.intersect(&Ray::new(Vec3::new(0.5, 1.0, -0.5), -Vec3::Y), 9.0).unwrap().part,
+            q.intersect(&Ray::new(Vec3::new(-0.5, 1.0, 0.5), -Vec3::Y), 9.0).unwrap().part
+        );
     }
 }

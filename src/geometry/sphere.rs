@@ -2,7 +2,7 @@
 
 use super::{ShapeHit, SurfaceHit};
 use crate::accel::Aabb;
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::{gamma, Ray, Vec2, Vec3};
 
 /// A sphere given by centre and radius; a solid whose normals point outward.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,7 +68,10 @@ impl Sphere {
         } else {
             Vec2::ZERO
         };
-        let error = (self.center.abs().max_element() + self.radius) * 8.0 * f32::EPSILON;
+        // The re-projected point lies at distance r·|n̂| from the centre: the normalisation and the
+        // scaling round by γ(6) of r (pbrt-v4 §6.8.5 has γ(5) for a centred sphere), and adding
+        // the centre by one more ulp of each coordinate.
+        let error = (normal * self.radius).abs() * gamma(6) + point.abs() * gamma(1);
         SurfaceHit {
             point,
             geometric_normal: normal,

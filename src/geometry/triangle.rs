@@ -1,6 +1,7 @@
 //! Single triangles (meshes have their own accelerated representation).
 
-use super::{error_of, ShapeHit, SurfaceHit};
+use super::{barycentric_point_error, ShapeHit, SurfaceHit};
+use crate::accel::watertight::{intersect_triangle, RayShear};
 use crate::accel::Aabb;
 use crate::math::{Ray, Vec2, Vec3};
 
@@ -12,32 +13,14 @@ pub struct Triangle {
 }
 
 impl Triangle {
-    /// Möller–Trumbore, two-sided; `uv` are the barycentrics of `p1` and `p2`.
+    /// The watertight test that meshes use ([`crate::accel`]), two-sided; `uv` are the
+    /// barycentrics of `p1` and `p2`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit> {
-        let [p0, p1, p2] = self.vertices;
-        let e1 = p1 - p0;
-        let e2 = p2 - p0;
-        let pvec = ray.direction.cross(e2);
-        let det = e1.dot(pvec);
-        if det == 0.0 || !det.is_finite() {
-            return None;
-        }
-        let inv_det = 1.0 / det;
-        let tvec = ray.origin - p0;
-        let u = tvec.dot(pvec) * inv_det;
-        if !(0.0..=1.0).contains(&u) {
-            return None;
-        }
-        let qvec = tvec.cross(e1);
-        let v = ray.direction.dot(qvec) * inv_det;
-        if v < 0.0 || u + v > 1.0 {
-            return None;
-        }
-        let t = e2.dot(qvec) * inv_det;
-        (t > 0.0 && t < t_max).then_some(ShapeHit {
-            t,
-            uv: Vec2::new(u, v),
+        let hit = intersect_triangle(&RayShear::new(ray), self.vertices, t_max)?;
+        Some(ShapeHit {
+            t: hit.t,
+            uv: Vec2::new(hit.u, hit.v),
             part: 0,
         })
     }
@@ -47,14 +30,15 @@ impl Triangle {
     pub fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let [p0, p1, p2] = self.vertices;
         let (u, v) = (hit.uv.x, hit.uv.y);
-        let point = p0 * (1.0 - u - v) + p1 * u + p2 * v;
+        let w = 1.0 - u - v;
+        let point = p0 * w + p1 * u + p2 * v;
         let normal = (p1 - p0).cross(p2 - p0).normalize();
         SurfaceHit {
             point,
             geometric_normal: normal,
             shading_normal: normal,
             uv: hit.uv,
-            error: error_of(point),
+            error: barycentric_point_error(self.vertices, [w, u, v]),
         }
     }
 
@@ -109,5 +93,29 @@ mod tests {
         assert!(t
             .intersect(&Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::Z), f32::INFINITY)
             .is_none());
+    }
+
+    #[test]
+    fn two_triangles_sharing_an_edge_leave_no_crack() {
+        // rays exactly through the shared diagonal of a far-away, skewed pair hit one of them
+        let (a, b, c, d) = (
+            Vec3::new(1e4, 0.0, 1e4),
+            Vec3::new(1e4 + 3.0, 0.1, 1e4),
+            Vec3::new(1e4 + 3.0, 0.2, 1e4 + 7.0),
+            Vec3::new(1e4, 0.1, 1e4 + 7.0),
+        );
+        let (t0, t1) = (
+            Triangle { vertices: [a, b, c] },
+            Triangle { vertices: [a, c, d] },
+        );
+        // (interior points of the diagonal: its ends are on the pair's outer boundary)
+        for i in 1..64 {
+            let on_edge = a + (c - a) * (i as f32 / 64.0);
+            let ray = Ray::new(on_edge + Vec3::new(0.3, 5.0, -0.2), Vec3::new(-0.3, -5.0, 0.2));
+            assert!(
+                t0.intersect(&ray, f32::INFINITY).is_some() || t1.intersect(&ray, f32::INFINITY).is_some(),
+                "crack at {on_edge}"
+            );
+        }
     }
 }
