@@ -198,7 +198,7 @@ impl LightFromPoint<'_> {
                 };
                 let to_light = rect.sample(u) - point;
                 let distance = to_light.length();
-                if !(distance > 0.0) {
+                if distance.is_nan() || distance <= 0.0 {
                     return None;
                 }
                 return Some(LightSample {
@@ -366,10 +366,13 @@ mod tests {
         let (mut sum, mut sum2) = (0.0f64, 0.0f64);
         for j in 0..grid {
             for i in 0..grid {
-                let u = Vec2::new((i as f32 + 0.5) / grid as f32, (j as f32 + 0.5) / grid as f32);
-                let e = light.sample(u).map_or(0.0, |s| {
-                    (s.radiance.x * n.dot(s.wi).max(0.0)) as f64
-                });
+                let u = Vec2::new(
+                    (i as f32 + 0.5) / grid as f32,
+                    (j as f32 + 0.5) / grid as f32,
+                );
+                let e = light
+                    .sample(u)
+                    .map_or(0.0, |s| (s.radiance.x * n.dot(s.wi).max(0.0)) as f64);
                 sum += e;
                 sum2 += e * e;
             }
@@ -396,8 +399,11 @@ mod tests {
         };
         let exact = 4.0 * corner(2.0, 2.0, 0.5);
         let p = Vec3::ZERO;
-        let (solid, solid_var) =
-            irradiance_estimate(&l.from_point_with(p, RectSampling::SolidAngle), Vec3::Y, 256);
+        let (solid, solid_var) = irradiance_estimate(
+            &l.from_point_with(p, RectSampling::SolidAngle),
+            Vec3::Y,
+            256,
+        );
         let (area, area_var) =
             irradiance_estimate(&l.from_point_with(p, RectSampling::Area), Vec3::Y, 256);
         assert!((solid / exact - 1.0).abs() < 2e-3, "{solid} vs {exact}");

@@ -77,9 +77,9 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3
     let moved = point + offset;
     let away = |p: f32, o: f32| {
         if o > 0.0 {
-            p.next_up()
+            next_float_up(p)
         } else if o < 0.0 {
-            p.next_down()
+            next_float_down(p)
         } else {
             p
         }
@@ -89,6 +89,23 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3
         away(moved.y, offset.y),
         away(moved.z, offset.z),
     )
+}
+
+/// The next `f32` above `v` (`f32::next_up`, which needs a newer Rust than the crate's minimum).
+#[inline]
+fn next_float_up(v: f32) -> f32 {
+    if v.is_nan() || v == f32::INFINITY {
+        return v;
+    }
+    let v = if v == 0.0 { 0.0 } else { v }; // −0 steps up like +0
+    let bits = v.to_bits();
+    f32::from_bits(if v >= 0.0 { bits + 1 } else { bits - 1 })
+}
+
+/// The next `f32` below `v`.
+#[inline]
+fn next_float_down(v: f32) -> f32 {
+    -next_float_up(-v)
 }
 
 /// Where a shadow ray of length `distance` towards `target` (a point sampled on a light) stops:
@@ -196,17 +213,31 @@ mod tests {
         // |n|·error = 0.6·2e-6 + 0.8·3e-6 = 3.6e-6, whatever the size of x
         let up = offset_ray_origin(p, n, error, Vec3::Y);
         let along = (up - p).dot(n);
-        assert!(along >= 3.6e-6 * 0.999 && along < 3.6e-6 + 1e-5, "{along}");
+        assert!((3.6e-6 * 0.999..3.6e-6 + 1e-5).contains(&along), "{along}");
         assert_eq!(up.x, p.x, "no offset along x, so no rounding either");
         assert!(up.y > p.y + 0.6 * 3.6e-6 * 0.999 && up.z > p.z);
         let down = offset_ray_origin(p, n, error, -Vec3::Z);
         assert!((down - p).dot(n) < -3.6e-6 * 0.999);
         // an exact point on an axis-aligned surface stays where it is (its own test gives t = 0)
-        let exact = offset_ray_origin(Vec3::new(1e4, 0.0, 5.0), Vec3::Y, Vec3::new(1e-3, 0.0, 1e-6), Vec3::Y);
+        let exact = offset_ray_origin(
+            Vec3::new(1e4, 0.0, 5.0),
+            Vec3::Y,
+            Vec3::new(1e-3, 0.0, 1e-6),
+            Vec3::Y,
+        );
         assert_eq!(exact, Vec3::new(1e4, 0.0, 5.0));
         // a tiny offset is still rounded one ulp away from the surface
-        let tiny = offset_ray_origin(Vec3::new(0.0, 1.0, 0.0), Vec3::Y, Vec3::splat(1e-12), Vec3::Y);
-        assert_eq!(tiny.y, 1.0f32.next_up());
+        let tiny = offset_ray_origin(
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::Y,
+            Vec3::splat(1e-12),
+            Vec3::Y,
+        );
+        assert_eq!(tiny.y, f32::from_bits(1.0f32.to_bits() + 1));
+        for v in [0.0f32, -0.0, 1.0, -1.0, 1e-40, -1e-40, 3e38] {
+            assert!(next_float_up(v) > v && next_float_down(v) < v, "{v}");
+            assert!(next_float_up(next_float_down(v)) == v);
+        }
     }
 
     #[test]

@@ -408,7 +408,10 @@ mod tests {
         // and its cone keeps its width: θ ≈ 1e-4, where cos θ alone would round to 1
         let d = sample_uniform_cone(Vec2::new(0.999, 0.25), one_minus_cos_from_sin_squared(sin2));
         let theta = (d.x * d.x + d.y * d.y).sqrt();
-        assert!((theta / (0.999f32.sqrt() * 1e-4) - 1.0).abs() < 1e-3, "{theta}");
+        assert!(
+            (theta / (0.999f32.sqrt() * 1e-4) - 1.0).abs() < 1e-3,
+            "{theta}"
+        );
     }
 
     #[test]

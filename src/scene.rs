@@ -721,7 +721,8 @@ impl<'a> Hit<'a> {
             _ => return local,
         };
         let point = transform.point_to_world(local.point);
-        let error = crate::math::transformed_point_error(&transform.matrix(), local.point, local.error);
+        let error =
+            crate::math::transformed_point_error(&transform.matrix(), local.point, local.error);
         SurfaceHit {
             point,
             geometric_normal: transform.normal_to_world(local.geometric_normal),

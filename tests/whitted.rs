@@ -317,7 +317,10 @@ material = "white"
     }
     // the floor beyond the slab's shadow, and the slab's top (no acne on either)
     let eye = Vec3::new(1e4 - 1.0, 1.0, 0.0);
-    for p in [Vec3::new(1e4 + 1.5, 0.0, 0.0), Vec3::new(1e4 + 0.5, 0.06, 0.3)] {
+    for p in [
+        Vec3::new(1e4 + 1.5, 0.0, 0.0),
+        Vec3::new(1e4 + 0.5, 0.06, 0.3),
+    ] {
         assert_close(radiance_between(&s, eye, p), Color::splat(lit(p)), 1e-3);
     }
     assert!((lit(Vec3::new(1e4 + 1.5, 0.0, 0.0)) - 0.562).abs() < 1e-6);

@@ -62,7 +62,11 @@ impl Quad {
         let (s, t) = (hit.uv.x, hit.uv.y);
         let vertices = self.halves()[hit.part as usize & 1];
         // back from (s, t) to the half's barycentrics (u weighs vertex 1, v vertex 2)
-        let (u, v) = if hit.part == 0 { (s - t, t) } else { (s, t - s) };
+        let (u, v) = if hit.part == 0 {
+            (s - t, t)
+        } else {
+            (s, t - s)
+        };
         let w = 1.0 - u - v;
         let point = vertices[0] * w + vertices[1] * u + vertices[2] * v;
         let normal = self.normal();
@@ -124,8 +128,12 @@ mod tests {
             assert!(s.error.max_element() < 1e-6 && s.error.y >= 0.0);
         }
         assert_ne!(
-            q.intersect(&Ray::new(Vec3::new(0.5, 1.0, -0.5), -Vec3::Y), 9.0).unwrap().part,
-            q.intersect(&Ray::new(Vec3::new(-0.5, 1.0, 0.5), -Vec3::Y), 9.0).unwrap().part
+            q.intersect(&Ray::new(Vec3::new(0.5, 1.0, -0.5), -Vec3::Y), 9.0)
+                .unwrap()
+                .part,
+            q.intersect(&Ray::new(Vec3::new(-0.5, 1.0, 0.5), -Vec3::Y), 9.0)
+                .unwrap()
+                .part
         );
     }
 }

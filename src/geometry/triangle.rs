@@ -105,15 +105,23 @@ mod tests {
             Vec3::new(1e4, 0.1, 1e4 + 7.0),
         );
         let (t0, t1) = (
-            Triangle { vertices: [a, b, c] },
-            Triangle { vertices: [a, c, d] },
+            Triangle {
+                vertices: [a, b, c],
+            },
+            Triangle {
+                vertices: [a, c, d],
+            },
         );
         // (interior points of the diagonal: its ends are on the pair's outer boundary)
         for i in 1..64 {
             let on_edge = a + (c - a) * (i as f32 / 64.0);
-            let ray = Ray::new(on_edge + Vec3::new(0.3, 5.0, -0.2), Vec3::new(-0.3, -5.0, 0.2));
+            let ray = Ray::new(
+                on_edge + Vec3::new(0.3, 5.0, -0.2),
+                Vec3::new(-0.3, -5.0, 0.2),
+            );
             assert!(
-                t0.intersect(&ray, f32::INFINITY).is_some() || t1.intersect(&ray, f32::INFINITY).is_some(),
+                t0.intersect(&ray, f32::INFINITY).is_some()
+                    || t1.intersect(&ray, f32::INFINITY).is_some(),
                 "crack at {on_edge}"
             );
         }
