@@ -301,10 +301,9 @@ impl<'a> Integrator<'a> {
         for (light_index, light) in self.scene.lights.iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
-            let from_point = light.from_point(point);
             let mut sum = Color::ZERO;
             for u in set.points() {
-                let Some(sample) = from_point.sample(u) else {
+                let Some(sample) = light.sample(point, u) else {
                     continue;
                 };
                 let cosine = n.dot(sample.wi);

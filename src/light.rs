@@ -23,7 +23,7 @@
 
 use crate::color::Color;
 use crate::math::{Frame, Vec2, Vec3};
-use crate::sampling::{self, SphericalRectangle};
+use crate::sampling;
 
 /// One sample of the light arriving at a shading point.
 #[derive(Clone, Copy, Debug)]
@@ -33,52 +33,9 @@ pub struct LightSample {
     /// Distance to the sampled point on the light (infinite for directional lights).
     pub distance: f32,
     /// The sample's estimate of the light's contribution to irradiance per unit cosine:
-    /// `I/r²` for a point light, `L/pdf_solid_angle` for an area light (with area sampling
-    /// `L·cosθ_light/(r²·pdf_area)`), so that `E ≈ mean(radiance · max(0, n·wi))`.
+    /// `I/r²` for a point light, `L·cosθ_light/(r²·pdf_area)` for a rect or disk light and
+    /// `L/pdf_solid_angle` for a sphere light, so that `E ≈ mean(radiance · max(0, n·wi))`.
     pub radiance: Color,
-}
-
-/// How rect lights are sampled from a shading point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RectSampling {
-    /// Uniformly by the solid angle the rectangle subtends (Ureña, Fajardo and King 2013; see
-    /// [`SphericalRectangle`]); parallelograms that are not rectangles fall back to area sampling.
-    /// The default: less noise at equal time (BENCHMARKS.md, "Rect lights").
-    SolidAngle,
-    /// Uniformly by area: `cos/r²` varies over the light and adds noise near large lights.
-    Area,
-}
-
-impl RectSampling {
-    /// The strategy in use: [`RectSampling::SolidAngle`] unless the environment variable
-    /// `GLINT_RECT_SAMPLING` is `area` (read once; for the equal-time measurements in
-    /// BENCHMARKS.md only, since the scene identity does not include it).
-    pub fn current() -> RectSampling {
-        static CHOICE: std::sync::OnceLock<RectSampling> = std::sync::OnceLock::new();
-        *CHOICE.get_or_init(|| match std::env::var("GLINT_RECT_SAMPLING").as_deref() {
-            Ok("area") => RectSampling::Area,
-            _ => RectSampling::SolidAngle,
-        })
-    }
-}
-
-/// A light made ready to be sampled from one shading point ([`Light::from_point`]): what depends
-/// on the point only (a rect light's spherical rectangle) is computed once for all its shadow rays.
-#[derive(Clone, Copy, Debug)]
-pub struct LightFromPoint<'a> {
-    light: &'a Light,
-    point: Vec3,
-    kind: Prepared,
-}
-
-#[derive(Clone, Copy, Debug)]
-enum Prepared {
-    /// Sample the light's own way.
-    Direct,
-    /// A rect light sampled by solid angle.
-    SolidAngle(SphericalRectangle),
-    /// The point is behind a one-sided emitter (or on its plane): nothing arrives.
-    Dark,
 }
 
 /// A light source.
@@ -148,68 +105,15 @@ impl Light {
         }
     }
 
-    /// The light as seen from `point`, ready for [`LightFromPoint::sample`].
+    /// Samples the light as seen from `point`, using `u` in `[0, 1)²` for area lights. `None` when
+    /// the sample cannot contribute (the point is behind a one-sided emitter, or on it).
+    ///
+    /// Rect lights are sampled uniformly by area. Sampling them uniformly by solid angle (Ureña et
+    /// al. 2013) was measured against it at equal time and lost on both scenes tried: the estimate
+    /// was no less noisy there and cost 1.7–2.7× as much (BENCHMARKS.md, "Rect lights").
     #[inline]
-    pub fn from_point(&self, point: Vec3) -> LightFromPoint<'_> {
-        self.from_point_with(point, RectSampling::current())
-    }
-
-    /// [`Light::from_point`] with a given rect-light strategy.
-    #[inline]
-    pub fn from_point_with(&self, point: Vec3, rect: RectSampling) -> LightFromPoint<'_> {
-        let kind = match *self {
-            Light::Rect {
-                corner,
-                edge1,
-                edge2,
-                ..
-            } => {
-                if (point - corner).dot(edge1.cross(edge2)) <= 0.0 {
-                    Prepared::Dark // one-sided: behind the emitter or in its plane
-                } else if rect == RectSampling::SolidAngle {
-                    SphericalRectangle::new(point, corner, edge1, edge2)
-                        .map_or(Prepared::Direct, Prepared::SolidAngle)
-                } else {
-                    Prepared::Direct
-                }
-            }
-            _ => Prepared::Direct,
-        };
-        LightFromPoint {
-            light: self,
-            point,
-            kind,
-        }
-    }
-}
-
-impl LightFromPoint<'_> {
-    /// Samples the light, using `u` in `[0, 1)²` for area lights. `None` when the sample cannot
-    /// contribute (the point is behind a one-sided emitter, or on it).
-    #[inline]
-    pub fn sample(&self, u: Vec2) -> Option<LightSample> {
-        let point = self.point;
-        match self.kind {
-            Prepared::Dark => return None,
-            Prepared::SolidAngle(rect) => {
-                let radiance = match *self.light {
-                    Light::Rect { radiance, .. } => radiance,
-                    _ => unreachable!("only rect lights are sampled by spherical rectangles"),
-                };
-                let to_light = rect.sample(u) - point;
-                let distance = to_light.length();
-                if distance.is_nan() || distance <= 0.0 {
-                    return None;
-                }
-                return Some(LightSample {
-                    wi: to_light / distance,
-                    distance,
-                    radiance: radiance * rect.solid_angle(),
-                });
-            }
-            Prepared::Direct => {}
-        }
-        match *self.light {
+    pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
+        match *self {
             Light::Point {
                 position,
                 intensity,
@@ -337,7 +241,7 @@ mod tests {
             position: Vec3::new(0.0, 2.0, 0.0),
             intensity: Color::splat(8.0),
         };
-        let s = l.from_point(Vec3::ZERO).sample(Vec2::ZERO).unwrap();
+        let s = l.sample(Vec3::ZERO, Vec2::ZERO).unwrap();
         assert_eq!(s.wi, Vec3::Y);
         assert_eq!(s.distance, 2.0);
         assert_eq!(s.radiance, Color::splat(2.0));
@@ -353,17 +257,15 @@ mod tests {
             radiance: Color::ONE,
             samples: 1,
         };
-        for strategy in [RectSampling::SolidAngle, RectSampling::Area] {
-            let below = l.from_point_with(Vec3::ZERO, strategy);
-            assert!(below.sample(Vec2::splat(0.5)).is_some());
-            let above = l.from_point_with(Vec3::new(0.0, 3.0, 0.0), strategy);
-            assert!(above.sample(Vec2::splat(0.5)).is_none());
-        }
+        assert!(l.sample(Vec3::ZERO, Vec2::splat(0.5)).is_some());
+        assert!(l
+            .sample(Vec3::new(0.0, 3.0, 0.0), Vec2::splat(0.5))
+            .is_none());
     }
 
-    /// Mean and variance of `radiance · cosθ` at `point` (normal `n`) over an n×n grid of `u`.
-    fn irradiance_estimate(light: &LightFromPoint, n: Vec3, grid: u32) -> (f64, f64) {
-        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+    /// Mean of `radiance · cosθ` at `point` (normal `n`) over an n×n grid of `u`.
+    fn irradiance_estimate(light: &Light, point: Vec3, n: Vec3, grid: u32) -> f64 {
+        let mut sum = 0.0f64;
         for j in 0..grid {
             for i in 0..grid {
                 let u = Vec2::new(
@@ -371,45 +273,12 @@ mod tests {
                     (j as f32 + 0.5) / grid as f32,
                 );
                 let e = light
-                    .sample(u)
+                    .sample(point, u)
                     .map_or(0.0, |s| (s.radiance.x * n.dot(s.wi).max(0.0)) as f64);
                 sum += e;
-                sum2 += e * e;
             }
         }
-        let count = (grid * grid) as f64;
-        let mean = sum / count;
-        (mean, sum2 / count - mean * mean)
-    }
-
-    #[test]
-    fn rect_light_strategies_agree_and_solid_angle_is_smoother_near_a_large_light() {
-        // a 4 × 4 light 0.5 above the point: E from the form factor of four 2 × 2 corner rectangles
-        let l = Light::Rect {
-            corner: Vec3::new(-2.0, 0.5, -2.0),
-            edge1: Vec3::new(4.0, 0.0, 0.0),
-            edge2: Vec3::new(0.0, 0.0, 4.0),
-            radiance: Color::ONE,
-            samples: 1,
-        };
-        let corner = |a: f64, b: f64, c: f64| {
-            let (x, y) = (a / c, b / c);
-            let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
-            0.5 * (x / sx * (y / sx).atan() + y / sy * (x / sy).atan())
-        };
-        let exact = 4.0 * corner(2.0, 2.0, 0.5);
-        let p = Vec3::ZERO;
-        let (solid, solid_var) = irradiance_estimate(
-            &l.from_point_with(p, RectSampling::SolidAngle),
-            Vec3::Y,
-            256,
-        );
-        let (area, area_var) =
-            irradiance_estimate(&l.from_point_with(p, RectSampling::Area), Vec3::Y, 256);
-        assert!((solid / exact - 1.0).abs() < 2e-3, "{solid} vs {exact}");
-        assert!((area / exact - 1.0).abs() < 2e-3, "{area} vs {exact}");
-        // the solid-angle estimate only varies with cosθ at the receiver
-        assert!(solid_var < 0.25 * area_var, "{solid_var} vs {area_var}");
+        sum / (grid * grid) as f64
     }
 
     #[test]
@@ -427,13 +296,13 @@ mod tests {
                     radiance: Color::splat(radiance),
                     samples: 1,
                 };
-                let (mean, _) = irradiance_estimate(&l.from_point(Vec3::ZERO), Vec3::Y, 16);
+                let mean = irradiance_estimate(&l, Vec3::ZERO, Vec3::Y, 16);
                 assert!(
                     (mean - 1.0).abs() < 5e-3,
                     "radius {radius} at height {height}: E = {mean}"
                 );
                 // every sample ends on the sphere's near side
-                let s = l.from_point(Vec3::ZERO).sample(Vec2::splat(0.3)).unwrap();
+                let s = l.sample(Vec3::ZERO, Vec2::splat(0.3)).unwrap();
                 let end = s.wi * s.distance;
                 assert!(
                     ((end - Vec3::new(0.0, height, 0.0)).length() - radius).abs()
