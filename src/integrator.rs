@@ -72,7 +72,7 @@ struct Bounce {
     point: Vec3,
     /// Geometric normal on the incoming side.
     ng: Vec3,
-    error: f32,
+    error: Vec3,
     time: f32,
     depth: u32,
     /// Glossy lobe exponent (infinite: perfectly specular).
@@ -287,7 +287,7 @@ impl<'a> Integrator<'a> {
         point: Vec3,
         n: Vec3,
         ng: Vec3,
-        error: f32,
+        error: Vec3,
         d: Vec3,
         time: f32,
         all_samples: bool,

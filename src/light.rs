@@ -33,11 +33,9 @@ pub struct LightSample {
     /// Distance to the sampled point on the light (infinite for directional lights).
     pub distance: f32,
     /// The sample's estimate of the light's contribution to irradiance per unit cosine:
-    /// `I/r²` for a point light, `L·cosθ_light/(r²·pdf_area)` for an area light, so that
-    /// `E ≈ mean(radiance · max(0, n·wi))`.
+    /// `I/r²` for a point light, `L·cosθ_light/(r²·pdf_area)` for a rect or disk light and
+    /// `L/pdf_solid_angle` for a sphere light, so that `E ≈ mean(radiance · max(0, n·wi))`.
     pub radiance: Color,
-    /// True for lights that cannot be hit by rays (point and directional).
-    pub is_delta: bool,
 }
 
 /// A light source.
@@ -109,6 +107,10 @@ impl Light {
 
     /// Samples the light as seen from `point`, using `u` in `[0, 1)²` for area lights. `None` when
     /// the sample cannot contribute (the point is behind a one-sided emitter, or on it).
+    ///
+    /// Rect lights are sampled uniformly by area. Sampling them uniformly by solid angle (Ureña et
+    /// al. 2013) was measured against it at equal time and lost on both scenes tried: the estimate
+    /// was no less noisy there and cost 1.7–2.7× as much (BENCHMARKS.md, "Rect lights").
     #[inline]
     pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
         match *self {
@@ -126,7 +128,6 @@ impl Light {
                     wi: to_light / distance,
                     distance,
                     radiance: intensity / distance_squared,
-                    is_delta: true,
                 })
             }
             Light::Directional {
@@ -136,7 +137,6 @@ impl Light {
                 wi: -direction,
                 distance: f32::INFINITY,
                 radiance: irradiance,
-                is_delta: true,
             }),
             Light::Rect {
                 corner,
@@ -180,20 +180,25 @@ impl Light {
                     return None; // inside the light: it is not a light "from outside" here
                 }
                 let distance_to_center = distance_squared.sqrt();
-                let sin2_max = radius * radius / distance_squared;
-                let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+                // 1 − cos θmax without the cancellation of 1 − √(1 − sin²): a light 10⁴ radii
+                // away has sin² = 10⁻⁸, which 1 − sin² rounds away entirely in f32
+                let ratio = radius / distance_to_center;
+                let one_minus_cos_max = sampling::one_minus_cos_from_sin_squared(ratio * ratio);
                 let frame = Frame::from_z(to_center / distance_to_center);
-                let wi = frame.to_world(sampling::sample_uniform_cone(u, cos_max));
-                // distance to the near surface along wi
+                let wi = frame.to_world(sampling::sample_uniform_cone(u, one_minus_cos_max));
+                // distance to the near surface along wi, as the sphere's own test computes it
+                // (discriminant from the perpendicular offset, root without cancellation)
                 let b = wi.dot(to_center);
-                let c = distance_squared - radius * radius;
-                let distance = (b - (b * b - c).max(0.0).sqrt()).max(0.0);
-                let solid_angle = std::f32::consts::TAU * (1.0 - cos_max);
+                let perpendicular = to_center - wi * b;
+                let root = (radius * radius - perpendicular.length_squared())
+                    .max(0.0)
+                    .sqrt();
+                let c = (distance_to_center - radius) * (distance_to_center + radius);
+                let distance = (c / (b + root)).max(0.0);
                 Some(LightSample {
                     wi,
                     distance,
-                    radiance: radiance * solid_angle,
-                    is_delta: false,
+                    radiance: radiance / sampling::uniform_cone_pdf(one_minus_cos_max),
                 })
             }
         }
@@ -223,7 +228,6 @@ fn area_sample(
         wi,
         distance,
         radiance: radiance * (cos_light * area / distance_squared),
-        is_delta: false,
     })
 }
 
@@ -241,7 +245,6 @@ mod tests {
         assert_eq!(s.wi, Vec3::Y);
         assert_eq!(s.distance, 2.0);
         assert_eq!(s.radiance, Color::splat(2.0));
-        assert!(s.is_delta);
     }
 
     #[test]
@@ -258,5 +261,56 @@ mod tests {
         assert!(l
             .sample(Vec3::new(0.0, 3.0, 0.0), Vec2::splat(0.5))
             .is_none());
+    }
+
+    /// Mean of `radiance · cosθ` at `point` (normal `n`) over an n×n grid of `u`.
+    fn irradiance_estimate(light: &Light, point: Vec3, n: Vec3, grid: u32) -> f64 {
+        let mut sum = 0.0f64;
+        for j in 0..grid {
+            for i in 0..grid {
+                let u = Vec2::new(
+                    (i as f32 + 0.5) / grid as f32,
+                    (j as f32 + 0.5) / grid as f32,
+                );
+                let e = light
+                    .sample(point, u)
+                    .map_or(0.0, |s| (s.radiance.x * n.dot(s.wi).max(0.0)) as f64);
+                sum += e;
+            }
+        }
+        sum / (grid * grid) as f64
+    }
+
+    #[test]
+    fn small_and_far_sphere_lights_keep_their_irradiance() {
+        // E = π·L·sin²θmax for a sphere light straight above a surface (kd = 1 reflects E): the
+        // mean of L·Ω·cosθ over the cone is L·2π(1 − cos)·(1 + cos)/2 = π·L·sin². Before the
+        // stable 1 − cos, 10³ radii gave 1.073 of it and 10⁴ gave 0.
+        for radii in [10.0f32, 1e2, 1e3, 1e4, 1e5, 1e6] {
+            for (radius, height) in [(1.0f32, radii), (1.0 / radii, 1.0)] {
+                let sin2 = (radius as f64 / height as f64).powi(2);
+                let radiance = (1.0 / (std::f64::consts::PI * sin2)) as f32; // E = 1
+                let l = Light::Sphere {
+                    center: Vec3::new(0.0, height, 0.0),
+                    radius,
+                    radiance: Color::splat(radiance),
+                    samples: 1,
+                };
+                let mean = irradiance_estimate(&l, Vec3::ZERO, Vec3::Y, 16);
+                assert!(
+                    (mean - 1.0).abs() < 5e-3,
+                    "radius {radius} at height {height}: E = {mean}"
+                );
+                // every sample ends on the sphere's near side
+                let s = l.sample(Vec3::ZERO, Vec2::splat(0.3)).unwrap();
+                let end = s.wi * s.distance;
+                assert!(
+                    ((end - Vec3::new(0.0, height, 0.0)).length() - radius).abs()
+                        < 1e-2 * radius + 1e-6 * height,
+                    "distance {} for radius {radius} at height {height}",
+                    s.distance
+                );
+            }
+        }
     }
 }

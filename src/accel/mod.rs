@@ -12,7 +12,7 @@ mod build;
 mod bvh;
 pub mod kernels;
 mod mesh_accel;
-mod watertight;
+pub(crate) mod watertight;
 mod wide;
 
 #[cfg(test)]

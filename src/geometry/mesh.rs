@@ -49,13 +49,12 @@ impl TriangleMesh {
             Some(t) => t[i0] * w + t[i1] * u + t[i2] * v,
             None => Vec2::new(u, v),
         };
-        let magnitude = p[i0].abs().max(p[i1].abs()).max(p[i2].abs()).max_element();
         crate::geometry::SurfaceHit {
             point,
             geometric_normal,
             shading_normal,
             uv,
-            error: magnitude * 8.0 * f32::EPSILON,
+            error: super::barycentric_point_error([p[i0], p[i1], p[i2]], [w, u, v]),
         }
     }
 }

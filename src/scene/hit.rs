@@ -85,7 +85,7 @@ impl<'a> Hit<'a> {
         };
         let point = transform.point_to_world(local.point);
         let error =
-            local.error * transform.max_stretch() + point.abs().max_element() * 4.0 * f32::EPSILON;
+            crate::math::transformed_point_error(&transform.matrix(), local.point, local.error);
         SurfaceHit {
             point,
             geometric_normal: transform.normal_to_world(local.geometric_normal),
