@@ -183,6 +183,29 @@ impl RenderIdentity {
     }
 }
 
+impl RenderIdentity {
+    /// The identity as bytes (the layout checkpoints store it in), for other files that must
+    /// record which render they belong to, such as the farm's parts. Two identities are equal
+    /// exactly when their bytes are.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        write_identity_fields(self, &mut bytes).expect("writing to memory cannot fail");
+        bytes
+    }
+
+    /// Reads an identity written by [`RenderIdentity::to_bytes`]; every byte must be used.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointProblem> {
+        let mut reader = FieldReader::new(bytes);
+        let identity = read_identity_fields(&mut reader)?;
+        if !reader.inner.is_empty() {
+            return Err(CheckpointProblem::Corrupt(
+                "bytes after the render identity".into(),
+            ));
+        }
+        Ok(identity)
+    }
+}
+
 /// FNV-1a over the scene's canonical content: the camera, materials, lights, top-level objects and
 /// the geometry they place. Debug output of `f32` is the shortest text that round-trips, so it is
 /// a lossless rendering of every value, streamed into the hash and never materialised; mesh
@@ -574,9 +597,7 @@ fn read_identity_fields<R: Read>(
     })
 }
 
-fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) -> io::Result<()> {
-    out.write_all(&MAGIC)?;
-    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+fn write_identity_fields(identity: &RenderIdentity, out: &mut impl Write) -> io::Result<()> {
     let version = identity.glint_version.as_bytes();
     let version = &version[..version.len().min(u16::MAX as usize)];
     out.write_all(&(version.len() as u16).to_le_bytes())?;
@@ -608,6 +629,13 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     ] {
         out.write_all(&v.to_le_bytes())?;
     }
+    Ok(())
+}
+
+fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) -> io::Result<()> {
+    out.write_all(&MAGIC)?;
+    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+    write_identity_fields(identity, out)?;
     let c = &state.counters;
     for v in [c.camera, c.shadow, c.reflection, c.refraction] {
         out.write_all(&v.to_le_bytes())?;

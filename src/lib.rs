@@ -13,6 +13,7 @@ pub mod camera;
 pub mod checkpoint;
 pub mod color;
 pub mod error;
+pub mod farm;
 pub mod film;
 pub mod filter;
 pub mod geometry;

@@ -6,8 +6,11 @@
 //! name the file, the line and column or the key path, and what is expected.
 
 mod objects;
+mod references;
 mod schema;
 mod strict;
+
+pub use references::referenced_files;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

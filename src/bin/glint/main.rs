@@ -4,6 +4,9 @@
 mod bench_cmd;
 mod check_cmd;
 mod compare_cmd;
+mod merge_cmd;
+mod part_cmd;
+mod plan_cmd;
 mod render_cmd;
 
 use std::path::PathBuf;
@@ -42,6 +45,10 @@ enum Command {
         /// Second image (.exr), of the same size.
         b: PathBuf,
     },
+    /// Merge the parts of a render (.glpart files) into the image a one-machine render writes.
+    Merge(merge_cmd::MergeArgs),
+    /// Split a render into part jobs for a farm; prints them as JSON.
+    Plan(plan_cmd::PlanArgs),
 }
 
 /// A failure with the exit status it maps to.
@@ -77,6 +84,8 @@ fn main() -> ExitCode {
         Command::Check { scene } => check_cmd::run(&scene),
         Command::Bench(args) => bench_cmd::run(args),
         Command::Compare { a, b } => compare_cmd::run(&a, &b),
+        Command::Merge(args) => merge_cmd::run(args),
+        Command::Plan(args) => plan_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

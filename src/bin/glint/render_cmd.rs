@@ -77,6 +77,9 @@ pub struct RenderArgs {
     /// GLINT_MEMORY_LIMIT sets it too).
     #[arg(long, value_name = "SIZE")]
     pub memory_limit: Option<String>,
+    /// Parts for a farm: --crop, --sample-range, --piece (see part_cmd).
+    #[command(flatten)]
+    pub part: crate::part_cmd::PartArgs,
     /// Test hook: act as if Ctrl-C were pressed once N tile-passes have finished.
     #[arg(long, hide = true, value_name = "N")]
     pub test_cancel_after: Option<u64>,
@@ -112,7 +115,7 @@ fn override_u32(
 
 /// Loads the scene with the command line's overrides applied, refusing renders over the memory
 /// budget before anything large is allocated.
-fn load(args: &RenderArgs) -> Result<Scene, Failure> {
+pub(crate) fn load(args: &RenderArgs) -> Result<Scene, Failure> {
     let source = std::fs::read_to_string(&args.scene).map_err(|e| {
         Failure::usage(format!(
             "{}: cannot read the scene file: {e}",
@@ -302,6 +305,9 @@ fn output_path(args: &RenderArgs) -> Result<PathBuf, Failure> {
 
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
+    if crate::part_cmd::wants_parts(&args) {
+        return crate::part_cmd::run(args);
+    }
     let output = output_path(&args)?;
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;

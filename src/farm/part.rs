@@ -1,0 +1,800 @@
+//! The `.glpart` file: the exact film sums of one part of a render, what it covers, and which
+//! render it belongs to.
+//!
+//! A part is written by `glint render … -o NAME.glpart` and read by `glint merge`. The reader
+//! streams: [`PartReader::open`] reads and checks the small header alone (so a merge can check
+//! every part's identity and coverage before reading any sums), then [`PartReader::add_to`] adds
+//! the sums to a film as they are read, and checks the final checksum and the end of the file.
+//!
+//! # File format (version 1, all integers little-endian)
+//!
+//! | field | encoding |
+//! |---|---|
+//! | magic | the 8 bytes `GLINTPRT` |
+//! | format version | `u32` ([`FORMAT_VERSION`]) |
+//! | glint version | `u16` length + UTF-8 bytes (at most [`MAX_VERSION_BYTES`]) |
+//! | render identity | `u32` length + bytes (at most [`MAX_IDENTITY_BYTES`]): [`RenderIdentity::to_bytes`] of the whole render, without crop or sample range; parts merge only when these bytes are equal |
+//! | width, height, spp | `u32` each: the whole render's image size and samples per pixel |
+//! | crop | `x0 y0 x1 y1` as `u32`: the pixel window `[x0, x1) × [y0, y1)`, non-empty, inside the image |
+//! | samples | `a b` as `u32`: samples `[a, b)` of every pixel in the crop, `a < b ≤ spp` |
+//! | header checksum | CRC-32 (IEEE) of every byte before it, `u32` |
+//! | sums | per pixel of the crop, row-major: Σw·r, Σw·g, Σw·b and Σw as zig-zag LEB128 `i128` (the film's 2⁻⁴⁰ fixed point, [`crate::film`]); the sample count is `b − a` and not stored |
+//! | checksum | CRC-32 (IEEE) of every byte before it (header included), `u32`; nothing may follow |
+//!
+//! A truncated file fails either a field read, the header checksum or the final checksum; a
+//! damaged one fails a checksum. Files are written like images and checkpoints: to a temporary
+//! file beside the destination, flushed to disk, then renamed.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use crate::checkpoint::RenderIdentity;
+use crate::film::{Film, PixelSum};
+use crate::image_io::write_atomically;
+use crate::render::Crop;
+
+use super::coverage::Coverage;
+
+/// The first eight bytes of every part.
+pub const MAGIC: [u8; 8] = *b"GLINTPRT";
+
+/// The version of the file layout this glint writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The file extension that makes `glint render` write a part instead of an image.
+pub const EXTENSION: &str = "glpart";
+
+/// Longest glint version string a part may record.
+pub const MAX_VERSION_BYTES: usize = 256;
+
+/// Longest render identity a part may record (a guard against allocating for garbage).
+pub const MAX_IDENTITY_BYTES: usize = 1 << 20;
+
+/// Longest LEB128 encoding of a 128-bit value: ⌈128 / 7⌉ bytes.
+const MAX_VARINT_BYTES: usize = 19;
+
+/// True when `path` names a part file (extension `.glpart`, any case).
+pub fn is_part_path(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(EXTENSION))
+}
+
+/// Everything a part records besides its sums.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PartHeader {
+    /// Version of the glint that rendered the part.
+    pub glint_version: String,
+    /// [`RenderIdentity::to_bytes`] of the whole render (opaque here: compared byte for byte).
+    pub identity: Vec<u8>,
+    /// The whole image's width in pixels.
+    pub width: u32,
+    /// The whole image's height in pixels.
+    pub height: u32,
+    /// The whole render's samples per pixel.
+    pub spp: u32,
+    /// What this part holds.
+    pub coverage: Coverage,
+}
+
+impl PartHeader {
+    /// The header of a part of the render `identity` (of the whole image and every sample).
+    pub fn new(identity: &RenderIdentity, coverage: Coverage) -> Self {
+        PartHeader {
+            glint_version: env!("CARGO_PKG_VERSION").to_string(),
+            identity: identity.to_bytes(),
+            width: identity.width,
+            height: identity.height,
+            spp: identity.spp,
+            coverage,
+        }
+    }
+
+    /// The decoded render identity, for explaining why two parts do not belong together.
+    pub fn render_identity(&self) -> Option<RenderIdentity> {
+        RenderIdentity::from_bytes(&self.identity).ok()
+    }
+
+    /// True when both headers belong to the same render.
+    pub fn same_render(&self, other: &PartHeader) -> bool {
+        self.identity == other.identity
+            && self.glint_version == other.glint_version
+            && (self.width, self.height, self.spp) == (other.width, other.height, other.spp)
+    }
+
+    /// Why `other` does not belong to the same render as `self`, as a human-readable list.
+    pub fn differences(&self, other: &PartHeader) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.glint_version != other.glint_version {
+            out.push(format!(
+                "glint {} against glint {}",
+                other.glint_version, self.glint_version
+            ));
+        }
+        if let (Some(ours), Some(theirs)) = (self.render_identity(), other.render_identity()) {
+            out.extend(ours.differences(&theirs));
+        }
+        if out.is_empty() && !self.same_render(other) {
+            out.push("their render identities differ".into());
+        }
+        out
+    }
+
+    /// Checks the fields against each other (a header that passed its checksum can still be
+    /// nonsense if it was written by something else).
+    fn validate(&self) -> Result<(), PartProblem> {
+        let c = &self.coverage.crop;
+        let bad = |what: String| Err(PartProblem::Corrupt(what));
+        if self.width == 0 || self.height == 0 || self.spp == 0 {
+            return bad(format!(
+                "an empty render ({}x{}, {} spp)",
+                self.width, self.height, self.spp
+            ));
+        }
+        if !(c.x0 < c.x1 && c.x1 <= self.width && c.y0 < c.y1 && c.y1 <= self.height) {
+            return bad(format!(
+                "the crop {},{},{},{} is empty or outside the {}x{} image",
+                c.x0, c.y0, c.x1, c.y1, self.width, self.height
+            ));
+        }
+        let (a, b) = self.coverage.samples;
+        if !(a < b && b <= self.spp) {
+            return bad(format!(
+                "the sample range {a}..{b} is empty or beyond {} spp",
+                self.spp
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why a part could not be written or read.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {problem}", path.display())]
+pub struct PartError {
+    /// The part file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub problem: PartProblem,
+}
+
+/// What is wrong with a part.
+#[derive(Debug, thiserror::Error)]
+pub enum PartProblem {
+    /// The file could not be opened or read.
+    #[error("cannot read the part: {0}")]
+    Read(io::Error),
+    /// The file could not be written.
+    #[error("cannot write the part: {0}")]
+    Write(String),
+    /// The file does not start with [`MAGIC`].
+    #[error("not a glint part (it does not start with the bytes GLINTPRT)")]
+    NotAPart,
+    /// The file has another layout version.
+    #[error(
+        "part format version {0} cannot be read by this glint (it reads version {FORMAT_VERSION})"
+    )]
+    UnsupportedVersion(u32),
+    /// The file ends early.
+    #[error("the part is truncated ({0})")]
+    Truncated(String),
+    /// Damaged or inconsistent.
+    #[error("the part is damaged ({0})")]
+    Corrupt(String),
+    /// The film given to write does not hold exactly the coverage's samples.
+    #[error("the render is incomplete: {0}")]
+    Incomplete(String),
+}
+
+impl PartProblem {
+    fn at(self, path: &Path) -> PartError {
+        PartError {
+            path: path.to_path_buf(),
+            problem: self,
+        }
+    }
+}
+
+/// Writes the part `header` with the sums of `film` (the whole render's film) to `path`
+/// atomically. Every pixel in the coverage must hold exactly its `b − a` samples.
+pub fn write(path: &Path, header: &PartHeader, film: &Film) -> Result<(), PartError> {
+    check_film(header, film).map_err(|p| p.at(path))?;
+    write_atomically(path, |temporary| {
+        let file = File::create(temporary).map_err(|e| e.to_string())?;
+        let mut out = HashingWriter::new(BufWriter::with_capacity(1 << 20, file));
+        encode(header, film, &mut out).map_err(|e| e.to_string())?;
+        let file = out.inner.into_inner().map_err(|e| e.to_string())?;
+        // on disk before the rename, so that a power loss cannot leave an empty part
+        file.sync_all().map_err(|e| e.to_string())
+    })
+    .map_err(|e| {
+        let message = match e {
+            crate::image_io::ImageError::Write { message, .. } => message,
+            other => other.to_string(),
+        };
+        PartProblem::Write(message).at(path)
+    })
+}
+
+/// The complete bytes of a part, for tests and tools.
+pub fn to_bytes(header: &PartHeader, film: &Film) -> Result<Vec<u8>, PartProblem> {
+    check_film(header, film)?;
+    let mut out = HashingWriter::new(Vec::new());
+    encode(header, film, &mut out).expect("writing to memory cannot fail");
+    Ok(out.inner)
+}
+
+fn check_film(header: &PartHeader, film: &Film) -> Result<(), PartProblem> {
+    header.validate()?;
+    if (film.width(), film.height()) != (header.width, header.height) {
+        return Err(PartProblem::Incomplete(format!(
+            "the film is {}x{}, the render {}x{}",
+            film.width(),
+            film.height(),
+            header.width,
+            header.height
+        )));
+    }
+    let c = header.coverage.crop;
+    let (a, b) = header.coverage.samples;
+    for y in c.y0..c.y1 {
+        for x in c.x0..c.x1 {
+            let count = film.pixel(x, y).count;
+            if count != b - a {
+                return Err(PartProblem::Incomplete(format!(
+                    "pixel ({x}, {y}) has {count} samples, the part covers {}",
+                    b - a
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn encode<W: Write>(
+    header: &PartHeader,
+    film: &Film,
+    out: &mut HashingWriter<W>,
+) -> io::Result<()> {
+    encode_header(header, out)?;
+    let c = header.coverage.crop;
+    let mut row = Vec::with_capacity((c.x1 - c.x0) as usize * 4 * MAX_VARINT_BYTES);
+    for y in c.y0..c.y1 {
+        row.clear();
+        for x in c.x0..c.x1 {
+            let p = film.pixel(x, y);
+            for v in [p.rgb[0], p.rgb[1], p.rgb[2], p.weight] {
+                push_varint(&mut row, zigzag(v));
+            }
+        }
+        out.write_all(&row)?;
+    }
+    let checksum = out.checksum();
+    out.write_all(&checksum.to_le_bytes())?;
+    out.flush()
+}
+
+fn encode_header<W: Write>(header: &PartHeader, out: &mut HashingWriter<W>) -> io::Result<()> {
+    out.write_all(&MAGIC)?;
+    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+    let version = header.glint_version.as_bytes();
+    let version = &version[..version.len().min(MAX_VERSION_BYTES)];
+    out.write_all(&(version.len() as u16).to_le_bytes())?;
+    out.write_all(version)?;
+    out.write_all(&(header.identity.len() as u32).to_le_bytes())?;
+    out.write_all(&header.identity)?;
+    let c = header.coverage.crop;
+    let (a, b) = header.coverage.samples;
+    for v in [
+        header.width,
+        header.height,
+        header.spp,
+        c.x0,
+        c.y0,
+        c.x1,
+        c.y1,
+        a,
+        b,
+    ] {
+        out.write_all(&v.to_le_bytes())?;
+    }
+    let checksum = out.checksum();
+    out.write_all(&checksum.to_le_bytes())
+}
+
+/// A part being read: its header, and the sums still to come.
+pub struct PartReader<R> {
+    header: PartHeader,
+    input: Input<R>,
+}
+
+impl PartReader<File> {
+    /// Opens the part at `path` and reads its header (checking magic, version, the header
+    /// checksum and that the fields make sense), leaving the sums unread.
+    pub fn open(path: &Path) -> Result<Self, PartError> {
+        let file = File::open(path).map_err(|e| PartProblem::Read(e).at(path))?;
+        PartReader::new(file).map_err(|p| p.at(path))
+    }
+}
+
+impl<R: Read> PartReader<R> {
+    /// Reads the header from `source`.
+    pub fn new(source: R) -> Result<Self, PartProblem> {
+        let mut input = Input::new(source);
+        let header = read_header(&mut input)?;
+        Ok(PartReader { header, input })
+    }
+
+    /// The part's header.
+    pub fn header(&self) -> &PartHeader {
+        &self.header
+    }
+
+    /// Adds the part's sums to `film` (the whole render's film) as they are read, then checks the
+    /// checksum and that nothing follows it. On an error the film holds some of the sums: a
+    /// caller that refuses the part must drop it.
+    pub fn add_to(mut self, film: &mut Film) -> Result<(), PartProblem> {
+        let h = &self.header;
+        if (film.width(), film.height()) != (h.width, h.height) {
+            return Err(PartProblem::Corrupt(format!(
+                "a {}x{} part for a {}x{} film",
+                h.width,
+                h.height,
+                film.width(),
+                film.height()
+            )));
+        }
+        let c = h.coverage.crop;
+        let count = h.coverage.samples.1 - h.coverage.samples.0;
+        for y in c.y0..c.y1 {
+            for x in c.x0..c.x1 {
+                let sum = PixelSum {
+                    rgb: [self.input.i128()?, self.input.i128()?, self.input.i128()?],
+                    weight: self.input.i128()?,
+                    count,
+                };
+                film.pixel_mut(x, y).merge(&sum);
+            }
+        }
+        let computed = self.input.checksum();
+        let stored = self.input.u32()?;
+        if stored != computed {
+            return Err(PartProblem::Corrupt("its checksum does not match".into()));
+        }
+        if self.input.byte().is_ok() {
+            return Err(PartProblem::Corrupt("bytes after the checksum".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Decodes a whole part held in memory into a film of its render's size.
+pub fn decode(bytes: &[u8]) -> Result<(PartHeader, Film), PartProblem> {
+    let reader = PartReader::new(bytes)?;
+    let header = reader.header().clone();
+    let mut film = Film::new(header.width, header.height);
+    reader.add_to(&mut film)?;
+    Ok((header, film))
+}
+
+fn read_header<R: Read>(input: &mut Input<R>) -> Result<PartHeader, PartProblem> {
+    let mut magic = [0u8; 8];
+    let got = input.up_to(&mut magic)?;
+    if got < magic.len() || magic != MAGIC {
+        return Err(
+            if got > 0 && got < magic.len() && magic[..got] == MAGIC[..got] {
+                PartProblem::Truncated(format!("{got} bytes"))
+            } else {
+                PartProblem::NotAPart
+            },
+        );
+    }
+    let version = input.u32()?;
+    if version != FORMAT_VERSION {
+        return Err(PartProblem::UnsupportedVersion(version));
+    }
+    let length = input.u16()? as usize;
+    if length > MAX_VERSION_BYTES {
+        return Err(PartProblem::Corrupt(format!(
+            "a glint version of {length} bytes"
+        )));
+    }
+    let glint_version = String::from_utf8(input.bytes(length)?)
+        .map_err(|_| PartProblem::Corrupt("the glint version is not UTF-8".into()))?;
+    let length = input.u32()? as usize;
+    if length > MAX_IDENTITY_BYTES {
+        return Err(PartProblem::Corrupt(format!(
+            "a render identity of {length} bytes"
+        )));
+    }
+    let identity = input.bytes(length)?;
+    let mut v = [0u32; 9];
+    for slot in &mut v {
+        *slot = input.u32()?;
+    }
+    let computed = input.checksum();
+    if input.u32()? != computed {
+        return Err(PartProblem::Corrupt(
+            "its header checksum does not match".into(),
+        ));
+    }
+    let header = PartHeader {
+        glint_version,
+        identity,
+        width: v[0],
+        height: v[1],
+        spp: v[2],
+        coverage: Coverage {
+            crop: Crop {
+                x0: v[3],
+                y0: v[4],
+                x1: v[5],
+                y1: v[6],
+            },
+            samples: (v[7], v[8]),
+        },
+    };
+    header.validate()?;
+    Ok(header)
+}
+
+/// Maps signed to unsigned so that small magnitudes of either sign get short varints.
+fn zigzag(v: i128) -> u128 {
+    ((v << 1) ^ (v >> 127)) as u128
+}
+
+fn unzigzag(v: u128) -> i128 {
+    ((v >> 1) as i128) ^ -((v & 1) as i128)
+}
+
+fn push_varint(out: &mut Vec<u8>, mut v: u128) {
+    loop {
+        let byte = (v & 0x7f) as u8;
+        v >>= 7;
+        if v == 0 {
+            out.push(byte);
+            return;
+        }
+        out.push(byte | 0x80);
+    }
+}
+
+/// A writer that computes the CRC-32 of everything written through it.
+struct HashingWriter<W> {
+    inner: W,
+    hasher: crc32fast::Hasher,
+}
+
+impl<W: Write> HashingWriter<W> {
+    fn new(inner: W) -> Self {
+        HashingWriter {
+            inner,
+            hasher: crc32fast::Hasher::new(),
+        }
+    }
+
+    fn checksum(&self) -> u32 {
+        self.hasher.clone().finalize()
+    }
+}
+
+impl<W: Write> Write for HashingWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// A buffered reader that hashes the bytes it hands out (not those it has only buffered), so
+/// that a checksum can be compared at any point of the stream.
+struct Input<R> {
+    inner: R,
+    buffer: Box<[u8]>,
+    position: usize,
+    filled: usize,
+    hashed: usize,
+    hasher: crc32fast::Hasher,
+    offset: u64,
+}
+
+impl<R: Read> Input<R> {
+    fn new(inner: R) -> Self {
+        Input {
+            inner,
+            buffer: vec![0u8; 1 << 16].into_boxed_slice(),
+            position: 0,
+            filled: 0,
+            hashed: 0,
+            hasher: crc32fast::Hasher::new(),
+            offset: 0,
+        }
+    }
+
+    /// Refills the buffer; false at the end of the input.
+    fn refill(&mut self) -> Result<bool, PartProblem> {
+        self.hasher.update(&self.buffer[self.hashed..self.position]);
+        self.offset += self.position as u64;
+        self.position = 0;
+        self.hashed = 0;
+        self.filled = 0;
+        loop {
+            match self.inner.read(&mut self.buffer) {
+                Ok(n) => {
+                    self.filled = n;
+                    return Ok(n > 0);
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(PartProblem::Read(e)),
+            }
+        }
+    }
+
+    #[inline]
+    fn byte(&mut self) -> Result<u8, PartProblem> {
+        if self.position == self.filled && !self.refill()? {
+            return Err(PartProblem::Truncated(format!(
+                "it ends after {} bytes",
+                self.offset
+            )));
+        }
+        let byte = self.buffer[self.position];
+        self.position += 1;
+        Ok(byte)
+    }
+
+    /// Fills as much of `out` as the input has; returns how many bytes.
+    fn up_to(&mut self, out: &mut [u8]) -> Result<usize, PartProblem> {
+        for (i, slot) in out.iter_mut().enumerate() {
+            if self.position == self.filled && !self.refill()? {
+                return Ok(i);
+            }
+            *slot = self.buffer[self.position];
+            self.position += 1;
+        }
+        Ok(out.len())
+    }
+
+    fn bytes(&mut self, length: usize) -> Result<Vec<u8>, PartProblem> {
+        let mut out = vec![0u8; length];
+        for slot in &mut out {
+            *slot = self.byte()?;
+        }
+        Ok(out)
+    }
+
+    fn u16(&mut self) -> Result<u16, PartProblem> {
+        Ok(u16::from_le_bytes([self.byte()?, self.byte()?]))
+    }
+
+    fn u32(&mut self) -> Result<u32, PartProblem> {
+        let mut b = [0u8; 4];
+        for slot in &mut b {
+            *slot = self.byte()?;
+        }
+        Ok(u32::from_le_bytes(b))
+    }
+
+    #[inline]
+    fn i128(&mut self) -> Result<i128, PartProblem> {
+        let mut value = 0u128;
+        for i in 0..MAX_VARINT_BYTES {
+            let byte = self.byte()?;
+            let bits = (byte & 0x7f) as u128;
+            // the 19th byte may only carry the top two bits of 128
+            if i == MAX_VARINT_BYTES - 1 && bits > 0b11 {
+                break;
+            }
+            value |= bits << (7 * i);
+            if byte & 0x80 == 0 {
+                return Ok(unzigzag(value));
+            }
+        }
+        Err(PartProblem::Corrupt("an over-long number".into()))
+    }
+
+    /// CRC-32 of every byte handed out so far.
+    fn checksum(&mut self) -> u32 {
+        self.hasher.update(&self.buffer[self.hashed..self.position]);
+        self.hashed = self.position;
+        self.hasher.clone().finalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::Color;
+    use crate::scene_file::parse_scene;
+
+    const SCENE: &str = r#"
+        [render]
+        width = 21
+        height = 13
+        spp = 6
+        [camera]
+        position = [0, 0, 5]
+        look_at = [0, 0, 0]
+        [[objects]]
+        type = "sphere"
+        center = [0, 0, 0]
+        radius = 1
+    "#;
+
+    fn identity(text: &str) -> RenderIdentity {
+        RenderIdentity::of(
+            &parse_scene(text, Path::new("part-test.toml")).unwrap(),
+            None,
+            None,
+        )
+    }
+
+    fn coverage(x0: u32, y0: u32, x1: u32, y1: u32, a: u32, b: u32) -> Coverage {
+        Coverage {
+            crop: Crop { x0, y0, x1, y1 },
+            samples: (a, b),
+        }
+    }
+
+    /// A film holding `b − a` awkward samples (huge, tiny, negative) in every covered pixel.
+    fn film_for(header: &PartHeader) -> Film {
+        let mut film = Film::new(header.width, header.height);
+        let c = header.coverage.crop;
+        for y in c.y0..c.y1 {
+            for x in c.x0..c.x1 {
+                for s in header.coverage.samples.0..header.coverage.samples.1 {
+                    let value = Color::new(x as f32 * 1e19, -(y as f32) * 1e-9, s as f32);
+                    film.pixel_mut(x, y).add_sample(value, 0.25 + s as f32);
+                }
+            }
+        }
+        film
+    }
+
+    #[test]
+    fn a_part_round_trips_its_header_and_exactly_its_sums() {
+        let header = PartHeader::new(&identity(SCENE), coverage(3, 2, 20, 9, 1, 5));
+        let film = film_for(&header);
+        let bytes = to_bytes(&header, &film).unwrap();
+        assert_eq!(&bytes[..8], b"GLINTPRT");
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 1);
+        let (back, decoded) = decode(&bytes).unwrap();
+        assert_eq!(back, header);
+        assert_eq!(decoded, film, "covered pixels exact, all others empty");
+        assert_eq!(back.render_identity(), Some(identity(SCENE)));
+        // through a file, atomically
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.glpart");
+        write(&path, &header, &film).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), bytes);
+        let reader = PartReader::open(&path).unwrap();
+        assert_eq!(reader.header(), &header);
+        let mut merged = Film::new(21, 13);
+        reader.add_to(&mut merged).unwrap();
+        assert_eq!(merged, film);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn the_layout_is_little_endian_as_documented() {
+        let id = identity(SCENE);
+        let header = PartHeader::new(&id, coverage(0, 0, 1, 1, 0, 1));
+        let mut film = Film::new(21, 13);
+        film.pixel_mut(0, 0)
+            .add_sample(Color::new(1.0, -1.0, 0.0), 1.0);
+        let bytes = to_bytes(&header, &film).unwrap();
+        let version = env!("CARGO_PKG_VERSION").as_bytes();
+        let mut expected = b"GLINTPRT".to_vec();
+        expected.extend(1u32.to_le_bytes());
+        expected.extend((version.len() as u16).to_le_bytes());
+        expected.extend(version);
+        expected.extend((id.to_bytes().len() as u32).to_le_bytes());
+        expected.extend(id.to_bytes());
+        for v in [21u32, 13, 6, 0, 0, 1, 1, 0, 1] {
+            expected.extend(v.to_le_bytes());
+        }
+        expected.extend(crc32fast::hash(&expected).to_le_bytes());
+        // 1.0 is 2^40 in fixed point: zig-zag 2^41, in LEB128 (7 bits a byte, low first) five
+        // bytes of zeros then bit 6 of the sixth; -1.0 zig-zags to 2^41 - 1: 41 ones; 0 is 0;
+        // the weight is 2^41 again
+        let two_41 = [0x80, 0x80, 0x80, 0x80, 0x80, 0x40];
+        let two_41_minus_1 = [0xff, 0xff, 0xff, 0xff, 0xff, 0x3f];
+        expected.extend(two_41);
+        expected.extend(two_41_minus_1);
+        expected.push(0);
+        expected.extend(two_41);
+        expected.extend(crc32fast::hash(&expected).to_le_bytes());
+        assert_eq!(bytes, expected);
+    }
+
+    #[test]
+    fn every_truncation_and_every_damaged_byte_is_refused() {
+        let header = PartHeader::new(&identity(SCENE), coverage(0, 0, 21, 13, 0, 6));
+        let bytes = to_bytes(&header, &film_for(&header)).unwrap();
+        // every length: inside the magic, the header, the sums, the checksum
+        for length in 0..bytes.len() {
+            let problem = decode(&bytes[..length]).expect_err(&format!("{length} bytes"));
+            // the reader knows how many numbers follow the header, so every cut is a truncation
+            match (length, &problem) {
+                (0, PartProblem::NotAPart) | (1.., PartProblem::Truncated(_)) => {}
+                other => panic!("{other:?}"),
+            }
+        }
+        for position in 0..bytes.len() {
+            for flip in [0x01u8, 0x80] {
+                let mut damaged = bytes.clone();
+                damaged[position] ^= flip;
+                assert!(decode(&damaged).is_err(), "flip {flip:#x} at {position}");
+            }
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(matches!(decode(&longer), Err(PartProblem::Corrupt(m)) if m.contains("after")));
+        let mut future = bytes.clone();
+        future[8] = 2;
+        assert!(matches!(
+            decode(&future),
+            Err(PartProblem::UnsupportedVersion(2))
+        ));
+        assert!(matches!(
+            decode(b"P6 not a part at all"),
+            Err(PartProblem::NotAPart)
+        ));
+    }
+
+    #[test]
+    fn a_header_with_a_good_checksum_but_impossible_fields_is_refused() {
+        let id = identity(SCENE);
+        for (cov, what) in [
+            (coverage(0, 0, 22, 13, 0, 6), "outside"),
+            (coverage(5, 0, 5, 13, 0, 6), "empty"),
+            (coverage(0, 0, 21, 13, 3, 3), "sample range"),
+            (coverage(0, 0, 21, 13, 0, 7), "beyond 6 spp"),
+        ] {
+            let header = PartHeader::new(&id, cov);
+            // the header alone, without the writer's own checks
+            let mut out = HashingWriter::new(Vec::new());
+            encode_header(&header, &mut out).unwrap();
+            match PartReader::new(out.inner.as_slice()) {
+                Err(PartProblem::Corrupt(m)) => assert!(m.contains(what), "{m}"),
+                Err(other) => panic!("{other:?}"),
+                Ok(_) => panic!("accepted {cov:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_film_that_does_not_hold_the_coverage_is_not_written() {
+        let header = PartHeader::new(&identity(SCENE), coverage(0, 0, 4, 4, 0, 6));
+        let mut film = film_for(&header);
+        film.pixel_mut(3, 3).count -= 1;
+        assert!(matches!(
+            to_bytes(&header, &film),
+            Err(PartProblem::Incomplete(m)) if m.contains("pixel (3, 3)")
+        ));
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write(&dir.path().join("p.glpart"), &header, &film).is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn parts_of_other_scenes_or_settings_are_told_apart() {
+        let a = PartHeader::new(&identity(SCENE), coverage(0, 0, 21, 13, 0, 6));
+        let moved = PartHeader::new(
+            &identity(&SCENE.replace("radius = 1", "radius = 2")),
+            a.coverage,
+        );
+        assert!(!a.same_render(&moved));
+        assert!(a.differences(&moved).iter().any(|d| d.contains("scene")));
+        let more = PartHeader::new(&identity(&SCENE.replace("spp = 6", "spp = 8")), a.coverage);
+        assert!(a.differences(&more).iter().any(|d| d.contains("spp")));
+        let other_crop = PartHeader::new(&identity(SCENE), coverage(0, 0, 1, 1, 0, 1));
+        assert!(a.same_render(&other_crop), "coverage is not identity");
+        assert!(is_part_path(Path::new("x/p.GLPART")) && !is_part_path(Path::new("p.png")));
+    }
+}

@@ -1,0 +1,139 @@
+//! The files a scene file reads besides itself (meshes today), for tools that must ship a scene
+//! with everything it needs, such as `glint plan`'s `inputs`.
+//!
+//! It reads the TOML on its own, as plain tables, rather than from the loader, so that it stays a
+//! small separate pass: call it on a scene that has already loaded (the loader's errors are the
+//! ones to report). It collects the string value of every `file` key in `[[objects]]` and
+//! `[geometry.*]` tables, at any depth (group members included); a new key that names a file
+//! must be added here.
+
+use std::path::{Component, Path, PathBuf};
+
+use crate::error::SceneError;
+
+/// The files the scene text `source` (read from `path`) references, each once in order of first
+/// mention, as written in the scene but normalised (`a/./b` → `a/b`, `a/../b` → `b`): relative to
+/// the scene's folder (possibly starting with `..`), or absolute.
+pub fn referenced_files(source: &str, path: &Path) -> Result<Vec<PathBuf>, SceneError> {
+    let document: toml::Table = toml::from_str(source).map_err(|e| {
+        let (line, column) = e
+            .span()
+            .map_or((1, 1), |s| crate::error::line_column(source, s.start));
+        SceneError::Parse {
+            path: path.to_path_buf(),
+            line,
+            column,
+            message: e.message().trim_end().to_string(),
+        }
+    })?;
+    let mut found = Vec::new();
+    for key in ["objects", "geometry"] {
+        if let Some(value) = document.get(key) {
+            collect(value, &mut found);
+        }
+    }
+    let mut out: Vec<PathBuf> = Vec::new();
+    for file in found {
+        let normalised = normalise(Path::new(&file));
+        if !out.contains(&normalised) {
+            out.push(normalised);
+        }
+    }
+    Ok(out)
+}
+
+/// Every string under a `file` key inside `value`.
+fn collect(value: &toml::Value, out: &mut Vec<String>) {
+    match value {
+        toml::Value::Table(table) => {
+            for (key, value) in table {
+                match (key.as_str(), value) {
+                    ("file", toml::Value::String(file)) => out.push(file.clone()),
+                    _ => collect(value, out),
+                }
+            }
+        }
+        toml::Value::Array(items) => {
+            for item in items {
+                collect(item, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Removes `.` components and folds `name/..` pairs, without touching the file system.
+fn normalise(path: &Path) -> PathBuf {
+    let mut parts: Vec<Component> = Vec::new();
+    for component in path.components() {
+        match component {
+            Component::CurDir => {}
+            Component::ParentDir => match parts.last() {
+                Some(Component::Normal(_)) => {
+                    parts.pop();
+                }
+                Some(Component::RootDir) | Some(Component::Prefix(_)) => {}
+                _ => parts.push(component),
+            },
+            other => parts.push(other),
+        }
+    }
+    parts.iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mesh_files_are_found_in_objects_groups_and_geometry_once_each() {
+        let scene = r#"
+            [camera]
+            position = [0, 0, 5]
+            look_at = [0, 0, 0]
+            [materials.file]
+            kd = [1, 1, 1]
+            [[objects]]
+            type = "mesh"
+            file = "meshes/a.obj"
+            [[objects]]
+            type = "group"
+            objects = [{ type = "mesh", file = "./meshes/b.ply" }, { type = "mesh", file = "meshes/x/../a.obj" }]
+            [geometry.dragon]
+            type = "mesh"
+            file = "../assets/dragon.ply.gz"
+            [[objects]]
+            type = "instance"
+            geometry = "dragon"
+        "#;
+        let files = referenced_files(scene, Path::new("scenes/s.toml")).unwrap();
+        assert_eq!(
+            files,
+            ["meshes/a.obj", "meshes/b.ply", "../assets/dragon.ply.gz"]
+                .map(PathBuf::from)
+                .to_vec()
+        );
+        let none = "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n";
+        assert!(referenced_files(none, Path::new("s.toml"))
+            .unwrap()
+            .is_empty());
+        assert!(referenced_files("[camera", Path::new("s.toml")).is_err());
+    }
+
+    #[test]
+    fn every_example_lists_only_files_that_exist_or_come_from_fetch_assets() {
+        let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        for entry in std::fs::read_dir(&examples).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            for file in referenced_files(&text, &path).unwrap() {
+                let name = file.to_string_lossy();
+                assert!(
+                    examples.join(&file).exists() || name.starts_with("../assets/"),
+                    "{}: {name}",
+                    path.display()
+                );
+            }
+        }
+    }
+}
