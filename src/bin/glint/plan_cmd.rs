@@ -24,6 +24,15 @@ pub struct PlanArgs {
     /// Frames A to B-1 (or A..=B), each split into N parts with `--frame F`.
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
+    /// Image width (overrides [render] width; passed on to every job).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (overrides [render] height; passed on to every job).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (overrides [render] spp; passed on to every job).
+    #[arg(long)]
+    pub spp: Option<u32>,
 }
 
 fn parse_by(text: &str) -> Result<SplitBy, String> {
@@ -44,7 +53,34 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         ))
     })?;
     // the whole loader, meshes included: a scene that cannot render has no plan
-    let builder = parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?;
+    let mut builder = parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?;
+    let limits = glint::scene_file::Limits::default();
+    let mut overrides: Vec<String> = Vec::new();
+    for (flag, value, slot, max) in [
+        (
+            "width",
+            args.width,
+            &mut builder.settings.width,
+            limits.max_resolution,
+        ),
+        (
+            "height",
+            args.height,
+            &mut builder.settings.height,
+            limits.max_resolution,
+        ),
+        ("spp", args.spp, &mut builder.settings.spp, limits.max_spp),
+    ] {
+        if let Some(v) = value {
+            if v == 0 || v > max {
+                return Err(Failure::usage(format!(
+                    "--{flag} must be between 1 and {max}, got {v}"
+                )));
+            }
+            *slot = v;
+            overrides.extend([format!("--{flag}"), v.to_string()]);
+        }
+    }
     let files = referenced_files(&source, &args.scene).map_err(Failure::usage)?;
     let frames = args
         .frames
@@ -94,6 +130,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
                 "--sample-range".into(),
                 format!("{}..{}", coverage.samples.0, coverage.samples.1),
             ];
+            job_args.extend(overrides.iter().cloned());
             if let Some(f) = frame {
                 job_args.extend(["--frame".to_string(), f.to_string()]);
             }

@@ -1,0 +1,515 @@
+//! The farm's engine-free core end to end: `glint render … -o NAME.glpart` and `--piece`,
+//! `glint merge` and `glint plan`, through the binary. Parts split by tiles, by samples (at
+//! boundaries that are not the progressive passes') and both, rendered with different thread
+//! counts, merge to exactly the bytes of a one-machine render; bad sets of parts are refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+
+/// The Cornell box (area light, mirror, glass, rough metal) made small.
+const SIZE: [&str; 6] = ["--width", "40", "--height", "36", "--spp", "7"];
+
+fn cornell() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell.toml")
+}
+
+fn glint(dir: &Path, args: &[&str]) -> Output {
+    Command::new(GLINT)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+#[track_caller]
+fn ok(output: Output) -> Output {
+    assert!(
+        output.status.success(),
+        "exit {:?}: {}",
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+/// Exit status 2, with a one-line message containing every `needle`; returns the message.
+#[track_caller]
+fn refused(output: Output, needles: &[&str]) -> String {
+    let message = String::from_utf8_lossy(&output.stderr)
+        .trim_end()
+        .to_string();
+    assert_eq!(output.status.code(), Some(2), "{message}");
+    assert_eq!(message.lines().count(), 1, "{message}");
+    assert!(message.starts_with("glint: error: "), "{message}");
+    for needle in needles {
+        assert!(message.contains(needle), "`{needle}` not in: {message}");
+    }
+    message
+}
+
+/// `glint render` of the small Cornell box with `extra` arguments.
+fn render(dir: &Path, extra: &[&str]) {
+    let scene = cornell();
+    let mut args = vec!["render", scene.to_str().unwrap(), "--quiet"];
+    args.extend(SIZE);
+    args.extend(extra);
+    ok(glint(dir, &args));
+}
+
+/// The one-machine images (PNG and EXR) to compare merges with.
+fn reference(dir: &Path) -> (Vec<u8>, Vec<u8>) {
+    render(dir, &["-o", "reference.png", "--threads", "2"]);
+    render(dir, &["-o", "reference.exr", "--threads", "2"]);
+    (
+        std::fs::read(dir.join("reference.png")).unwrap(),
+        std::fs::read(dir.join("reference.exr")).unwrap(),
+    )
+}
+
+/// Merges `parts` to PNG and EXR and checks both against the reference bytes.
+#[track_caller]
+fn assert_merges_exactly(dir: &Path, parts: &[&str], reference: &(Vec<u8>, Vec<u8>)) {
+    for (out, expected) in [("merged.png", &reference.0), ("merged.exr", &reference.1)] {
+        let mut args = vec!["merge"];
+        args.extend(parts);
+        args.extend(["-o", out, "--quiet"]);
+        ok(glint(dir, &args));
+        assert!(
+            std::fs::read(dir.join(out)).unwrap() == *expected,
+            "{out} of {parts:?} differs from the one-machine render"
+        );
+        std::fs::remove_file(dir.join(out)).unwrap();
+    }
+}
+
+#[test]
+fn parts_split_by_tiles_samples_or_both_merge_to_the_one_machine_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let expected = reference(dir);
+
+    // by tiles: crops off the tile grid, one thread, two, three
+    render(
+        dir,
+        &["--crop", "0,0,40,13", "-o", "t0.glpart", "--threads", "1"],
+    );
+    render(
+        dir,
+        &["--crop", "0,13,17,36", "-o", "t1.glpart", "--threads", "2"],
+    );
+    render(
+        dir,
+        &["--crop", "17,13,40,36", "-o", "t2.glpart", "--threads", "3"],
+    );
+    assert_merges_exactly(dir, &["t2.glpart", "t0.glpart", "t1.glpart"], &expected);
+
+    // by samples, at 3 and 5: not boundaries of the progressive passes (1, 2, 4, 8, …)
+    render(
+        dir,
+        &[
+            "--sample-range",
+            "0..3",
+            "-o",
+            "s0.glpart",
+            "--threads",
+            "1",
+        ],
+    );
+    render(
+        dir,
+        &[
+            "--sample-range",
+            "3..=4",
+            "-o",
+            "s1.glpart",
+            "--threads",
+            "2",
+        ],
+    );
+    render(dir, &["--sample-range", "5..7", "-o", "s2.glpart"]);
+    assert_merges_exactly(dir, &["s1.glpart", "s2.glpart", "s0.glpart"], &expected);
+
+    // mixed, and several pieces in one process
+    render(
+        dir,
+        &[
+            "--piece",
+            "0,0,40,20:0..2:m0.glpart",
+            "--piece",
+            "0,0,40,20:2..7:m1.glpart",
+            "--piece",
+            "0,20,40,36:*:m2.glpart",
+            "--threads",
+            "2",
+        ],
+    );
+    assert_merges_exactly(dir, &["m0.glpart", "m1.glpart", "m2.glpart"], &expected);
+    render(dir, &["--piece", "*:*:whole.glpart", "--threads", "1"]);
+    assert_merges_exactly(dir, &["whole.glpart"], &expected);
+}
+
+/// Every job of `glint plan` run as its arguments say, in one folder, then its merge.
+fn run_plan(dir: &Path, by: &str, parts: &str) -> serde_json::Value {
+    let scene = cornell();
+    let mut args = vec![
+        "plan",
+        scene.to_str().unwrap(),
+        "--parts",
+        parts,
+        "--by",
+        by,
+    ];
+    args.extend(SIZE);
+    let plan: serde_json::Value = serde_json::from_slice(&ok(glint(dir, &args)).stdout).unwrap();
+    for job in plan["jobs"].as_array().unwrap() {
+        let job_args: Vec<&str> = job["args"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_str().unwrap())
+            .collect();
+        let mut with = job_args.clone();
+        with.extend(["--quiet", "--threads", "1"]);
+        ok(glint(dir, &with));
+        for output in job["outputs"].as_array().unwrap() {
+            assert!(dir.join(output.as_str().unwrap()).exists());
+        }
+    }
+    plan
+}
+
+#[test]
+fn plans_by_tiles_and_by_samples_merge_exactly_and_list_their_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let expected = reference(dir);
+    for (by, parts) in [("tiles", "3"), ("samples", "4"), ("auto", "2")] {
+        let plan = run_plan(dir, by, parts);
+        assert_eq!(plan["glint_version"], env!("CARGO_PKG_VERSION"));
+        assert_eq!(
+            (&plan["width"], &plan["height"], &plan["spp"]),
+            (&40.into(), &36.into(), &7.into())
+        );
+        assert_eq!(plan["inputs"], serde_json::json!(["cornell.toml"]));
+        assert_eq!(plan["frames"], serde_json::Value::Null);
+        assert!(by == "auto" || plan["by"] == by);
+        let jobs = plan["jobs"].as_array().unwrap();
+        assert_eq!(jobs.len(), parts.parse::<usize>().unwrap());
+        let merges = plan["merges"].as_array().unwrap();
+        assert_eq!(merges.len(), 1);
+        let inputs: Vec<&str> = merges[0]["inputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        assert_merges_exactly(dir, &inputs, &expected);
+        for input in inputs {
+            std::fs::remove_file(dir.join(input)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_plan_lists_mesh_files_and_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    std::fs::create_dir(dir.join("meshes")).unwrap();
+    std::fs::write(
+        dir.join("meshes/tri.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[render]\nwidth = 64\nheight = 32\nspp = 4\n[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"./meshes/tri.obj\"\n\
+         [[objects]]\ntype = \"group\"\nobjects = [{ type = \"mesh\", file = \"meshes/tri.obj\" }]\n",
+    )
+    .unwrap();
+    let out = ok(glint(
+        dir,
+        &[
+            "plan",
+            "scene.toml",
+            "--parts",
+            "2",
+            "--by",
+            "samples",
+            "--frames",
+            "3..=5",
+        ],
+    ));
+    let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(plan["scene"], "scene.toml");
+    assert_eq!(
+        plan["inputs"],
+        serde_json::json!(["scene.toml", "meshes/tri.obj"])
+    );
+    assert_eq!(plan["frames"], serde_json::json!([3, 6]));
+    let jobs = plan["jobs"].as_array().unwrap();
+    assert_eq!(jobs.len(), 6);
+    assert_eq!(jobs[5]["id"], 5);
+    assert_eq!(jobs[5]["frame"], 5);
+    assert_eq!(
+        jobs[5]["args"],
+        serde_json::json!([
+            "render",
+            "scene.toml",
+            "--crop",
+            "0,0,64,32",
+            "--sample-range",
+            "2..4",
+            "--frame",
+            "5",
+            "-o",
+            "part-f0005-j0001.glpart"
+        ])
+    );
+    let merges = plan["merges"].as_array().unwrap();
+    assert_eq!(merges.len(), 3);
+    assert_eq!(
+        merges[0],
+        serde_json::json!({"frame": 3, "inputs": ["part-f0003-j0000.glpart", "part-f0003-j0001.glpart"]})
+    );
+    refused(
+        glint(
+            dir,
+            &["plan", "scene.toml", "--parts", "5", "--by", "samples"],
+        ),
+        &["--parts 5", "1 to 4 parts by samples"],
+    );
+    refused(
+        glint(
+            dir,
+            &["plan", "scene.toml", "--parts", "2", "--frames", "4..4"],
+        ),
+        &["--frames", "empty"],
+    );
+}
+
+#[test]
+fn merge_refuses_mixed_overlapping_incomplete_and_damaged_parts_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    render(dir, &["--crop", "0,0,40,20", "-o", "top.glpart"]);
+    render(
+        dir,
+        &[
+            "--crop",
+            "0,20,40,36",
+            "--sample-range",
+            "0..4",
+            "-o",
+            "low.glpart",
+        ],
+    );
+    render(
+        dir,
+        &[
+            "--crop",
+            "0,10,40,36",
+            "--sample-range",
+            "3..7",
+            "-o",
+            "wide.glpart",
+        ],
+    );
+    render(
+        dir,
+        &[
+            "--crop",
+            "0,20,40,36",
+            "--sample-range",
+            "4..7",
+            "-o",
+            "rest.glpart",
+        ],
+    );
+    render(
+        dir,
+        &[
+            "--crop",
+            "0,20,40,36",
+            "--sample-range",
+            "4..7",
+            "--seed",
+            "9",
+            "-o",
+            "seed.glpart",
+        ],
+    );
+    let merge = |parts: &[&str], extra: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(parts);
+        args.extend(["-o", "out.exr"]);
+        args.extend(extra);
+        glint(dir, &args)
+    };
+    refused(
+        merge(&["top.glpart", "low.glpart", "seed.glpart"], &[]),
+        &[
+            "seed.glpart: belongs to a different render than top.glpart",
+            "seed",
+        ],
+    );
+    refused(
+        merge(&["top.glpart", "low.glpart", "wide.glpart"], &[]),
+        &["wide.glpart: overlaps top.glpart", "0,10,40,20:3..7"],
+    );
+    let missing = refused(
+        merge(&["top.glpart", "low.glpart"], &[]),
+        &[
+            "out.exr: the parts leave",
+            "0,20,40,36:4..7",
+            "--allow-incomplete",
+        ],
+    );
+    assert!(!missing.contains("0,0,"), "{missing}");
+
+    // damaged and truncated copies of a good part
+    let good = std::fs::read(dir.join("rest.glpart")).unwrap();
+    let mut damaged = good.clone();
+    let middle = good.len() / 2;
+    damaged[middle] ^= 0x04;
+    std::fs::write(dir.join("damaged.glpart"), &damaged).unwrap();
+    std::fs::write(dir.join("short.glpart"), &good[..good.len() - 9]).unwrap();
+    std::fs::write(dir.join("text.glpart"), "hello").unwrap();
+    refused(
+        merge(&["top.glpart", "low.glpart", "damaged.glpart"], &[]),
+        &["damaged.glpart: the part is damaged"],
+    );
+    refused(
+        merge(&["top.glpart", "low.glpart", "short.glpart"], &[]),
+        &["short.glpart: the part is truncated"],
+    );
+    refused(
+        merge(&["text.glpart"], &[]),
+        &["text.glpart: not a glint part"],
+    );
+    refused(
+        merge(&["top.glpart", "nowhere.glpart"], &[]),
+        &["nowhere.glpart: cannot read the part"],
+    );
+    assert!(!dir.join("out.exr").exists(), "nothing written");
+    ok(merge(
+        &["top.glpart", "low.glpart", "rest.glpart"],
+        &["--quiet"],
+    ));
+    assert!(dir.join("out.exr").exists());
+}
+
+#[test]
+fn allow_incomplete_normalises_each_pixel_by_its_own_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    render(dir, &["--crop", "0,0,40,20", "-o", "top.glpart"]);
+    render(
+        dir,
+        &[
+            "--crop",
+            "8,20,24,36",
+            "--sample-range",
+            "1..3",
+            "-o",
+            "few.glpart",
+        ],
+    );
+    let out = ok(glint(
+        dir,
+        &[
+            "merge",
+            "top.glpart",
+            "few.glpart",
+            "-o",
+            "partial.exr",
+            "--allow-incomplete",
+        ],
+    ));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("warning: the parts leave"), "{stderr}");
+    let (_, _, merged) = glint::image_io::read_exr(&dir.join("partial.exr")).unwrap();
+    // the expected pixels, from the parts' own sums: Σw·L / Σw of what each pixel has
+    let mut film = glint::film::Film::new(40, 36);
+    for name in ["top.glpart", "few.glpart"] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        let (_, part) = glint::farm::part::decode(&bytes).unwrap();
+        film.merge(&part);
+    }
+    assert_eq!(merged, film.to_rgb());
+    for y in 20..36 {
+        for x in (0..8).chain(24..40) {
+            assert_eq!(merged[y * 40 + x], glint::color::Color::ZERO, "({x}, {y})");
+        }
+    }
+    assert!(
+        merged[25 * 40 + 10].max_element() > 0.0,
+        "lit pixels in the few-sample part"
+    );
+}
+
+#[test]
+fn part_flags_are_checked_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let scene = cornell();
+    let scene = scene.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", scene, "--quiet"];
+        args.extend(SIZE);
+        args.extend(extra);
+        glint(dir, &args)
+    };
+    refused(
+        run(&["--crop", "0,0,41,36", "-o", "p.glpart"]),
+        &["p.glpart", "outside the 40x36 image"],
+    );
+    refused(
+        run(&["--crop", "5,0,5,36", "-o", "p.glpart"]),
+        &["is empty"],
+    );
+    refused(
+        run(&["--crop", "1,2,3", "-o", "p.glpart"]),
+        &["--crop", "four whole numbers"],
+    );
+    refused(
+        run(&["--sample-range", "3..3", "-o", "p.glpart"]),
+        &["empty"],
+    );
+    refused(
+        run(&["--sample-range", "0..8", "-o", "p.glpart"]),
+        &["beyond the render's 7 samples"],
+    );
+    refused(
+        run(&["--sample-range", "0..2", "-o", "p.png"]),
+        &["-o NAME.glpart"],
+    );
+    refused(
+        run(&["--piece", "0,0,4,4:0..2"]),
+        &["--piece", "X0,Y0,X1,Y1:A..B:NAME.glpart"],
+    );
+    refused(run(&["--piece", "*:*:a.png"]), &["must end in .glpart"]);
+    refused(
+        run(&["--piece", "*:0..2:a.glpart", "--piece", "*:2..4:a.glpart"]),
+        &["another piece"],
+    );
+    refused(
+        run(&["--piece", "*:*:a.glpart", "-o", "b.glpart"]),
+        &["leave out -o"],
+    );
+    refused(
+        run(&["--piece", "*:*:no/such/a.glpart"]),
+        &["does not exist"],
+    );
+    refused(
+        run(&["--time-limit", "5", "-o", "p.glpart"]),
+        &["--time-limit is not available"],
+    );
+    assert_eq!(
+        std::fs::read_dir(dir).unwrap().count(),
+        0,
+        "nothing written"
+    );
+}
