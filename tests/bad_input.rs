@@ -35,6 +35,8 @@ struct Case {
     multi_line: bool,
     #[serde(default)]
     mesh: bool,
+    /// `merge`: the file is a part, run as `glint merge <file> -o <out>/out.png <args>`.
+    command: Option<String>,
     skip: Option<String>,
 }
 
@@ -119,7 +121,11 @@ fn every_bad_input_gets_its_status_and_message_and_writes_nothing() {
             })
             .collect();
         let mut render = Command::new(GLINT);
-        render.arg("render").arg(&scene);
+        match case.command.as_deref() {
+            None => render.arg("render").arg(&scene),
+            Some("merge") => render.arg("merge").arg(&scene),
+            Some(other) => panic!("{}: unknown command `{other}`", case.file),
+        };
         if !args.iter().any(|a| a == "-o") {
             render.arg("-o").arg(out_dir.path().join("out.png"));
         }
@@ -132,7 +138,8 @@ fn every_bad_input_gets_its_status_and_message_and_writes_nothing() {
         failures.extend(judge(case, "render", &output, out_dir.path()));
         ran += 1;
 
-        if case.args.is_empty() && case.env.is_empty() && !case.render_only {
+        if case.args.is_empty() && case.env.is_empty() && !case.render_only && case.command.is_none()
+        {
             let output = Command::new(GLINT)
                 .arg("check")
                 .arg(&scene)
@@ -165,7 +172,7 @@ fn the_corpus_has_no_orphan_files_and_covers_every_format() {
         .collect();
     let mut orphans = Vec::new();
     let mut formats = BTreeSet::new();
-    for folder in ["scene", "obj", "ply", "checkpoint"] {
+    for folder in ["scene", "obj", "ply", "checkpoint", "part"] {
         // (valid/ is covered by its own test)
         for entry in std::fs::read_dir(corpus().join(folder)).unwrap() {
             let name = format!("{folder}/{}", entry.unwrap().file_name().to_string_lossy());
@@ -186,8 +193,8 @@ fn the_corpus_has_no_orphan_files_and_covers_every_format() {
     assert!(orphans.is_empty(), "files no case uses: {orphans:?}");
     assert_eq!(
         formats.len(),
-        4,
-        "cases for scenes, OBJ, PLY and checkpoints"
+        5,
+        "cases for scenes, OBJ, PLY, checkpoints and parts"
     );
     assert!(manifest.case.len() >= 60);
 }

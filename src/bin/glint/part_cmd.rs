@@ -140,11 +140,6 @@ fn pieces(args: &RenderArgs) -> Result<Vec<Piece>, Failure> {
             output,
         }]);
     }
-    if args.output.is_some() || p.crop.is_some() || p.sample_range.is_some() {
-        return Err(Failure::usage(
-            "--piece names its own crop, samples and file: leave out -o, --crop and --sample-range",
-        ));
-    }
     let mut out: Vec<Piece> = Vec::new();
     for text in &p.piece {
         let piece = parse_piece(text)?;
@@ -155,6 +150,11 @@ fn pieces(args: &RenderArgs) -> Result<Vec<Piece>, Failure> {
             )));
         }
         out.push(piece);
+    }
+    if args.output.is_some() || p.crop.is_some() || p.sample_range.is_some() {
+        return Err(Failure::usage(
+            "--piece names its own crop, samples and file: leave out -o, --crop and --sample-range",
+        ));
     }
     Ok(out)
 }
