@@ -138,7 +138,10 @@ fn every_bad_input_gets_its_status_and_message_and_writes_nothing() {
         failures.extend(judge(case, "render", &output, out_dir.path()));
         ran += 1;
 
-        if case.args.is_empty() && case.env.is_empty() && !case.render_only && case.command.is_none()
+        if case.args.is_empty()
+            && case.env.is_empty()
+            && !case.render_only
+            && case.command.is_none()
         {
             let output = Command::new(GLINT)
                 .arg("check")

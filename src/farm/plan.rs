@@ -162,12 +162,13 @@ pub struct CostModel {
 }
 
 impl CostModel {
-    /// The model with the constants measured for the Cornell box on the reference machine, and
-    /// `fixed_seconds` for a scene of `triangles` triangles (process start and parse, plus mesh
-    /// load and BVH build per triangle).
-    pub fn measured(triangles: u64) -> Self {
+    /// The model with the constants measured on the reference machine, and `fixed_seconds` for a
+    /// scene whose geometry and acceleration structures take `geometry_bytes` (as
+    /// [`crate::scene::SceneBuilder::memory_estimate`] estimates them before building): process
+    /// start and parse, plus mesh load and BVH build in proportion to those bytes.
+    pub fn measured(geometry_bytes: u64) -> Self {
         CostModel {
-            fixed_seconds: FIXED_SECONDS + FIXED_SECONDS_PER_TRIANGLE * triangles as f64,
+            fixed_seconds: FIXED_SECONDS + FIXED_SECONDS_PER_GEOMETRY_BYTE * geometry_bytes as f64,
             film_seconds_per_pixel: FILM_SECONDS_PER_PIXEL,
             sample_seconds: SAMPLE_SECONDS,
             io_seconds_per_pixel: IO_SECONDS_PER_PIXEL,
@@ -230,21 +231,23 @@ impl CostModel {
 }
 
 // Constants of `CostModel::measured`, from BENCHMARKS.md "Farm: fixed cost of a part" (medians on
-// the 2-core Xeon, one thread).
+// the 2-core Xeon, one thread, with other work on the machine).
 
-/// Process start and scene parse of a small scene (the Cornell box), seconds.
-const FIXED_SECONDS: f64 = 0.004;
-/// Mesh load and BVH build per triangle (the 871k-triangle dragon), seconds.
-const FIXED_SECONDS_PER_TRIANGLE: f64 = 1.4e-6;
-/// Allocating and dropping the whole image's film, per pixel, seconds.
-const FILM_SECONDS_PER_PIXEL: f64 = 10e-9;
-/// One pixel sample of the Cornell box, seconds (3.5 CPU s for 512² × 16 samples).
-const SAMPLE_SECONDS: f64 = 0.83e-6;
-/// Encoding and writing one pixel of a part, seconds.
-const IO_SECONDS_PER_PIXEL: f64 = 60e-9;
-/// Reading and adding one pixel of a part, seconds.
-const MERGE_SECONDS_PER_PIXEL: f64 = 60e-9;
-/// The slowest of a Cornell box's tile bands against the mean.
+/// Process start and scene parse of a small scene (`glint check` of the Cornell box), seconds.
+const FIXED_SECONDS: f64 = 0.002;
+/// Mesh load and BVH build per byte of estimated geometry: `glint check` of the 871k-triangle
+/// dragon (1.47 s, 71.5 MB estimated), seconds.
+const FIXED_SECONDS_PER_GEOMETRY_BYTE: f64 = 2.0e-8;
+/// Allocating the whole image's film and starting the render, per pixel: a 1-pixel part of the
+/// 512² Cornell box (26 ms) less its `glint check` (2 ms), seconds.
+const FILM_SECONDS_PER_PIXEL: f64 = 90e-9;
+/// One pixel sample of the Cornell box, seconds (four 512 × 128 bands at 4 spp, 1.27 s).
+const SAMPLE_SECONDS: f64 = 1.2e-6;
+/// Encoding and writing one pixel of a part, seconds (taken equal to reading it).
+const IO_SECONDS_PER_PIXEL: f64 = 150e-9;
+/// Reading and adding one pixel of a part: each extra 512² part adds 40 ms to a merge, seconds.
+const MERGE_SECONDS_PER_PIXEL: f64 = 150e-9;
+/// The slowest of the Cornell box's four tile bands against their mean (0.45 s / 0.34 s).
 const TILE_IMBALANCE: f64 = 1.3;
 
 #[cfg(test)]
@@ -331,7 +334,7 @@ mod tests {
 
     #[test]
     fn the_fixed_cost_share_grows_with_the_number_of_parts() {
-        let model = CostModel::measured(871_306);
+        let model = CostModel::measured(71_500_000); // the dragon
         let few = model.fixed_share(512, 512, 64, 2, SplitBy::Tiles);
         let many = model.fixed_share(512, 512, 64, 256, SplitBy::Tiles);
         assert!(few < 0.2 && many > 0.5, "{few} {many}");
