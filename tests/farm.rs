@@ -513,3 +513,77 @@ fn part_flags_are_checked_before_rendering() {
         "nothing written"
     );
 }
+
+/// Through the library: every split point of the samples, and every crop edge along both axes,
+/// gives the one-piece film exactly (the progressive passes' boundaries play no part).
+#[test]
+fn any_sample_split_and_any_crop_edge_sums_to_the_same_film() {
+    use glint::render::{render, Crop, RenderOptions};
+    let text = std::fs::read_to_string(cornell()).unwrap();
+    let mut builder = glint::scene_file::parse_scene_builder(&text, &cornell()).unwrap();
+    builder.settings.width = 12;
+    builder.settings.height = 10;
+    builder.settings.spp = 9;
+    let scene = builder.build();
+    let piece = |crop: Option<Crop>, samples: (u32, u32), threads: usize| {
+        let options = RenderOptions {
+            threads: Some(threads),
+            crop,
+            sample_range: Some(samples),
+            ..RenderOptions::default()
+        };
+        render(&scene, &options, None).state.film
+    };
+    let whole = piece(None, (0, 9), 2);
+    for k in 1..9 {
+        let mut film = piece(None, (k, 9), 1);
+        film.merge(&piece(None, (0, k), 2));
+        assert!(film == whole, "samples split at {k}");
+    }
+    for x in 1..12 {
+        let mut film = piece(
+            Some(Crop {
+                x0: 0,
+                y0: 0,
+                x1: x,
+                y1: 10,
+            }),
+            (0, 9),
+            1,
+        );
+        film.merge(&piece(
+            Some(Crop {
+                x0: x,
+                y0: 0,
+                x1: 12,
+                y1: 10,
+            }),
+            (0, 9),
+            2,
+        ));
+        assert!(film == whole, "crop edge at x = {x}");
+    }
+    for y in 1..10 {
+        let mut film = piece(
+            Some(Crop {
+                x0: 0,
+                y0: y,
+                x1: 12,
+                y1: 10,
+            }),
+            (0, 9),
+            2,
+        );
+        film.merge(&piece(
+            Some(Crop {
+                x0: 0,
+                y0: 0,
+                x1: 12,
+                y1: y,
+            }),
+            (0, 9),
+            1,
+        ));
+        assert!(film == whole, "crop edge at y = {y}");
+    }
+}
