@@ -113,7 +113,11 @@ impl PartHeader {
             ));
         }
         if let (Some(ours), Some(theirs)) = (self.render_identity(), other.render_identity()) {
-            out.extend(ours.differences(&theirs));
+            // the identity words its differences for checkpoints against a render
+            out.extend(ours.differences(&theirs).into_iter().map(|d| {
+                d.replace("checkpoint ", "the first part ")
+                    .replace("this render ", "this part ")
+            }));
         }
         if out.is_empty() && !self.same_render(other) {
             out.push("their render identities differ".into());
