@@ -587,3 +587,39 @@ fn any_sample_split_and_any_crop_edge_sums_to_the_same_film() {
         assert!(film == whole, "crop edge at y = {y}");
     }
 }
+
+#[test]
+fn an_interrupted_part_render_keeps_finished_pieces_and_writes_no_unfinished_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let scene = cornell();
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+    ];
+    args.extend(SIZE);
+    // the first piece takes 3 tiles x 1 pass; the hook fires during the second
+    args.extend([
+        "--piece",
+        "0,0,40,16:0..1:first.glpart",
+        "--piece",
+        "*:*:second.glpart",
+        "--test-cancel-after",
+        "5",
+    ]);
+    let output = glint(dir, &args);
+    let message = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{message}");
+    assert!(
+        message.contains("second.glpart was not written"),
+        "{message}"
+    );
+    let left: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["first.glpart".to_string()]);
+}

@@ -83,6 +83,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .map(|p| temporary_path_for(&p.output))
             .collect(),
     );
+    // the test hook of `glint render`: act as if Ctrl-C were pressed after N tile-passes
+    let passes = std::sync::atomic::AtomicU64::new(0);
+    let count_passes = |_: &glint::render::Progress| {
+        let done = passes.fetch_add(1, Ordering::Relaxed) + 1;
+        if args.test_cancel_after.is_some_and(|n| done >= n) {
+            cancel.store(true, Ordering::SeqCst);
+        }
+    };
     for (piece, coverage) in pieces.iter().zip(coverages) {
         let started = Instant::now();
         let options = RenderOptions {
@@ -90,6 +98,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             crop: Some(coverage.crop),
             sample_range: Some(coverage.samples),
             cancel: Some(&cancel),
+            progress: Some(&count_passes),
             ..RenderOptions::default()
         };
         let result = render(&scene, &options, None);
