@@ -623,3 +623,29 @@ fn an_interrupted_part_render_keeps_finished_pieces_and_writes_no_unfinished_one
         .collect();
     assert_eq!(left, vec!["first.glpart".to_string()]);
 }
+
+/// Parts rendered with the portable kernels forced (`GLINT_KERNELS=portable`, the library issue's
+/// switch) and with the default (AVX2 where the CPU has it) merge to the one-machine bytes. On a
+/// build without that switch the variable is ignored and this checks only the default kernels.
+#[test]
+fn parts_rendered_with_portable_and_default_kernels_merge_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let expected = reference(dir);
+    let scene = cornell();
+    for (crop, file, kernels) in [
+        ("0,0,40,20", "k0.glpart", "portable"),
+        ("0,20,40,36", "k1.glpart", "auto"),
+    ] {
+        let mut args = vec!["render", scene.to_str().unwrap(), "--quiet"];
+        args.extend(SIZE);
+        args.extend(["--crop", crop, "-o", file]);
+        ok(Command::new(GLINT)
+            .args(&args)
+            .env("GLINT_KERNELS", kernels)
+            .current_dir(dir)
+            .output()
+            .unwrap());
+    }
+    assert_merges_exactly(dir, &["k0.glpart", "k1.glpart"], &expected);
+}
