@@ -170,6 +170,29 @@ impl RenderIdentity {
     }
 }
 
+impl RenderIdentity {
+    /// The identity as bytes (the layout checkpoints store it in), for other files that must
+    /// record which render they belong to, such as the farm's parts. Two identities are equal
+    /// exactly when their bytes are.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        write_identity_fields(self, &mut bytes).expect("writing to memory cannot fail");
+        bytes
+    }
+
+    /// Reads an identity written by [`RenderIdentity::to_bytes`]; every byte must be used.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointProblem> {
+        let mut reader = FieldReader::new(bytes);
+        let identity = read_identity_fields(&mut reader)?;
+        if !reader.inner.is_empty() {
+            return Err(CheckpointProblem::Corrupt(
+                "bytes after the render identity".into(),
+            ));
+        }
+        Ok(identity)
+    }
+}
+
 /// The hash of a settings list as stored in a checkpoint.
 fn settings_text_hash(fields: &[(String, String)]) -> ContentHash {
     let mut h = ContentHasher::new();
@@ -517,9 +540,7 @@ fn read_identity_fields<R: Read>(
     })
 }
 
-fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) -> io::Result<()> {
-    out.write_all(&MAGIC)?;
-    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+fn write_identity_fields(identity: &RenderIdentity, out: &mut impl Write) -> io::Result<()> {
     let version = identity.glint_version.as_bytes();
     let version = &version[..version.len().min(u16::MAX as usize)];
     out.write_all(&(version.len() as u16).to_le_bytes())?;
@@ -549,6 +570,13 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     for v in [identity.sample_range.0, identity.sample_range.1] {
         out.write_all(&v.to_le_bytes())?;
     }
+    Ok(())
+}
+
+fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) -> io::Result<()> {
+    out.write_all(&MAGIC)?;
+    out.write_all(&FORMAT_VERSION.to_le_bytes())?;
+    write_identity_fields(identity, out)?;
     let c = &state.counters;
     for v in [c.camera, c.shadow, c.reflection, c.refraction] {
         out.write_all(&v.to_le_bytes())?;

@@ -79,6 +79,9 @@ pub struct RenderArgs {
     /// GLINT_MEMORY_LIMIT sets it too).
     #[arg(long, value_name = "SIZE")]
     pub memory_limit: Option<String>,
+    /// Parts for a farm: --crop, --sample-range, --piece (see part_cmd).
+    #[command(flatten)]
+    pub part: crate::part_cmd::PartArgs,
     /// Test hook: act as if Ctrl-C were pressed once N tile-passes have finished.
     #[arg(long, hide = true, value_name = "N")]
     pub test_cancel_after: Option<u64>,
@@ -129,7 +132,12 @@ struct Timings {
 
 /// Loads the scene with the command line's overrides applied, refusing renders over the memory
 /// budget before anything large is allocated.
-fn load(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure> {
+pub(crate) fn load(args: &RenderArgs) -> Result<Scene, Failure> {
+    load_timed(args, &mut Timings::default())
+}
+
+/// [`load`], recording how long parsing and building took.
+fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure> {
     // before any BVH is built: the switch selects their kernels
     glint::accel::Kernels::from_env().map_err(Failure::usage)?;
     let started = std::time::Instant::now();
@@ -353,6 +361,9 @@ fn check_outputs(output: &Path, checkpoint: &Path, stats: Option<&Path>) -> Resu
 
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
+    if crate::part_cmd::wants_parts(&args) {
+        return crate::part_cmd::run(args);
+    }
     let output = output_path(&args)?;
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
@@ -360,7 +371,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     check_outputs(&output, &checkpoint_path, args.stats.as_deref())?;
     let threads = args.threads.filter(|&n| n > 0);
     let mut timings = Timings::default();
-    let scene = load(&args, &mut timings)?;
+    let scene = load_timed(&args, &mut timings)?;
     let settings = scene.settings().clone();
     let identity = RenderIdentity::of(&scene, None, None);
     let resume_state = match &args.resume {
