@@ -1,0 +1,239 @@
+"""The Dask adapter: split with `glint plan`, render the parts on Dask workers, merge locally.
+
+Flow of `render`:
+1. `glint plan` on the client (a bad scene fails here, before any task, with glint's message);
+2. every input file is read once and named by its sha256 (`bundle`);
+3. each worker's `glint --version` is compared with the client's; a differing worker is refused;
+4. one Dask task per input blob (so a lost copy can be recomputed from the graph) and one pure task
+   per plan job, with `retries`; a worker runs glint in a fresh folder and returns the part bytes;
+5. the client writes the parts to a temporary folder and runs `glint merge` per frame as soon as the
+   frame's parts are in; glint writes each image atomically.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import bundle as bundle_mod
+from . import glint as g
+from .progress import Progress, job_work
+from .worker import describe, mismatch_message, run_part
+
+
+@dataclass
+class RenderReport:
+    """What `render` did: the images written, the parts, and per-worker statistics."""
+
+    outputs: list[str]
+    parts: int
+    plan: dict = field(repr=False)
+    workers: dict = field(default_factory=dict)
+    refused: dict = field(default_factory=dict)
+
+
+def _blob(data: bytes) -> bytes:
+    return data
+
+
+def _part_key(client_version: str, job: dict, manifest) -> str:
+    text = json.dumps([client_version, job["args"], job.get("outputs"), manifest])
+    return "glint-part-" + bundle_mod.sha256(text.encode())[:40]
+
+
+def check_workers(client, client_version: str, expected: str | None = None) -> tuple[list, dict]:
+    """Ask every worker for its glint version.
+
+    Returns (accepted worker addresses, {refused address: message}). `expected` overrides the
+    version the workers must match (normally the client's own).
+    """
+    want = expected or client_version
+    accepted, refused = [], {}
+    for address, info in sorted(client.run(describe).items()):
+        if info["error"] is None and info["version"] == want:
+            accepted.append(address)
+        elif info["error"] is not None:
+            refused[address] = f"glint-farm: worker {address} refused: {info['error']}"
+        else:
+            refused[address] = mismatch_message(address, info["version"], want)
+    return accepted, refused
+
+
+def default_parts(client) -> int:
+    """Two parts per worker thread: enough to balance uneven parts, few enough to stay cheap."""
+    threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+    return max(1, 2 * threads)
+
+
+def render(
+    scene: str | os.PathLike[str],
+    output: str | os.PathLike[str],
+    *,
+    client=None,
+    scheduler: str | None = None,
+    local: int | None = None,
+    parts: int | None = None,
+    by: str | None = None,
+    frames: str | None = None,
+    timeout: float | None = None,
+    retries: int = 2,
+    quiet: bool = False,
+    glint_bin: str | None = None,
+    expected_version: str | None = None,
+) -> RenderReport:
+    """Render `scene` on a Dask cluster and write `output` (PNG or EXR; `####` for frames).
+
+    Give exactly one of `client` (a `distributed.Client`), `scheduler` (an address such as
+    `tcp://10.0.0.1:8786`) or `local` (start a LocalCluster of that many 1-thread worker
+    processes on 127.0.0.1). `parts` is the number of parts per frame (default: two per worker
+    thread), `by` is `tiles`, `samples` or `auto` (glint's default), `frames` is `A..B`
+    (half-open) or `A..=B`. A part running longer than `timeout` seconds is killed and, like any
+    runtime failure, retried up to `retries` times; a bad scene (glint exit status 2) raises
+    `SceneError` at once and is never retried. The merged bytes equal a one-machine
+    `glint render` of the same scene.
+    """
+    if sum(x is not None for x in (client, scheduler, local)) != 1:
+        raise g.FarmError("glint-farm: give exactly one of client, scheduler or local")
+    glint = g.find_glint(glint_bin)
+    client_version = g.version(glint)
+    with contextlib.ExitStack() as stack:
+        if client is None:
+            from distributed import Client, LocalCluster
+
+            if local is not None:
+                cluster = stack.enter_context(
+                    LocalCluster(
+                        n_workers=local,
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address=None,
+                        env={"GLINT_BIN": glint},
+                    )
+                )
+                client = stack.enter_context(Client(cluster))
+            else:
+                client = stack.enter_context(Client(scheduler, timeout="30s"))
+        return _render(
+            client,
+            glint,
+            client_version,
+            scene,
+            str(output),
+            parts=parts,
+            by=by,
+            frames=frames,
+            timeout=timeout,
+            retries=retries,
+            quiet=quiet,
+            expected_version=expected_version,
+        )
+
+
+def _render(client, glint, client_version, scene, output, **opts) -> RenderReport:
+    parts = opts["parts"] or default_parts(client)
+    plan = g.plan(glint, scene, parts, by=opts["by"], frames=opts["frames"])
+    merges = plan["merges"]
+    targets = [g.frame_output(output, m.get("frame"), len(merges)) for m in merges]
+    bundle = bundle_mod.collect(scene, plan["inputs"])
+    manifest = bundle.manifest()
+
+    want = opts["expected_version"] or client_version
+    accepted, refused = check_workers(client, client_version, opts["expected_version"])
+    if not accepted:
+        if not refused:
+            raise g.FarmError("glint-farm: the cluster has no workers")
+        raise g.VersionMismatch("\n".join(refused.values()))
+
+    progress = Progress(total=len(plan["jobs"]), quiet=opts["quiet"])
+    for message in refused.values():
+        progress.note(message)
+    restrict = {"workers": accepted, "allow_other_workers": False} if refused else {}
+
+    from distributed import as_completed
+
+    with warnings.catch_warnings():
+        # Large meshes travel inside the graph on purpose: that way Dask can recompute a blob
+        # whose only copy was on a worker that died.
+        warnings.simplefilter("ignore", UserWarning)
+        blobs = {
+            digest: client.submit(_blob, data, key=f"glint-blob-{digest}", pure=True, **restrict)
+            for digest, data in bundle.blobs.items()
+        }
+        futures = {}
+        for job in plan["jobs"]:
+            fut = client.submit(
+                run_part,
+                job["args"],
+                job["outputs"],
+                manifest,
+                bundle.workdir,
+                want,
+                opts["timeout"],
+                blobs,
+                key=_part_key(want, job, manifest),
+                pure=True,
+                retries=opts["retries"],
+                **restrict,
+            )
+            futures[fut] = job
+
+    written: list[str] = []
+    try:
+        with tempfile.TemporaryDirectory(prefix="glint-farm-") as tmp:
+            waiting = [set(m["inputs"]) for m in merges]
+            for fut in as_completed(list(futures)):
+                job = futures[fut]
+                result = _result(fut, job, opts)
+                for name, data in result["outputs"].items():
+                    Path(tmp, name).write_bytes(data)
+                progress.done(result["worker"], job_work(job, plan), result["seconds"])
+                for i, pending in enumerate(waiting):
+                    pending.difference_update(result["outputs"])
+                    if not pending and targets[i] not in written:
+                        g.merge(glint, [Path(tmp, n) for n in merges[i]["inputs"]], targets[i])
+                        written.append(targets[i])
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+    finally:
+        progress.close()
+        client.cancel(list(blobs.values()))
+    return RenderReport(
+        outputs=written,
+        parts=len(plan["jobs"]),
+        plan=plan,
+        workers=dict(progress.workers),
+        refused=refused,
+    )
+
+
+def _result(fut, job: dict, opts: dict) -> dict:
+    """The result of a finished part future, or the error the whole job fails with."""
+    from distributed import KilledWorker
+
+    if fut.status == "error":
+        err = fut.exception()
+        if isinstance(err, g.PartTimeout):
+            raise g.PartTimeout(f"{err} ({opts['retries'] + 1} attempts, giving up)") from err
+        if isinstance(err, KilledWorker):
+            raise g.GlintFailed(
+                f"glint-farm: part {job['outputs']} failed: the workers running it died: {err}"
+            ) from err
+        if isinstance(err, g.FarmError):
+            raise type(err)(str(err)) from err
+        raise g.GlintFailed(f"glint-farm: part {job['outputs']} failed: {err!r}") from err
+    if fut.status == "cancelled":
+        raise g.GlintFailed(f"glint-farm: part {job['outputs']} was cancelled")
+    result = fut.result()
+    if result["status"] == "refused":
+        message = result["message"]
+        if message.startswith("glint-farm: worker "):
+            raise g.VersionMismatch(message)
+        raise g.SceneError(message)
+    return result
