@@ -107,6 +107,7 @@ def store(digest: str, data: bytes, cache: Path | None = None) -> Path:
         return path
     if sha256(data) != digest:
         raise ValueError(f"blob {digest[:12]} does not match its content")
+    cache.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=cache, prefix=f".{digest[:12]}.")
     try:
         with os.fdopen(fd, "wb") as out:

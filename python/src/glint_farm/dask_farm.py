@@ -41,18 +41,17 @@ def _blob(data: bytes) -> bytes:
     return data
 
 
-def _part_key(client_version: str, job: dict, manifest) -> str:
-    text = json.dumps([client_version, job["args"], job.get("outputs"), manifest])
+def part_key(version: str, job: dict, manifest) -> str:
+    """The Dask key of a part task: a hash of everything its result depends on."""
+    text = json.dumps([version, job["args"], job.get("outputs"), manifest])
     return "glint-part-" + bundle_mod.sha256(text.encode())[:40]
 
 
-def check_workers(client, client_version: str, expected: str | None = None) -> tuple[list, dict]:
-    """Ask every worker for its glint version.
+def check_workers(client, want: str) -> tuple[list, dict]:
+    """Ask every worker for its glint version and compare it with `want` (the client's).
 
-    Returns (accepted worker addresses, {refused address: message}). `expected` overrides the
-    version the workers must match (normally the client's own).
+    Returns (accepted worker addresses, {refused address: message naming both versions}).
     """
-    want = expected or client_version
     accepted, refused = [], {}
     for address, info in sorted(client.run(describe).items()):
         if info["error"] is None and info["version"] == want:
@@ -94,13 +93,17 @@ def render(
     thread), `by` is `tiles`, `samples` or `auto` (glint's default), `frames` is `A..B`
     (half-open) or `A..=B`. A part running longer than `timeout` seconds is killed and, like any
     runtime failure, retried up to `retries` times; a bad scene (glint exit status 2) raises
-    `SceneError` at once and is never retried. The merged bytes equal a one-machine
-    `glint render` of the same scene.
+    `SceneError` at once and is never retried. A worker whose `glint --version` differs from the
+    client's (or from `expected_version`, when given) is refused; with no worker left the job
+    fails with `VersionMismatch`. The merged bytes equal a one-machine `glint render` of the
+    same scene.
     """
     if sum(x is not None for x in (client, scheduler, local)) != 1:
         raise g.FarmError("glint-farm: give exactly one of client, scheduler or local")
     glint = g.find_glint(glint_bin)
     client_version = g.version(glint)
+    # With the part count known, plan before touching the cluster: a bad scene fails at once.
+    job = prepare(glint, scene, output, parts, by=by, frames=frames) if parts else None
     with contextlib.ExitStack() as stack:
         if client is None:
             from distributed import Client, LocalCluster
@@ -119,38 +122,57 @@ def render(
                 client = stack.enter_context(Client(cluster))
             else:
                 client = stack.enter_context(Client(scheduler, timeout="30s"))
-        return _render(
+        if job is None:
+            job = prepare(glint, scene, output, default_parts(client), by=by, frames=frames)
+        return run(
             client,
             glint,
-            client_version,
-            scene,
-            str(output),
-            parts=parts,
-            by=by,
-            frames=frames,
+            job,
+            expected_version or client_version,
             timeout=timeout,
             retries=retries,
             quiet=quiet,
-            expected_version=expected_version,
         )
 
 
-def _render(client, glint, client_version, scene, output, **opts) -> RenderReport:
-    parts = opts["parts"] or default_parts(client)
-    plan = g.plan(glint, scene, parts, by=opts["by"], frames=opts["frames"])
-    merges = plan["merges"]
-    targets = [g.frame_output(output, m.get("frame"), len(merges)) for m in merges]
-    bundle = bundle_mod.collect(scene, plan["inputs"])
-    manifest = bundle.manifest()
+@dataclass
+class Job:
+    """A planned render: glint's plan, the inputs as blobs, and the image file of each merge."""
 
-    want = opts["expected_version"] or client_version
-    accepted, refused = check_workers(client, client_version, opts["expected_version"])
+    plan: dict
+    bundle: bundle_mod.Bundle
+    targets: list[str]
+
+
+def prepare(glint: str, scene, output, parts: int, *, by=None, frames=None) -> Job:
+    """Run `glint plan` and read the inputs it lists (raises `SceneError` for a bad scene)."""
+    plan = g.plan(glint, scene, parts, by=by, frames=frames)
+    merges = plan["merges"]
+    targets = [g.frame_output(str(output), m.get("frame"), len(merges)) for m in merges]
+    return Job(plan=plan, bundle=bundle_mod.collect(scene, plan["inputs"]), targets=targets)
+
+
+def run(
+    client,
+    glint: str,
+    job: Job,
+    version: str,
+    *,
+    timeout: float | None = None,
+    retries: int = 2,
+    quiet: bool = False,
+) -> RenderReport:
+    """Render a prepared job's parts on `client`'s workers (which must run glint `version`)."""
+    plan, bundle, targets = job.plan, job.bundle, job.targets
+    merges = plan["merges"]
+    manifest = bundle.manifest()
+    accepted, refused = check_workers(client, version)
     if not accepted:
         if not refused:
             raise g.FarmError("glint-farm: the cluster has no workers")
         raise g.VersionMismatch("\n".join(refused.values()))
 
-    progress = Progress(total=len(plan["jobs"]), quiet=opts["quiet"])
+    progress = Progress(total=len(plan["jobs"]), quiet=quiet)
     for message in refused.values():
         progress.note(message)
     restrict = {"workers": accepted, "allow_other_workers": False} if refused else {}
@@ -166,33 +188,33 @@ def _render(client, glint, client_version, scene, output, **opts) -> RenderRepor
             for digest, data in bundle.blobs.items()
         }
         futures = {}
-        for job in plan["jobs"]:
+        for part in plan["jobs"]:
             fut = client.submit(
                 run_part,
-                job["args"],
-                job["outputs"],
+                part["args"],
+                part["outputs"],
                 manifest,
                 bundle.workdir,
-                want,
-                opts["timeout"],
+                version,
+                timeout,
                 blobs,
-                key=_part_key(want, job, manifest),
+                key=part_key(version, part, manifest),
                 pure=True,
-                retries=opts["retries"],
+                retries=retries,
                 **restrict,
             )
-            futures[fut] = job
+            futures[fut] = part
 
     written: list[str] = []
     try:
         with tempfile.TemporaryDirectory(prefix="glint-farm-") as tmp:
             waiting = [set(m["inputs"]) for m in merges]
             for fut in as_completed(list(futures)):
-                job = futures[fut]
-                result = _result(fut, job, opts)
+                part = futures[fut]
+                result = _result(fut, part, retries)
                 for name, data in result["outputs"].items():
                     Path(tmp, name).write_bytes(data)
-                progress.done(result["worker"], job_work(job, plan), result["seconds"])
+                progress.done(result["worker"], job_work(part, plan), result["seconds"])
                 for i, pending in enumerate(waiting):
                     pending.difference_update(result["outputs"])
                     if not pending and targets[i] not in written:
@@ -213,14 +235,14 @@ def _render(client, glint, client_version, scene, output, **opts) -> RenderRepor
     )
 
 
-def _result(fut, job: dict, opts: dict) -> dict:
+def _result(fut, job: dict, retries: int) -> dict:
     """The result of a finished part future, or the error the whole job fails with."""
     from distributed import KilledWorker
 
     if fut.status == "error":
         err = fut.exception()
         if isinstance(err, g.PartTimeout):
-            raise g.PartTimeout(f"{err} ({opts['retries'] + 1} attempts, giving up)") from err
+            raise g.PartTimeout(f"{err} ({retries + 1} attempts, giving up)") from err
         if isinstance(err, KilledWorker):
             raise g.GlintFailed(
                 f"glint-farm: part {job['outputs']} failed: the workers running it died: {err}"
