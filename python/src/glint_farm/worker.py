@@ -37,6 +37,16 @@ def worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}"
 
 
+def worker_threads() -> int | None:
+    """This Dask worker's thread count (None outside Dask): how many cores a part may use."""
+    try:
+        from distributed import get_worker
+
+        return get_worker().state.nthreads
+    except (ImportError, ValueError, AttributeError):
+        return None
+
+
 def glint_version() -> str:
     """The version of the glint this worker runs (`GLINT_BIN` or PATH), cached per process."""
     glint = find_glint()
@@ -98,6 +108,11 @@ def run_part(
     try:
         bundle.lay_out(manifest, paths, task_dir)
         cwd = task_dir / workdir if workdir not in ("", ".") else task_dir
+        threads = worker_threads()
+        if threads and args[:1] == ["render"] and "--threads" not in args:
+            # A worker with N threads stands for N cores: glint would otherwise use every core
+            # of the machine in each of its parts.
+            args = [*args, "--threads", str(threads)]
         start = time.monotonic()
         try:
             proc = subprocess.run(
