@@ -114,16 +114,23 @@ def run_part(
             # of the machine in each of its parts.
             args = [*args, "--threads", str(threads)]
         start = time.monotonic()
+        # Own session, so a timeout kills glint and anything it started; PDEATHSIG covers the
+        # worker itself being killed.
+        proc = subprocess.Popen(
+            [find_glint(), *args],
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            preexec_fn=_die_with_parent,
+        )
         try:
-            proc = subprocess.run(
-                [find_glint(), *args],
-                cwd=cwd,
-                capture_output=True,
-                stdin=subprocess.DEVNULL,
-                timeout=timeout,
-                preexec_fn=_die_with_parent,
-            )
+            _, stderr = proc.communicate(timeout=timeout)
         except subprocess.TimeoutExpired as err:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
             raise PartTimeout(
                 f"glint-farm: part {outputs} timed out after {timeout:g} s on {name}"
             ) from err
@@ -131,13 +138,13 @@ def run_part(
         if proc.returncode == EXIT_BAD_INPUT:
             return {
                 "status": "refused",
-                "message": glint_error_text(proc.stderr, proc.returncode),
+                "message": glint_error_text(stderr, proc.returncode),
                 "worker": name,
             }
         if proc.returncode != 0:
             raise GlintFailed(
                 f"glint-farm: part {outputs} failed on {name}: "
-                f"{glint_error_text(proc.stderr, proc.returncode)}"
+                f"{glint_error_text(stderr, proc.returncode)}"
             )
         result = {}
         for out in outputs:
