@@ -1,0 +1,155 @@
+"""Farm benchmark: the Dask path against one `glint render`, and the inputs of a scaling model.
+
+    GLINT_BIN=target/release/glint python python/bench/bench_farm.py [--repeats 3] [--big]
+
+Prints one JSON object (medians, seconds). Runs interleaved: each repeat runs every configuration
+once, so a slow spell on the shared machine hits all of them alike. The LocalCluster is started
+once per worker count outside the timings (its start-up is reported separately).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from distributed import Client, LocalCluster
+
+import glint_farm
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def scene(folder: Path, width: int, height: int, spp: int) -> Path:
+    text = (REPO / "examples" / "cornell.toml").read_text()
+    text = re.sub(r"(?m)^width = \d+", f"width = {width}", text)
+    text = re.sub(r"(?m)^height = \d+", f"height = {height}", text)
+    text = re.sub(r"(?m)^spp = \d+", f"spp = {spp}", text)
+    path = folder / f"cornell-{width}x{height}-{spp}.toml"
+    path.write_text(text)
+    return path
+
+
+def timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def glint(*args: str, cwd: Path | None = None) -> None:
+    subprocess.run([os.environ["GLINT_BIN"], *args], check=True, capture_output=True, cwd=cwd)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--big", action="store_true", help="also 1920x1080 at 64 spp")
+    opts = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="glint-farm-bench-"))
+    sizes = [(512, 512, 64)] + ([(1920, 1080, 64)] if opts.big else [])
+    scenes = {s: scene(tmp, *s) for s in sizes}
+    tiny = scene(tmp, 64, 64, 1)
+    results: dict = {"machine": os.uname().nodename, "cpus": os.cpu_count(), "runs": {}}
+
+    clusters, clients = {}, {}
+    for n in (1, 2):
+        start = time.perf_counter()
+        clusters[n] = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
+        clients[n] = Client(clusters[n])
+        results[f"cluster_start_{n}_workers_s"] = time.perf_counter() - start
+
+    runs: dict[str, list[float]] = {}
+
+    def record(name: str, seconds: float) -> None:
+        runs.setdefault(name, []).append(seconds)
+
+    for _ in range(opts.repeats):
+        for (w, h, spp), path in scenes.items():
+            tag = f"{w}x{h}@{spp}"
+            record(
+                f"glint_render_2threads {tag}",
+                timed(
+                    lambda p=path: glint(
+                        "render", str(p), "--threads", "2", "-o", str(tmp / "ref.png"), "--quiet"
+                    )
+                ),
+            )
+            for n in (2, 1):
+                record(
+                    f"dask_{n}x1 parts=4 {tag}",
+                    timed(
+                        lambda p=path, n=n: glint_farm.render(
+                            p, tmp / f"farm{n}.png", client=clients[n], parts=4, quiet=True
+                        )
+                    ),
+                )
+        # fixed cost of one part: a 16x16 crop at 1 sample (process start, parse, BVH, write)
+        record(
+            "part_fixed_cost_glint",
+            timed(
+                lambda: glint(
+                    "render",
+                    str(tiny),
+                    "--crop",
+                    "0,0,16,16",
+                    "--sample-range",
+                    "0..1",
+                    "--threads",
+                    "1",
+                    "-o",
+                    str(tmp / "tiny.glpart"),
+                )
+            ),
+        )
+        # the same through Dask: 16 tiny parts on 2 workers
+        record(
+            "dask_2x1 16 tiny parts",
+            timed(
+                lambda: glint_farm.render(
+                    tiny, tmp / "tiny.png", client=clients[2], parts=16, by="tiles", quiet=True
+                )
+            ),
+        )
+        # merge cost per part: 8 whole-image parts (by samples) of 512x512 and 8 tiles
+        for by in ("samples", "tiles"):
+            path = scenes[(512, 512, 64)]
+            plan = json.loads(
+                subprocess.run(
+                    [os.environ["GLINT_BIN"], "plan", path.name, "--parts", "8", "--by", by],
+                    check=True,
+                    capture_output=True,
+                    cwd=path.parent,
+                ).stdout
+            )
+            for job in plan["jobs"]:
+                glint(*job["args"], "--threads", "2", cwd=path.parent)
+            parts = [str(path.parent / n) for n in plan["merges"][0]["inputs"]]
+            record(
+                f"merge 8 parts by {by} 512x512",
+                timed(lambda parts=parts: glint("merge", *parts, "-o", str(tmp / "m.png"))),
+            )
+            size = sum(os.path.getsize(p) for p in parts)
+            results[f"part_bytes_8_by_{by}_512x512"] = size
+    results["runs"] = {k: {"median_s": statistics.median(v), "all_s": v} for k, v in runs.items()}
+    for n in (1, 2):
+        clients[n].close()
+        clusters[n].close()
+    json.dump(results, sys.stdout, indent=1)
+    print()
+
+
+if __name__ == "__main__":
+    main()
