@@ -120,6 +120,7 @@ def render(
                     )
                 )
                 client = stack.enter_context(Client(cluster))
+                client.wait_for_workers(local, timeout=120)
             else:
                 client = stack.enter_context(Client(scheduler, timeout="30s"))
         if job is None:
@@ -187,6 +188,11 @@ def run(
             digest: client.submit(_blob, data, key=f"glint-blob-{digest}", pure=True, **restrict)
             for digest, data in bundle.blobs.items()
         }
+    # Copy the inputs to every worker before the parts start: otherwise Dask's data locality
+    # piles the first parts onto the one worker that holds them.
+    client.replicate(list(blobs.values()), workers=accepted)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
         futures = {}
         for part in plan["jobs"]:
             fut = client.submit(
