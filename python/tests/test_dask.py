@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -72,7 +73,8 @@ def test_dask_processes_cli_matches_and_caches_inputs_by_hash(dask_processes, gl
     assert out.read_bytes() == expected
     # progress: parts done of the total, and a per-worker summary naming both workers
     assert "6/6" in run.stderr
-    assert run.stderr.count("Msamples/s") >= 2
+    summary = re.findall(r"(?m)^  tcp://127\.0\.0\.1:\d+: (\d+) parts, .* Msamples/s$", run.stderr)
+    assert len(summary) == 2 and sum(map(int, summary)) == 6, run.stderr  # both workers rendered
     # each worker cached what it received under the sha256 of the content, nothing else
     wanted = {
         bundle_mod.sha256(scene.read_bytes()),
