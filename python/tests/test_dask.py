@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -93,7 +94,12 @@ def glint_children(pid: int) -> list[psutil.Process]:
         kids = psutil.Process(pid).children(recursive=True)
     except psutil.NoSuchProcess:
         return []
-    return [k for k in kids if k.name() == "glint"]
+    found = []
+    for kid in kids:
+        with contextlib.suppress(psutil.Error):
+            if kid.name() == "glint" and "render" in kid.cmdline():
+                found.append(kid)  # a part, not the version check
+    return found
 
 
 def test_worker_killed_mid_part_is_rerun_and_bytes_identical(dask_processes, glint_bin, tmp_path):

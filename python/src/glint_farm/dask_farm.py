@@ -53,7 +53,10 @@ def check_workers(client, want: str) -> tuple[list, dict]:
     Returns (accepted worker addresses, {refused address: message naming both versions}).
     """
     accepted, refused = [], {}
-    for address, info in sorted(client.run(describe).items()):
+    # on_error="return": a worker lost during the check is left out instead of failing the job.
+    for address, info in sorted(client.run(describe, on_error="return").items()):
+        if isinstance(info, BaseException):
+            continue
         if info["error"] is None and info["version"] == want:
             accepted.append(address)
         elif info["error"] is not None:
@@ -190,7 +193,10 @@ def run(
         }
     # Copy the inputs to every worker before the parts start: otherwise Dask's data locality
     # piles the first parts onto the one worker that holds them.
-    client.replicate(list(blobs.values()), workers=accepted)
+    # Only an optimisation: a worker lost meanwhile is no reason to fail (CommClosedError is an
+    # OSError).
+    with contextlib.suppress(OSError):
+        client.replicate(list(blobs.values()), workers=accepted)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         futures = {}
