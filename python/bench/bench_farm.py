@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -37,10 +38,34 @@ def scene(folder: Path, width: int, height: int, spp: int) -> Path:
     return path
 
 
-def timed(fn) -> float:
+CPU: dict[str, list[float]] = {}
+
+
+def timed(fn, cpu_key: str | None = None) -> float:
+    """Wall seconds of `fn`; with `cpu_key`, also records the CPU seconds of its child processes."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     fn()
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    if cpu_key:
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        CPU.setdefault(cpu_key, []).append(cpu)
+    return wall
+
+
+def _usage() -> float:
+    import resource as r
+
+    own, kids = r.getrusage(r.RUSAGE_SELF), r.getrusage(r.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def dask_cpu(client, fn) -> float:
+    """CPU seconds of the whole Dask path: every worker (and its glint children) and this client."""
+    before = sum(client.run(_usage).values()) + _usage()
+    fn()
+    return sum(client.run(_usage).values()) + _usage() - before
 
 
 def glint(*args: str, cwd: Path | None = None) -> None:
@@ -50,10 +75,10 @@ def glint(*args: str, cwd: Path | None = None) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--big", action="store_true", help="also 1920x1080 at 64 spp")
+    ap.add_argument("--big", action="store_true", help="also 1920x1080 at 16 spp")
     opts = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="glint-farm-bench-"))
-    sizes = [(512, 512, 64)] + ([(1920, 1080, 64)] if opts.big else [])
+    sizes = [(512, 512, 64)] + ([(1920, 1080, 16)] if opts.big else [])
     scenes = {s: scene(tmp, *s) for s in sizes}
     tiny = scene(tmp, 64, 64, 1)
     results: dict = {"machine": os.uname().nodename, "cpus": os.cpu_count(), "runs": {}}
@@ -71,6 +96,26 @@ def main() -> None:
         clients[n] = Client(clusters[n])
         results[f"cluster_start_{n}_workers_s"] = time.perf_counter() - start
 
+    # merge inputs, rendered once: 8 whole-image parts (by samples) and 8 tiles of 512x512
+    # (merge cost does not depend on spp, so 8 spp)
+    merge_scene = scene(tmp, 512, 512, 8)
+    merge_parts = {}
+    for by in ("samples", "tiles"):
+        plan = json.loads(
+            subprocess.run(
+                [os.environ["GLINT_BIN"], "plan", merge_scene.name, "--parts", "8", "--by", by],
+                check=True,
+                capture_output=True,
+                cwd=tmp,
+            ).stdout
+        )
+        for job in plan["jobs"]:
+            out = job["outputs"][0]
+            args = [a if a != out else f"{by}-{out}" for a in job["args"]]
+            glint(*args, "--threads", "2", cwd=tmp)
+        merge_parts[by] = [str(tmp / f"{by}-{n}") for n in plan["merges"][0]["inputs"]]
+        results[f"part_bytes_8_by_{by}_512x512"] = sum(os.path.getsize(p) for p in merge_parts[by])
+
     runs: dict[str, list[float]] = {}
 
     def record(name: str, seconds: float) -> None:
@@ -84,18 +129,24 @@ def main() -> None:
                 timed(
                     lambda p=path: glint(
                         "render", str(p), "--threads", "2", "-o", str(tmp / "ref.png"), "--quiet"
-                    )
+                    ),
+                    cpu_key=f"glint_render_2threads {tag}",
                 ),
             )
             for n in (2, 1):
-                record(
-                    f"dask_{n}x1 parts=4 {tag}",
-                    timed(
-                        lambda p=path, n=n: glint_farm.render(
-                            p, tmp / f"farm{n}.png", client=clients[n], parts=4, quiet=True
+                wall: list[float] = []
+                cpu = dask_cpu(
+                    clients[n],
+                    lambda p=path, n=n, wall=wall: wall.append(
+                        timed(
+                            lambda: glint_farm.render(
+                                p, tmp / f"farm{n}.png", client=clients[n], parts=4, quiet=True
+                            )
                         )
                     ),
                 )
+                record(f"dask_{n}x1 parts=4 {tag}", wall[0])
+                CPU.setdefault(f"dask_{n}x1 parts=4 {tag}", []).append(cpu)
         # fixed cost of one part: a 16x16 crop at 1 sample (process start, parse, BVH, write)
         record(
             "part_fixed_cost_glint",
@@ -111,7 +162,8 @@ def main() -> None:
                     "1",
                     "-o",
                     str(tmp / "tiny.glpart"),
-                )
+                ),
+                cpu_key="part_fixed_cost_glint",
             ),
         )
         # the same through Dask: 16 tiny parts on 2 workers
@@ -123,27 +175,17 @@ def main() -> None:
                 )
             ),
         )
-        # merge cost per part: 8 whole-image parts (by samples) of 512x512 and 8 tiles
-        for by in ("samples", "tiles"):
-            path = scenes[(512, 512, 64)]
-            plan = json.loads(
-                subprocess.run(
-                    [os.environ["GLINT_BIN"], "plan", path.name, "--parts", "8", "--by", by],
-                    check=True,
-                    capture_output=True,
-                    cwd=path.parent,
-                ).stdout
-            )
-            for job in plan["jobs"]:
-                glint(*job["args"], "--threads", "2", cwd=path.parent)
-            parts = [str(path.parent / n) for n in plan["merges"][0]["inputs"]]
+        for by, parts in merge_parts.items():
             record(
                 f"merge 8 parts by {by} 512x512",
-                timed(lambda parts=parts: glint("merge", *parts, "-o", str(tmp / "m.png"))),
+                timed(
+                    lambda parts=parts: glint("merge", *parts, "-o", str(tmp / "m.png")),
+                    cpu_key=f"merge 8 parts by {by} 512x512",
+                ),
             )
-            size = sum(os.path.getsize(p) for p in parts)
-            results[f"part_bytes_8_by_{by}_512x512"] = size
     results["runs"] = {k: {"median_s": statistics.median(v), "all_s": v} for k, v in runs.items()}
+    results["cpu"] = {k: {"median_s": statistics.median(v), "all_s": v} for k, v in CPU.items()}
+    results["load_average_end"] = os.getloadavg()
     for n in (1, 2):
         clients[n].close()
         clusters[n].close()
