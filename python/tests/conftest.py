@@ -340,3 +340,15 @@ def slurm():
         else:
             os.environ["SLURM_CONF"] = old
         shutil.rmtree(root, ignore_errors=True)
+
+
+def need_frames(glint: str) -> None:
+    """Skip (saying why) when this glint cannot render one frame of an animation yet.
+
+    `--frame` comes with glint's animation work; the farm side is ready for it.
+    """
+    text = subprocess.run([glint, "render", "--help"], capture_output=True, text=True).stdout
+    if "--frame" not in text:
+        why = "this glint has no `render --frame` yet (animation support)"
+        print(f"skipped: {why}", file=sys.stderr)
+        pytest.skip(why)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import psutil
 import pytest
-from conftest import reference, wait_until, write_scene
+from conftest import need_frames, reference, wait_until, write_scene
 
 import glint_farm
 from glint_farm import bundle as bundle_mod
@@ -214,3 +214,20 @@ def test_worker_with_another_glint_version_is_refused(local_client, tmp_path):
     mine = local_client.run(lambda: __import__("glint_farm.worker").worker.glint_version())
     assert f"it runs {next(iter(mine.values()))}" in message
     assert "the client runs glint 9.9.9" in message
+
+
+def test_frames_are_merged_each_to_its_numbered_file(local_client, glint_bin, tmp_path):
+    need_frames(glint_bin)
+    scene = write_scene(tmp_path, width=32, height=32, spp=4)
+    report = glint_farm.render(
+        scene,
+        tmp_path / "out" / "shot_####.png",
+        client=local_client,
+        parts=2,
+        frames="3..5",
+        quiet=True,
+    )
+    assert sorted(report.outputs) == [str(tmp_path / "out" / f"shot_000{n}.png") for n in (3, 4)]
+    for n in (3, 4):
+        expected = reference(glint_bin, scene, tmp_path / f"ref{n}.png", "--frame", str(n))
+        assert (tmp_path / "out" / f"shot_000{n}.png").read_bytes() == expected

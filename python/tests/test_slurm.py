@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import reference, wait_until, write_scene
+from conftest import need_frames, reference, wait_until, write_scene
 
 
 def job_state(slurm, job: str) -> str:
@@ -86,3 +86,27 @@ def test_bad_scene_fails_before_anything_is_queued(slurm, glint_bin, tmp_path):
     assert run.stderr.startswith("glint: error:"), run.stderr
     assert slurm.run(["squeue", "-h", "-o", "%i"]).stdout == before
     assert not (tmp_path / "j" / "render.sbatch").exists()
+
+
+def test_groups_of_frames_per_array_task(slurm, glint_bin, tmp_path):
+    need_frames(glint_bin)
+    scene = write_scene(tmp_path, width=32, height=32, spp=4)
+    work = tmp_path / "job"
+    run = glint_farm_slurm(
+        slurm,
+        scene,
+        "-o",
+        tmp_path / "f_##.png",
+        "--frames",
+        "0..=3",
+        "--jobs-per-task",
+        2,
+        "--workdir",
+        work,
+        "--wait",
+    )
+    assert run.returncode == 0, run.stderr
+    assert "#SBATCH --array=0-1" in (work / "render.sbatch").read_text()  # 4 frames, 2 per task
+    for n in range(4):
+        expected = reference(glint_bin, scene, tmp_path / f"ref{n}.png", "--frame", str(n))
+        assert (tmp_path / f"f_0{n}.png").read_bytes() == expected
