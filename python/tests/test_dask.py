@@ -13,7 +13,7 @@ from pathlib import Path
 
 import psutil
 import pytest
-from conftest import need_frames, reference, wait_until, write_scene
+from conftest import CORNELL, need_frames, reference, wait_until, write_scene
 
 import glint_farm
 from glint_farm import bundle as bundle_mod
@@ -53,6 +53,17 @@ def test_exr_output_matches_too(local_client, glint_bin, tmp_path):
     expected = reference(glint_bin, scene, tmp_path / "ref.exr")
     out = tmp_path / "farm.exr"
     glint_farm.render(scene, out, client=local_client, parts=3, quiet=True)
+    assert out.read_bytes() == expected
+
+
+def test_size_and_spp_overrides_on_the_example_in_place(local_client, glint_bin, tmp_path):
+    scene = CORNELL  # examples/cornell.toml, as a user would give it
+    sizes = ["--width", "40", "--height", "24", "--spp", "3"]
+    expected = reference(glint_bin, scene, tmp_path / "ref.png", *sizes)
+    out = tmp_path / "farm.png"
+    glint_farm.render(
+        scene, out, client=local_client, parts=2, width=40, height=24, spp=3, quiet=True
+    )
     assert out.read_bytes() == expected
 
 

@@ -77,3 +77,12 @@ def test_glint_error_text_keeps_glints_own_lines():
     stderr = b"warning: something\nglint: error: a.toml:3:1: bad key\n"
     assert g.glint_error_text(stderr, 2) == "glint: error: a.toml:3:1: bad key"
     assert "signal 9" in g.glint_error_text(b"", -9)
+
+
+def test_absolute_inputs_are_refused_without_a_shared_file_system(tmp_path):
+    scene = tmp_path / "a.toml"
+    scene.write_text("scene")
+    mesh = tmp_path / "m.obj"
+    mesh.write_text("mesh")
+    with pytest.raises(g.SceneError, match="absolute path"):
+        bundle.collect(scene, ["a.toml", str(mesh)])

@@ -55,7 +55,12 @@ def collect(scene: str | os.PathLike[str], inputs: list[str]) -> Bundle:
     absolute: list[Path] = []
     for rel in inputs:
         path = Path(rel)
-        full = (path if path.is_absolute() else scene_dir / path).resolve()
+        if path.is_absolute():
+            raise SceneError(
+                f"glint-farm: error: {scene}: input {rel} is an absolute path; without a shared "
+                "file system it must be relative to the scene's folder"
+            )
+        full = (scene_dir / path).resolve()
         if not full.is_file():
             raise SceneError(f"glint-farm: error: {rel}: input file not found (from {scene})")
         absolute.append(full)

@@ -34,6 +34,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--parts", type=_positive_int, metavar="K", help="parts per frame")
     p.add_argument("--frames", metavar="A..B", help="frames A..B-1 (or A..=B); #### in OUT")
     p.add_argument("--by", choices=["tiles", "samples", "auto"], help="how glint plan splits")
+    p.add_argument("--width", type=_positive_int, metavar="W", help="override the scene's width")
+    p.add_argument("--height", type=_positive_int, metavar="H", help="override the scene's height")
+    p.add_argument("--spp", type=_positive_int, metavar="S", help="override the scene's spp")
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -83,6 +86,9 @@ def _render(args) -> None:
         timeout=args.timeout,
         retries=args.retries,
         quiet=args.quiet,
+        width=args.width,
+        height=args.height,
+        spp=args.spp,
     )
     if not args.quiet:
         for out in report.outputs:
@@ -109,6 +115,7 @@ def _slurm(args) -> None:
         cpus_per_task=args.cpus_per_task,
         max_running=args.max_running,
         sbatch_args=args.sbatch_arg,
+        overrides={"width": args.width, "height": args.height, "spp": args.spp},
     )
     print(
         f"glint-farm: submitted array job {sub.array_job} ({sub.tasks} tasks) and merge job "

@@ -87,6 +87,9 @@ def render(
     quiet: bool = False,
     glint_bin: str | None = None,
     expected_version: str | None = None,
+    width: int | None = None,
+    height: int | None = None,
+    spp: int | None = None,
 ) -> RenderReport:
     """Render `scene` on a Dask cluster and write `output` (PNG or EXR; `####` for frames).
 
@@ -94,8 +97,9 @@ def render(
     `tcp://10.0.0.1:8786`) or `local` (start a LocalCluster of that many 1-thread worker
     processes on 127.0.0.1). `parts` is the number of parts per frame (default: two per worker
     thread), `by` is `tiles`, `samples` or `auto` (glint's default), `frames` is `A..B`
-    (half-open) or `A..=B`. A part running longer than `timeout` seconds is killed and, like any
-    runtime failure, retried up to `retries` times; a bad scene (glint exit status 2) raises
+    (half-open) or `A..=B`; `width`, `height` and `spp` override the scene's. A part running
+    longer than `timeout` seconds is killed and, like any runtime failure, retried up to
+    `retries` times; a bad scene (glint exit status 2) raises
     `SceneError` at once and is never retried. A worker whose `glint --version` differs from the
     client's (or from `expected_version`, when given) is refused; with no worker left the job
     fails with `VersionMismatch`. The merged bytes equal a one-machine `glint render` of the
@@ -106,7 +110,12 @@ def render(
     glint = g.find_glint(glint_bin)
     client_version = g.version(glint)
     # With the part count known, plan before touching the cluster: a bad scene fails at once.
-    job = prepare(glint, scene, output, parts, by=by, frames=frames) if parts else None
+    sizes = {"width": width, "height": height, "spp": spp}
+    job = (
+        prepare(glint, scene, output, parts, by=by, frames=frames, overrides=sizes)
+        if parts
+        else None
+    )
     with contextlib.ExitStack() as stack:
         if client is None:
             from distributed import Client, LocalCluster
@@ -127,7 +136,8 @@ def render(
             else:
                 client = stack.enter_context(Client(scheduler, timeout="30s"))
         if job is None:
-            job = prepare(glint, scene, output, default_parts(client), by=by, frames=frames)
+            parts = default_parts(client)
+            job = prepare(glint, scene, output, parts, by=by, frames=frames, overrides=sizes)
         return run(
             client,
             glint,
@@ -148,9 +158,9 @@ class Job:
     targets: list[str]
 
 
-def prepare(glint: str, scene, output, parts: int, *, by=None, frames=None) -> Job:
+def prepare(glint: str, scene, output, parts: int, *, by=None, frames=None, overrides=None) -> Job:
     """Run `glint plan` and read the inputs it lists (raises `SceneError` for a bad scene)."""
-    plan = g.plan(glint, scene, parts, by=by, frames=frames)
+    plan = g.plan(glint, scene, parts, by=by, frames=frames, overrides=overrides)
     merges = plan["merges"]
     targets = [g.frame_output(str(output), m.get("frame"), len(merges)) for m in merges]
     return Job(plan=plan, bundle=bundle_mod.collect(scene, plan["inputs"]), targets=targets)

@@ -119,6 +119,7 @@ def plan(
     by: str | None = None,
     frames: str | None = None,
     absolute: bool = False,
+    overrides: dict[str, int] | None = None,
 ) -> dict:
     """Run `glint plan` on `scene` and return its JSON.
 
@@ -134,6 +135,9 @@ def plan(
         args += ["--by", by]
     if frames:
         args += ["--frames", frames]
+    for key, value in (overrides or {}).items():
+        if value is not None:
+            args += [f"--{key}", str(value)]
     out = run_checked(glint, args, cwd=scene_path.parent)
     try:
         result = json.loads(out)

@@ -76,6 +76,7 @@ def write_job(
     sbatch_args: list[str] | None = None,
     glint_bin: str | None = None,
     python: str | None = None,
+    overrides: dict[str, int] | None = None,
 ) -> tuple[Path, Path, int, list[str]]:
     """Plan the render and write the job folder and both sbatch scripts (nothing is submitted).
 
@@ -83,7 +84,7 @@ def write_job(
     """
     glint = g.find_glint(glint_bin)
     glint_version = g.version(glint)
-    plan = g.plan(glint, scene, parts, by=by, frames=frames, absolute=True)
+    plan = g.plan(glint, scene, parts, by=by, frames=frames, absolute=True, overrides=overrides)
     merges = plan["merges"]
     outputs = [
         str(Path(g.frame_output(str(output), m.get("frame"), len(merges))).resolve())
