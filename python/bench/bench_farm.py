@@ -76,8 +76,36 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--big", action="store_true", help="also 1920x1080 at 16 spp")
+    ap.add_argument(
+        "--film", action="store_true", help="only the film part of a part's fixed cost (9 runs)"
+    )
     opts = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="glint-farm-bench-"))
+    if opts.film:
+        # a 1-pixel, 1-sample part of a 512x512 and of a 1920x1080 image: every part allocates
+        # and writes the whole image's film, so its fixed cost grows with the image
+        for w, h in ((512, 512), (1920, 1080)):
+            path = scene(tmp, w, h, 1)
+            for _ in range(9):
+                timed(
+                    lambda p=path: glint(
+                        "render",
+                        str(p),
+                        "--threads",
+                        "1",
+                        "--piece",
+                        "0,0,1,1:0..1:p.glpart",
+                        cwd=tmp,
+                    ),
+                    cpu_key=f"part_1px_{w}x{h}",
+                )
+        json.dump(
+            {"cpu": {k: {"median_s": statistics.median(v), "all_s": v} for k, v in CPU.items()}},
+            sys.stdout,
+            indent=1,
+        )
+        print()
+        return
     sizes = [(512, 512, 64)] + ([(1920, 1080, 16)] if opts.big else [])
     scenes = {s: scene(tmp, *s) for s in sizes}
     tiny = scene(tmp, 64, 64, 1)

@@ -1,6 +1,6 @@
 """Scaling model for N machines from bench_farm.py's measurements.
 
-    python python/bench/model.py bench.json
+    python python/bench/model.py bench.json film.json
 
 A "machine" here is one core of the benchmark machine (divide the times by a real machine's core
 count). For a job of total work W pixel-samples split into P parts on N machines (P = N):
@@ -26,11 +26,17 @@ import sys
 
 
 def main() -> None:
-    with open(sys.argv[1]) as f:
-        d = json.load(f)
-    runs, cpu = d["runs"], d["cpu"]
+    runs, cpu = {}, {}
+    for name in sys.argv[1:]:
+        with open(name) as f:
+            d = json.load(f)
+        runs.update(d.get("runs", {}))
+        cpu.update(d.get("cpu", {}))
     c = cpu["glint_render_2threads 512x512@64"]["median_s"] / (512 * 512 * 64)
     f_glint = cpu["part_fixed_cost_glint"]["median_s"]
+    # film: a part allocates and writes the whole image's sums, even for a crop
+    small, big = cpu["part_1px_512x512"]["median_s"], cpu["part_1px_1920x1080"]["median_s"]
+    f_px = (big - small) / (1920 * 1080 - 512 * 512)
     # 16 tiny parts on 2 workers: wall per part per worker, an upper bound of Dask's per-part cost
     f_dask = runs["dask_2x1 16 tiny parts"]["median_s"] * 2 / 16
     m_full_512 = cpu["merge 8 parts by samples 512x512"]["median_s"] / 8
@@ -39,34 +45,41 @@ def main() -> None:
         "c_cpu_s_per_pixel_sample": c,
         "F_glint_part_s": f_glint,
         "F_dask_part_s": f_dask,
+        "film_cpu_s_per_pixel": f_px,
         "m_full_512_s": m_full_512,
         "M_image_512_s": m_image_512,
     }
     px4k = 3840 * 2160
     scale4k = px4k / (512 * 512)
     work4k = px4k * 1024 * c
+    f4k = f_dask + f_px * px4k
     m_image_4k, m_full_4k = m_image_512 * scale4k, m_full_512 * scale4k
     out["4k_1024spp"] = {
         "work_cpu_s": work4k,
-        "tiles_N_half": work4k / (f_dask + m_image_4k),
-        "tiles_speedup_cap": (f_dask + work4k + m_image_4k) / (f_dask + m_image_4k),
+        "F_part_s": f4k,
+        "M_image_s": m_image_4k,
+        "m_full_s": m_full_4k,
+        "tiles_N_half": work4k / (f4k + m_image_4k),
+        "tiles_speedup_cap": (f4k + work4k + m_image_4k) / (f4k + m_image_4k),
         "samples_N_best": math.sqrt(work4k / m_full_4k),
-        "samples_speedup_at_N_best": (f_dask + work4k + m_full_4k)
-        / (f_dask + 2 * math.sqrt(work4k * m_full_4k)),
+        "samples_speedup_at_N_best": (f4k + work4k + m_full_4k)
+        / (f4k + 2 * math.sqrt(work4k * m_full_4k)),
     }
     px1080 = 1920 * 1080
     frame = px1080 * 64 * c
     m_image_1080 = m_image_512 * px1080 / (512 * 512)
     k = 240
-    total = k * (f_dask + frame)
+    f1080 = f_dask + f_px * px1080
+    total = k * (f1080 + frame)
     merges = k * m_image_1080
     out["anim_240x1080p_64spp"] = {
         "frame_cpu_s": frame,
         "total_cpu_s": total,
         "client_merge_s": merges,
-        "speedup_at_N_240": total / (f_dask + frame + m_image_1080),
-        "N_where_merges_bound": total / merges,
-        "speedup_cap_from_merges": total / merges,
+        "F_part_s": f1080,
+        "M_image_s": m_image_1080,
+        "speedup_at_N_240": total / max(f1080 + frame + m_image_1080, merges),
+        "N_where_client_merges_bound": total / merges,
     }
     json.dump(out, sys.stdout, indent=1)
     print()
