@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -110,3 +111,24 @@ def test_groups_of_frames_per_array_task(slurm, glint_bin, tmp_path):
     for n in range(4):
         expected = reference(glint_bin, scene, tmp_path / f"ref{n}.png", "--frame", str(n))
         assert (tmp_path / f"f_0{n}.png").read_bytes() == expected
+
+
+def test_failed_part_cancels_the_merge_and_wait_reports_glints_message(slurm, glint_bin, tmp_path):
+    from glint_farm import glint as g
+    from glint_farm import slurm as farm_slurm
+
+    scene = write_scene(tmp_path, width=32, height=32, spp=2)
+    out, work = tmp_path / "farm.png", tmp_path / "job"
+    written = farm_slurm.write_job(scene, out, work, parts=2)
+    # the second part's arguments go bad after planning (as if the plan were edited by hand)
+    plan = json.loads((work / "plan.json").read_text())
+    plan["jobs"][1]["args"][plan["jobs"][1]["args"].index("--crop") + 1] = "0,0,999,999"
+    (work / "plan.json").write_text(json.dumps(plan))
+    sub = farm_slurm.submit_written(*written)
+    with pytest.raises(g.SceneError) as err:
+        farm_slurm.wait(sub, timeout=120)
+    assert str(err.value).startswith("glint: error:"), str(err.value)
+    assert "999" in str(err.value)  # glint's own words about the bad crop
+    assert farm_slurm.job_states(sub.merge_job) in (None, ["CANCELLED"])
+    assert (work / "status" / "task-1.rc").read_text().strip() == "2"
+    assert not out.exists()

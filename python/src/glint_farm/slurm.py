@@ -150,7 +150,11 @@ def _sbatch(args: list[str]) -> str:
 
 def submit(scene, output, workdir, **options) -> Submission:
     """Write the job folder (see `write_job`) and submit the array job and the merge job."""
-    render_path, merge_path, tasks, outputs = write_job(scene, output, workdir, **options)
+    return submit_written(*write_job(scene, output, workdir, **options))
+
+
+def submit_written(render_path: Path, merge_path: Path, tasks: int, outputs: list[str]):
+    """Submit a job folder written by `write_job`: the array job, then the merge after it."""
     array_job = _sbatch([str(render_path)])
     merge_job = _sbatch(
         [f"--dependency=afterok:{array_job}", "--kill-on-invalid-dep=yes", str(merge_path)]
