@@ -242,3 +242,19 @@ def test_frames_are_merged_each_to_its_numbered_file(local_client, glint_bin, tm
     for n in (3, 4):
         expected = reference(glint_bin, scene, tmp_path / f"ref{n}.png", "--frame", str(n))
         assert (tmp_path / "out" / f"shot_000{n}.png").read_bytes() == expected
+
+
+def test_cli_local_workers_quiet(glint_bin, tmp_path):
+    scene = write_scene(tmp_path, width=48, height=32, spp=4, mesh=True)
+    expected = reference(glint_bin, scene, tmp_path / "ref.png")
+    out = tmp_path / "farm.png"
+    cli = Path(sys.executable).with_name("glint-farm")
+    run = subprocess.run(
+        [cli, "render", scene, "-o", out, "--local", "2", "--parts", "3", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    assert out.read_bytes() == expected
+    assert "part/s" not in run.stderr and "glint-farm" not in run.stderr  # --quiet: no progress
