@@ -1,7 +1,9 @@
-//! Cameras: a pinhole, or a thin lens for depth of field, with a shutter interval for motion blur.
+//! Cameras: a pinhole, or a thin lens for depth of field, with a shutter interval for motion blur;
+//! or an orthographic projection (parallel rays from a rectangle of `height` scene units).
 //!
 //! ```toml
 //! [camera]
+//! type = "perspective"    # default; or "orthographic" with `height` instead of `fov`
 //! position = [0, 1.5, 6]
 //! look_at = [0, 1, 0]
 //! up = [0, 1, 0]          # default
@@ -9,6 +11,12 @@
 //! aperture = 0            # lens diameter in scene units; 0 = pinhole
 //! focus_distance = 5.5    # distance of the plane in focus; default: |look_at − position|
 //! shutter = [0, 1]        # open and close time
+//!
+//! [camera]                 # an orthographic camera
+//! type = "orthographic"
+//! position = [0, 1, 10]
+//! look_at = [0, 1, 0]
+//! height = 4               # scene units covered by the image's height; width = height·aspect
 //! ```
 
 use crate::math::{Ray, Vec2, Vec3};
@@ -24,15 +32,33 @@ pub struct Camera {
     forward: Vec3,
     /// Half extent of the image plane at distance 1.
     tan_half_fov: f32,
+    /// Orthographic cameras: half the height of the viewed rectangle (scene units).
+    ortho_half_height: Option<f32>,
     aspect: f32,
     lens_radius: f32,
     focus_distance: f32,
     shutter: [f32; 2],
 }
 
+/// How points are projected onto the film.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Projection {
+    /// Rays from the eye (or the lens) through the image plane, with the description's `fov`.
+    #[default]
+    Perspective,
+    /// Parallel rays along the view direction from a rectangle `height` scene units tall
+    /// (`height × aspect` wide) centred on the eye position; the lens and `fov` are unused.
+    Orthographic {
+        /// Height of the viewed rectangle in scene units.
+        height: f32,
+    },
+}
+
 /// What a camera is built from (validated by the scene loader).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraDescription {
+    /// Perspective or orthographic.
+    pub projection: Projection,
     /// Eye position.
     pub position: Vec3,
     /// Point looked at.
@@ -49,6 +75,22 @@ pub struct CameraDescription {
     pub shutter: [f32; 2],
 }
 
+impl Default for CameraDescription {
+    /// The camera of a scene that names none: at `(0, 0, 5)` looking at the origin, 40° fov.
+    fn default() -> Self {
+        CameraDescription {
+            projection: Projection::Perspective,
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_degrees: 40.0,
+            aperture: 0.0,
+            focus_distance: None,
+            shutter: [0.0, 0.0],
+        }
+    }
+}
+
 impl Camera {
     /// Builds a camera for an image of `width × height` pixels.
     pub fn new(description: &CameraDescription, width: u32, height: u32) -> Self {
@@ -61,8 +103,15 @@ impl Camera {
             up,
             forward,
             tan_half_fov: (description.fov_degrees.to_radians() * 0.5).tan(),
+            ortho_half_height: match description.projection {
+                Projection::Perspective => None,
+                Projection::Orthographic { height } => Some(height * 0.5),
+            },
             aspect: width as f32 / height as f32,
-            lens_radius: description.aperture * 0.5,
+            lens_radius: match description.projection {
+                Projection::Perspective => description.aperture * 0.5,
+                Projection::Orthographic { .. } => 0.0,
+            },
             focus_distance: description
                 .focus_distance
                 .unwrap_or_else(|| (description.look_at - description.position).length()),
@@ -90,6 +139,13 @@ impl Camera {
     /// through lens position `lens` (`[0,1)²`, ignored for a pinhole) at shutter fraction `time`.
     #[inline]
     pub fn generate_ray(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
+        if let Some(half) = self.ortho_half_height {
+            let x = (2.0 * film.x - 1.0) * half * self.aspect;
+            let y = (1.0 - 2.0 * film.y) * half;
+            let time = self.shutter[0] + (self.shutter[1] - self.shutter[0]) * time;
+            let origin = self.position + self.right * x + self.up * y;
+            return Ray::with_time(origin, self.forward, time);
+        }
         let x = (2.0 * film.x - 1.0) * self.tan_half_fov * self.aspect;
         let y = (1.0 - 2.0 * film.y) * self.tan_half_fov;
         let direction = (self.forward + self.right * x + self.up * y).normalize();
@@ -112,6 +168,11 @@ impl Camera {
         if depth <= 0.0 {
             return None;
         }
+        if let Some(half) = self.ortho_half_height {
+            let x = v.dot(self.right) / (half * self.aspect);
+            let y = v.dot(self.up) / half;
+            return Some(Vec2::new((x + 1.0) * 0.5, (1.0 - y) * 0.5));
+        }
         let x = v.dot(self.right) / depth / (self.tan_half_fov * self.aspect);
         let y = v.dot(self.up) / depth / self.tan_half_fov;
         Some(Vec2::new((x + 1.0) * 0.5, (1.0 - y) * 0.5))
@@ -121,6 +182,9 @@ impl Camera {
     /// `depth` along the view axis: `lens_radius · |depth − focus| / depth` on the focal plane,
     /// scaled to the image plane.
     pub fn circle_of_confusion(&self, depth: f32) -> f32 {
+        if self.lens_radius <= 0.0 {
+            return 0.0;
+        }
         let on_focal_plane = self.lens_radius * (depth - self.focus_distance).abs() / depth;
         on_focal_plane / (self.focus_distance * self.tan_half_fov) * 0.5
     }
@@ -132,14 +196,34 @@ mod tests {
 
     fn description() -> CameraDescription {
         CameraDescription {
-            position: Vec3::new(0.0, 0.0, 5.0),
-            look_at: Vec3::ZERO,
-            up: Vec3::Y,
             fov_degrees: 90.0,
-            aperture: 0.0,
-            focus_distance: None,
             shutter: [0.0, 1.0],
+            ..CameraDescription::default()
         }
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_cover_height_by_aspect() {
+        let mut d = description();
+        d.projection = Projection::Orthographic { height: 4.0 };
+        d.aperture = 1.0; // ignored: no lens on an orthographic camera
+        let cam = Camera::new(&d, 300, 100);
+        assert!(!cam.uses_lens());
+        let corners = [
+            (Vec2::new(0.0, 0.0), Vec3::new(-6.0, 2.0, 5.0)),
+            (Vec2::new(1.0, 0.0), Vec3::new(6.0, 2.0, 5.0)),
+            (Vec2::new(1.0, 1.0), Vec3::new(6.0, -2.0, 5.0)),
+            (Vec2::new(0.5, 0.5), Vec3::new(0.0, 0.0, 5.0)),
+        ];
+        for (film, origin) in corners {
+            let r = cam.generate_ray(film, Vec2::new(0.9, 0.1), 0.0);
+            assert_eq!(r.direction, -Vec3::Z, "parallel to the view direction");
+            assert!((r.origin - origin).length() < 1e-5, "{film}: {:?}", r.origin);
+        }
+        // projection is the inverse, whatever the depth
+        let p = cam.project(Vec3::new(3.0, -1.0, -20.0)).unwrap();
+        assert!((p - Vec2::new(0.75, 0.75)).length() < 1e-6);
+        assert_eq!(cam.circle_of_confusion(2.0), 0.0);
     }
 
     #[test]

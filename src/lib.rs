@@ -29,3 +29,4 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod scene_file;
+pub mod texture;

@@ -94,13 +94,15 @@ pub enum Light {
         /// Shadow rays per shading point.
         samples: u32,
     },
+    /// A point light limited to a cone, and optionally to a range (see [`SpotLight`]).
+    Spot(SpotLight),
 }
 
 impl Light {
     /// How many shadow rays each shading point sends to this light.
     pub fn sample_count(&self) -> u32 {
         match self {
-            Light::Point { .. } | Light::Directional { .. } => 1,
+            Light::Point { .. } | Light::Directional { .. } | Light::Spot(_) => 1,
             Light::Rect { samples, .. }
             | Light::Disk { samples, .. }
             | Light::Sphere { samples, .. } => *samples,
@@ -112,6 +114,7 @@ impl Light {
     #[inline]
     pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
         match *self {
+            Light::Spot(ref spot) => spot.sample(point),
             Light::Point {
                 position,
                 intensity,
@@ -200,6 +203,85 @@ impl Light {
     }
 }
 
+// ---- spot lights (and glTF's ranged point lights) -------------------------------------------
+
+/// A spot light: radiant intensity `I` from `position` into a cone around `direction`.
+///
+/// ```toml
+/// [[lights]]
+/// type = "spot"
+/// position = [0, 4, 0]
+/// direction = [0, -1, 0]
+/// inner_angle = 20      # half-angle, degrees: full intensity inside
+/// outer_angle = 30      # half-angle, degrees: nothing outside
+/// color = [1, 1, 1]
+/// intensity = 50
+/// ```
+///
+/// The irradiance at distance `r`, at angle `α` off the axis, on a surface at `θ` to the light,
+/// is `I · f(cos α) · w(r) · cosθ / r²` with the smooth cone falloff
+/// `f = s²(3 − 2s)`, `s = clamp((cos α − cos outer)/(cos inner − cos outer), 0, 1)` (smoothstep
+/// of the cosine: 1 inside the inner cone, 0 outside the outer one, C¹ in between), and the
+/// range window of glTF's `KHR_lights_punctual`, `w = clamp(1 − (r/range)⁴, 0, 1)²`
+/// (`w = 1` without a range). An outer angle of 180° makes an omnidirectional light, which is
+/// how a glTF point light with a `range` is represented.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotLight {
+    /// Position.
+    pub position: Vec3,
+    /// Unit axis of the cone (the way the light points).
+    pub direction: Vec3,
+    /// Cosine of the inner half-angle.
+    pub cos_inner: f32,
+    /// Cosine of the outer half-angle (`≤ cos_inner`).
+    pub cos_outer: f32,
+    /// Colour times radiant intensity.
+    pub intensity: Color,
+    /// Distance beyond which the light is cut off (smoothly), if any.
+    pub range: Option<f32>,
+}
+
+impl SpotLight {
+    /// The cone falloff `f(cos α)` described on [`SpotLight`].
+    #[inline]
+    pub fn falloff(&self, cos_alpha: f32) -> f32 {
+        if cos_alpha >= self.cos_inner {
+            return 1.0;
+        }
+        if cos_alpha <= self.cos_outer {
+            return 0.0;
+        }
+        let s = ((cos_alpha - self.cos_outer) / (self.cos_inner - self.cos_outer)).clamp(0.0, 1.0);
+        s * s * (3.0 - 2.0 * s)
+    }
+
+    #[inline]
+    fn sample(&self, point: Vec3) -> Option<LightSample> {
+        let to_light = self.position - point;
+        let distance_squared = to_light.length_squared();
+        if distance_squared == 0.0 {
+            return None;
+        }
+        let distance = distance_squared.sqrt();
+        let wi = to_light / distance;
+        let mut scale = self.falloff(-wi.dot(self.direction));
+        if let Some(range) = self.range {
+            let q = distance / range;
+            let w = (1.0 - q * q * q * q).clamp(0.0, 1.0);
+            scale *= w * w;
+        }
+        if scale == 0.0 {
+            return None;
+        }
+        Some(LightSample {
+            wi,
+            distance,
+            radiance: self.intensity * (scale / distance_squared),
+            is_delta: true,
+        })
+    }
+}
+
 #[inline]
 fn area_sample(
     point: Vec3,
@@ -242,6 +324,77 @@ mod tests {
         assert_eq!(s.distance, 2.0);
         assert_eq!(s.radiance, Color::splat(2.0));
         assert!(s.is_delta);
+    }
+
+    fn spot(inner: f32, outer: f32) -> SpotLight {
+        SpotLight {
+            position: Vec3::new(0.0, 2.0, 0.0),
+            direction: -Vec3::Y,
+            cos_inner: inner.to_radians().cos(),
+            cos_outer: outer.to_radians().cos(),
+            intensity: Color::splat(8.0),
+            range: None,
+        }
+    }
+
+    #[test]
+    fn spot_light_inside_between_and_outside_its_cones() {
+        let l = Light::Spot(spot(20.0, 40.0));
+        // straight below at r = 2: I/r² = 2, the same as a point light
+        let s = l.sample(Vec3::ZERO, Vec2::ZERO).unwrap();
+        assert_eq!(s.wi, Vec3::Y);
+        assert_eq!(s.radiance, Color::splat(2.0));
+        assert!(s.is_delta);
+        // 10° off axis, inside the inner cone: still I/r²
+        let p = Vec3::new(2.0 * 10f32.to_radians().tan(), 0.0, 0.0);
+        let s = l.sample(p, Vec2::ZERO).unwrap();
+        let r2 = (Vec3::new(0.0, 2.0, 0.0) - p).length_squared();
+        assert!((s.radiance.x - 8.0 / r2).abs() < 1e-5);
+        // 45° off axis: outside the outer cone, nothing
+        assert!(l.sample(Vec3::new(2.0, 0.0, 0.0), Vec2::ZERO).is_none());
+        // 30° (halfway in cosine terms is not halfway in angle): smoothstep of the cosine
+        let p = Vec3::new(2.0 * 30f32.to_radians().tan(), 0.0, 0.0);
+        let s = l.sample(p, Vec2::ZERO).unwrap();
+        let r2 = (Vec3::new(0.0, 2.0, 0.0) - p).length_squared();
+        let (ci, co, c) = (
+            20f32.to_radians().cos(),
+            40f32.to_radians().cos(),
+            30f32.to_radians().cos(),
+        );
+        let t = (c - co) / (ci - co);
+        let expected = 8.0 / r2 * t * t * (3.0 - 2.0 * t);
+        assert!((s.radiance.x - expected).abs() < 1e-5, "{s:?} vs {expected}");
+    }
+
+    #[test]
+    fn spot_falloff_is_monotonic_and_continuous() {
+        let l = spot(15.0, 35.0);
+        let mut last = 1.0;
+        for i in 0..=400 {
+            let angle = i as f32 * 0.1;
+            let f = l.falloff(angle.to_radians().cos());
+            assert!(f <= last + 1e-6 && (0.0..=1.0).contains(&f));
+            assert!((last - f).abs() < 0.02, "a jump at {angle}°");
+            last = f;
+        }
+        assert_eq!(l.falloff(1.0), 1.0);
+        assert_eq!(l.falloff(36f32.to_radians().cos()), 0.0);
+    }
+
+    #[test]
+    fn ranged_light_fades_to_zero_at_its_range() {
+        let mut l = spot(180.0, 180.0);
+        l.range = Some(4.0);
+        let s = Light::Spot(l).sample(Vec3::ZERO, Vec2::ZERO).unwrap();
+        // r = 2, range 4: w = (1 − (1/2)⁴)² = (15/16)²
+        assert!((s.radiance.x - 2.0 * (15.0f32 / 16.0).powi(2)).abs() < 1e-5);
+        // sideways and upwards too: omnidirectional
+        assert!(Light::Spot(l)
+            .sample(Vec3::new(0.0, 3.0, 0.0), Vec2::ZERO)
+            .is_some());
+        assert!(Light::Spot(l)
+            .sample(Vec3::new(0.0, -2.5, 0.0), Vec2::ZERO)
+            .is_none());
     }
 
     #[test]

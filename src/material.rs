@@ -17,13 +17,14 @@
 
 use crate::color::Color;
 use crate::math::Vec2;
+use crate::texture::ImageMap;
 
 /// Index of a material in the scene's material list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MaterialId(pub u32);
 
 /// A colour that may vary over a surface.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Texture {
     /// The same colour everywhere.
     Constant(Color),
@@ -37,15 +38,18 @@ pub enum Texture {
         /// Edge length of one check in texture-coordinate units.
         size: f32,
     },
+    /// An image (see [`crate::texture`]): `factor × texel(transform(uv))`.
+    Image(ImageMap),
 }
 
 impl Texture {
     /// The colour at texture coordinates `uv`.
     #[inline]
     pub fn evaluate(&self, uv: Vec2) -> Color {
-        match *self {
-            Texture::Constant(c) => c,
-            Texture::Checker { even, odd, size } => {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Image(map) => map.evaluate(uv),
+            &Texture::Checker { even, odd, size } => {
                 let cell = (uv / size).floor();
                 if (cell.x as i64 + cell.y as i64).rem_euclid(2) == 0 {
                     even
@@ -63,9 +67,10 @@ impl Texture {
 
     /// True when the texture is black everywhere.
     pub fn is_black(&self) -> bool {
-        match *self {
-            Texture::Constant(c) => c == Color::ZERO,
-            Texture::Checker { even, odd, .. } => even == Color::ZERO && odd == Color::ZERO,
+        match self {
+            Texture::Constant(c) => *c == Color::ZERO,
+            Texture::Checker { even, odd, .. } => *even == Color::ZERO && *odd == Color::ZERO,
+            Texture::Image(map) => map.factor == Color::ZERO,
         }
     }
 }
@@ -91,6 +96,9 @@ pub struct Material {
     pub ior: f32,
     /// Width of the glossy lobe (0: perfect specular).
     pub gloss: f32,
+    /// Emitted radiance (glTF `emissiveFactor × emissiveStrength`; the issue's `ke`). Recorded
+    /// by importers for the emissive-surface work; the integrator does not read it yet.
+    pub ke: Color,
 }
 
 impl Material {
@@ -112,6 +120,7 @@ impl Default for Material {
             kt: Color::ZERO,
             ior: 1.5,
             gloss: 0.0,
+            ke: Color::ZERO,
         }
     }
 }

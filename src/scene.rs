@@ -338,7 +338,7 @@ impl SceneBuilder {
                 radiance,
                 ..
             } => Some((Shape::Sphere(Sphere { center, radius }), radiance)),
-            Light::Point { .. } | Light::Directional { .. } => None,
+            Light::Point { .. } | Light::Directional { .. } | Light::Spot(_) => None,
         };
         self.light_objects
             .push(emitter.as_ref().map(|_| self.objects.len() as u32));
@@ -377,15 +377,7 @@ impl SceneBuilder {
     /// Builds the BVHs and the camera.
     pub fn build(self) -> Scene {
         let start = std::time::Instant::now();
-        let camera_description = self.camera.unwrap_or(CameraDescription {
-            position: Vec3::new(0.0, 0.0, 5.0),
-            look_at: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_degrees: 40.0,
-            aperture: 0.0,
-            focus_distance: None,
-            shutter: [0.0, 0.0],
-        });
+        let camera_description = self.camera.unwrap_or_default();
         let shutter = camera_description.shutter;
         let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
         for draft in self.geometries {

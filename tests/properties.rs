@@ -441,6 +441,7 @@ fn camera_description() -> impl Strategy<Value = CameraDescription> {
                     aperture: 0.0,
                     focus_distance: None,
                     shutter: [0.0, 0.0],
+                    ..CameraDescription::default()
                 })
             },
         )

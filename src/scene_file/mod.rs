@@ -5,6 +5,7 @@
 //! zero-length normal, a non-finite number, a field of view outside (0°, 180°)) are errors that
 //! name the file, the line and column or the key path, and what is expected.
 
+pub mod gltf;
 mod objects;
 mod schema;
 mod strict;
@@ -19,7 +20,7 @@ use schema::{
     TextureValue, Triple,
 };
 
-use crate::camera::CameraDescription;
+use crate::camera::{CameraDescription, Projection};
 use crate::color::Color;
 use crate::error::{line_column, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
@@ -325,7 +326,37 @@ impl Loader<'_> {
                 format!("must be [open, close] with open <= close, got {shutter:?}"),
             ));
         }
+        let projection = match c.kind.as_deref() {
+            None | Some("perspective") => Projection::Perspective,
+            Some("orthographic") => {
+                let height = c.height.ok_or_else(|| {
+                    self.invalid(
+                        span.clone(),
+                        "camera.height",
+                        "an orthographic camera needs `height` (scene units)",
+                    )
+                })?;
+                Projection::Orthographic {
+                    height: self.positive(span.clone(), "camera.height", height)?,
+                }
+            }
+            Some(other) => {
+                return Err(self.invalid(
+                    span,
+                    "camera.type",
+                    format!("unknown camera type `{other}` (perspective, orthographic)"),
+                ))
+            }
+        };
+        if c.height.is_some() && projection == Projection::Perspective {
+            return Err(self.invalid(
+                span,
+                "camera.height",
+                "only an orthographic camera has a height (set type = \"orthographic\")",
+            ));
+        }
         Ok(CameraDescription {
+            projection,
             position,
             look_at,
             up,
@@ -350,7 +381,7 @@ impl Loader<'_> {
         };
         let ka = match &m.ka {
             Some(t) => self.texture(span.clone(), &key("ka"), t)?,
-            None => kd,
+            None => kd.clone(),
         };
         let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
             v.map_or(Ok(Color::ZERO), |c| self.color(span.clone(), &key(k), c))
@@ -377,6 +408,7 @@ impl Loader<'_> {
             kt: opt_color("kt", m.kt)?,
             ior,
             gloss: self.non_negative(span, &key("gloss"), m.gloss.unwrap_or(0.0))?,
+            ke: Color::ZERO,
         })
     }
 

@@ -63,6 +63,11 @@ pub struct RenderTable {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraTable {
+    /// `"perspective"` (default) or `"orthographic"`.
+    #[serde(rename = "type")]
+    pub kind: Option<String>,
+    /// Orthographic: the height of the viewed rectangle in scene units.
+    pub height: Option<f32>,
     pub position: Triple,
     pub look_at: Triple,
     pub up: Option<Triple>,

@@ -32,6 +32,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         .map(|l| match l {
             Light::Point { .. } => "point".to_string(),
             Light::Directional { .. } => "directional".to_string(),
+            Light::Spot(_) => "spot".to_string(),
             Light::Rect { samples, .. } => format!("rect ({samples} samples)"),
             Light::Disk { samples, .. } => format!("disk ({samples} samples)"),
             Light::Sphere { samples, .. } => format!("sphere ({samples} samples)"),
