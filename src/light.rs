@@ -206,6 +206,8 @@ impl Light {
 // ---- spot lights (and glTF's ranged point lights) -------------------------------------------
 
 /// A spot light: radiant intensity `I` from `position` into a cone around `direction`.
+/// glTF's `KHR_lights_punctual` spot lights arrive as this; the TOML form the issue specifies
+/// (below) is wired into the scene reader separately:
 ///
 /// ```toml
 /// [[lights]]

@@ -320,7 +320,7 @@ impl UvTransform {
     pub fn apply(&self, uv: Vec2) -> Vec2 {
         let s = uv * self.scale;
         let (sin, cos) = self.rotation.sin_cos();
-        let r = Vec2::new(cos * s.x - sin * s.y, sin * s.x + cos * s.y);
+        let r = Vec2::new(cos * s.x + sin * s.y, -sin * s.x + cos * s.y);
         r + self.offset
     }
 }

@@ -633,7 +633,10 @@ impl Loader<'_> {
                 material.as_ref(),
                 velocity(v)?,
             ),
-            ObjectTable::Mesh { .. } | ObjectTable::Instance { .. } | ObjectTable::Group { .. } => {
+            ObjectTable::Mesh { .. }
+            | ObjectTable::Gltf { .. }
+            | ObjectTable::Instance { .. }
+            | ObjectTable::Group { .. } => {
                 return Ok(None)
             }
         }))

@@ -126,6 +126,20 @@ impl Loader<'_> {
                 transform,
                 matrix,
             ),
+            ObjectTable::Gltf {
+                file,
+                scene,
+                material,
+                velocity,
+                transform,
+                matrix,
+            } => (
+                self.gltf_geometry(key, file, *scene, builder)?,
+                material,
+                velocity,
+                transform,
+                matrix,
+            ),
             ObjectTable::Group {
                 objects: members,
                 material,
@@ -300,6 +314,36 @@ impl Loader<'_> {
         let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));
         objects.meshes.insert((path, smooth), id);
         Ok(id)
+    }
+
+    /// A glTF file's scene as one group geometry (its lights are not placed: a geometry may be
+    /// instanced many times; see docs/gltf.md).
+    fn gltf_geometry(
+        &self,
+        key: &str,
+        file: &str,
+        scene: Option<usize>,
+        builder: &mut SceneBuilder,
+    ) -> Result<GeometryId> {
+        let base = self.path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+        let path = base.join(file);
+        let fail = |message: String| SceneError::Mesh {
+            path: self.path.clone(),
+            key: format!("{key}.file"),
+            message,
+        };
+        let imported =
+            crate::scene_file::gltf::import(&path, scene, builder).map_err(|e| fail(e.to_string()))?;
+        if !imported.lights.is_empty() {
+            builder.warnings.push(format!(
+                "{}: {} lights of the glTF file are not placed (a geometry's lights are ignored)",
+                path.display(),
+                imported.lights.len()
+            ));
+        }
+        imported
+            .into_group(builder)
+            .ok_or_else(|| fail(format!("{}: the glTF scene draws no triangles", path.display())))
     }
 
     /// The object-to-world transform of `transform = [...]` (applied in order) or `matrix = [...]`.

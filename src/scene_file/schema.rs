@@ -232,6 +232,15 @@ pub enum ObjectTable {
         transform: Option<Vec<TransformOp>>,
         matrix: Option<[[f32; 4]; 4]>,
     },
+    /// A glTF file's scene (see `crate::scene_file::gltf`).
+    Gltf {
+        file: String,
+        scene: Option<usize>,
+        material: Option<String>,
+        velocity: Option<Triple>,
+        transform: Option<Vec<TransformOp>>,
+        matrix: Option<[[f32; 4]; 4]>,
+    },
     Group {
         objects: Vec<ObjectTable>,
         material: Option<String>,

@@ -10,7 +10,14 @@ use crate::Failure;
 
 /// Parses and validates the scene and prints a one-screen summary.
 pub fn run(path: &Path) -> Result<(), Failure> {
-    let scene = load_scene(path).map_err(Failure::usage)?;
+    let scene = if glint::scene_file::gltf::is_gltf_path(path) {
+        let (builder, summary) =
+            glint::scene_file::gltf::load_standalone(path).map_err(Failure::usage)?;
+        print_gltf_summary(&summary);
+        builder.build()
+    } else {
+        load_scene(path).map_err(Failure::usage)?
+    };
     let s = &scene.settings;
     let c = &scene.camera_description;
     println!("{}: ok", path.display());
@@ -76,4 +83,19 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         .collect();
     println!("materials: {} [{}]", materials.len(), materials.join(", "));
     Ok(())
+}
+
+/// The glTF file's own counts, before the summary of the scene built from it.
+fn print_gltf_summary(s: &glint::scene_file::gltf::Summary) {
+    println!(
+        "gltf:      scene {} of {}, {} nodes, {} meshes, {} materials, {} images ({} bytes decoded)",
+        s.scene.0, s.scene.1, s.nodes, s.meshes, s.materials, s.images.0, s.images.1
+    );
+    println!(
+        "triangles: {} stored, {} drawn",
+        s.triangles.0, s.triangles.1
+    );
+    if !s.extensions.is_empty() {
+        println!("uses:      {}", s.extensions.join(", "));
+    }
 }

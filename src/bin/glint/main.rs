@@ -30,7 +30,7 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Parse and validate a scene, and print a summary.
     Check {
-        /// The scene file (TOML).
+        /// The scene file (TOML), or a glTF file (.gltf/.glb).
         scene: PathBuf,
     },
     /// Build the BVH of a mesh and trace a fixed ray set against it; prints one JSON object.

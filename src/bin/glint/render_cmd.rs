@@ -22,7 +22,7 @@ use crate::Failure;
 /// Arguments of `glint render`.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// The scene file (TOML).
+    /// The scene file: TOML, or a glTF file (.gltf/.glb) rendered on its own.
     pub scene: PathBuf,
     /// Output image; the format follows the extension (.png or .exr). Default: the scene's file
     /// stem + .png in the current folder.
@@ -113,13 +113,19 @@ fn override_u32(
 /// Loads the scene with the command line's overrides applied, refusing renders over the memory
 /// budget before anything large is allocated.
 fn load(args: &RenderArgs) -> Result<Scene, Failure> {
-    let source = std::fs::read_to_string(&args.scene).map_err(|e| {
-        Failure::usage(format!(
-            "{}: cannot read the scene file: {e}",
-            args.scene.display()
-        ))
-    })?;
-    let mut builder = parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?;
+    let mut builder = if glint::scene_file::gltf::is_gltf_path(&args.scene) {
+        glint::scene_file::gltf::load_standalone(&args.scene)
+            .map_err(Failure::usage)?
+            .0
+    } else {
+        let source = std::fs::read_to_string(&args.scene).map_err(|e| {
+            Failure::usage(format!(
+                "{}: cannot read the scene file: {e}",
+                args.scene.display()
+            ))
+        })?;
+        parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?
+    };
     let limits = Limits::default();
     let s = &mut builder.settings;
     override_u32(&mut s.width, args.width, "width", 1, limits.max_resolution)?;

@@ -53,12 +53,12 @@ impl Document {
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Document, GltfError> {
         let fail = |key: &str, message: String| GltfError::new(path, key, message);
         let looks_binary = bytes.starts_with(b"glTF");
-        let parsed = gltf::Gltf::from_slice(bytes).map_err(|e| {
-            let what = if looks_binary { "GLB" } else { "glTF JSON" };
-            fail("", format!("not a valid {what} file: {}", describe(&e)))
-        })?;
+        let what = if looks_binary { "GLB" } else { "glTF JSON" };
+        // required extensions are checked before validation, which would reject an unknown one
+        // with a less helpful message
+        let parsed = gltf::Gltf::from_slice_without_validation(bytes)
+            .map_err(|e| fail("", format!("not a valid {what} file: {}", describe(&e))))?;
         let gltf::Gltf { document, blob } = parsed;
-        let mut notes = Vec::new();
         for name in document.extensions_required() {
             if !SUPPORTED_EXTENSIONS.contains(&name) {
                 return Err(fail(
@@ -67,6 +67,16 @@ impl Document {
                 ));
             }
         }
+        let document = gltf::Document::from_json(document.into_json()).map_err(|e| {
+            fail(
+                "",
+                format!(
+                    "not a valid {what} file: {}",
+                    describe(&e)
+                ),
+            )
+        })?;
+        let mut notes = Vec::new();
         for name in document.extensions_used() {
             if !SUPPORTED_EXTENSIONS.contains(&name) {
                 notes.push(format!(

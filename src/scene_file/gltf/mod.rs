@@ -15,7 +15,7 @@
 //! [[objects]]
 //! type = "instance"
 //! geometry = "helmet"
-//! transform = [{ rotate = [0, 1, 0, 90] }]
+//! transform = [{ rotate = { axis = [0, 1, 0], degrees = 90 } }]
 //! ```
 //!
 //! [`import`] is the common core: it adds the meshes and materials of one glTF scene to a
