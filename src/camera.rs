@@ -218,7 +218,11 @@ mod tests {
         for (film, origin) in corners {
             let r = cam.generate_ray(film, Vec2::new(0.9, 0.1), 0.0);
             assert_eq!(r.direction, -Vec3::Z, "parallel to the view direction");
-            assert!((r.origin - origin).length() < 1e-5, "{film}: {:?}", r.origin);
+            assert!(
+                (r.origin - origin).length() < 1e-5,
+                "{film}: {:?}",
+                r.origin
+            );
         }
         // projection is the inverse, whatever the depth
         let p = cam.project(Vec3::new(3.0, -1.0, -20.0)).unwrap();

@@ -365,7 +365,10 @@ mod tests {
         );
         let t = (c - co) / (ci - co);
         let expected = 8.0 / r2 * t * t * (3.0 - 2.0 * t);
-        assert!((s.radiance.x - expected).abs() < 1e-5, "{s:?} vs {expected}");
+        assert!(
+            (s.radiance.x - expected).abs() < 1e-5,
+            "{s:?} vs {expected}"
+        );
     }
 
     #[test]

@@ -133,7 +133,10 @@ impl ImageTexture {
                 data.len()
             )));
         }
-        let texels = data.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        let texels = data
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect();
         Ok(ImageTexture {
             name: name.to_string(),
             width,
@@ -150,15 +153,16 @@ impl ImageTexture {
         height: u32,
         data: Vec<[f32; 4]>,
     ) -> Result<Self, TextureError> {
-        if width as usize * height as usize == 0 || data.len() != width as usize * height as usize
-        {
+        if width as usize * height as usize == 0 || data.len() != width as usize * height as usize {
             return Err(TextureError(format!(
                 "{name}: {width}x{height} image with {} texels",
                 data.len()
             )));
         }
         if data.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(TextureError(format!("{name}: the image has non-finite texels")));
+            return Err(TextureError(format!(
+                "{name}: the image has non-finite texels"
+            )));
         }
         Ok(ImageTexture {
             name: name.to_string(),
@@ -359,8 +363,7 @@ mod tests {
 
     fn two_by_one(space: ColorSpace) -> ImageTexture {
         // left texel black, right texel white (fully opaque)
-        ImageTexture::from_rgba8("t", 2, 1, vec![0, 0, 0, 255, 255, 255, 255, 255], space)
-            .unwrap()
+        ImageTexture::from_rgba8("t", 2, 1, vec![0, 0, 0, 255, 255, 255, 255, 255], space).unwrap()
     }
 
     #[test]
@@ -387,7 +390,11 @@ mod tests {
         assert!((t.sample(Vec2::new(0.5, 0.5), &s)[0] - 0.5).abs() < 1e-6);
         assert!((t.sample(Vec2::new(0.375, 0.5), &s)[0] - 0.25).abs() < 1e-6);
         assert_eq!(t.sample(Vec2::new(0.25, 0.5), &s)[0], 0.0);
-        assert_eq!(t.sample(Vec2::new(0.0, 0.5), &s)[0], 0.0, "clamped at the edge");
+        assert_eq!(
+            t.sample(Vec2::new(0.0, 0.5), &s)[0],
+            0.0,
+            "clamped at the edge"
+        );
         s.filter = Filter::Nearest;
         assert_eq!(t.sample(Vec2::new(0.45, 0.5), &s)[0], 0.0);
         assert_eq!(t.sample(Vec2::new(0.55, 0.5), &s)[0], 1.0);
@@ -420,7 +427,10 @@ mod tests {
         };
         let p = t.apply(Vec2::new(1.0, 1.0));
         assert!((p - Vec2::new(-3.0 + 0.5, 2.0 + 1.0)).length() < 1e-5);
-        assert_eq!(UvTransform::default().apply(Vec2::new(0.3, 0.7)), Vec2::new(0.3, 0.7));
+        assert_eq!(
+            UvTransform::default().apply(Vec2::new(0.3, 0.7)),
+            Vec2::new(0.3, 0.7)
+        );
     }
 
     #[test]
@@ -441,7 +451,11 @@ mod tests {
             filter: Filter::Nearest,
             ..Sampler::default()
         };
-        assert_eq!(t.sample(Vec2::new(0.5, 0.25), &s), [1.0, 0.0, 0.0, 1.0], "top row first");
+        assert_eq!(
+            t.sample(Vec2::new(0.5, 0.25), &s),
+            [1.0, 0.0, 0.0, 1.0],
+            "top row first"
+        );
         assert_eq!(t.sample(Vec2::new(0.5, 0.75), &s), [0.0, 0.0, 1.0, 1.0]);
         assert_eq!(t.memory_bytes(), 8);
     }

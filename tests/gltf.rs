@@ -105,13 +105,19 @@ fn every_valid_asset_renders_with_finite_pixels() {
 
 #[test]
 fn box_textured_variants_give_identical_images() {
-    let Some(dir) = assets("assimp/glTF2") else { return };
+    let Some(dir) = assets("assimp/glTF2") else {
+        return;
+    };
     // assimp's .gltf variant differs from the other two in one thing, its sampler (wrapS
     // MIRRORED_REPEAT, wrapT CLAMP_TO_EDGE instead of REPEAT): a copy with the others' sampler
     // must then give the same image as they do
     let copy = tempfile::tempdir().unwrap();
     for name in ["BoxTextured0.bin", "CesiumLogoFlat.png"] {
-        std::fs::copy(dir.join("BoxTextured-glTF").join(name), copy.path().join(name)).unwrap();
+        std::fs::copy(
+            dir.join("BoxTextured-glTF").join(name),
+            copy.path().join(name),
+        )
+        .unwrap();
     }
     let text = std::fs::read_to_string(dir.join("BoxTextured-glTF/BoxTextured.gltf")).unwrap();
     let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -130,11 +136,10 @@ fn box_textured_variants_give_identical_images() {
     let changed = original.2.iter().zip(&a.2).filter(|(x, y)| x != y).count();
     assert!(changed < a.2.len() / 4, "{changed} pixels differ");
     // the texture reached the image: its blue sky and green hills, not one flat colour
-    let distinct: std::collections::BTreeSet<[u32; 3]> = a
-        .2
-        .iter()
-        .map(|p| p.to_array().map(|v| (v * 64.0) as u32))
-        .collect();
+    let distinct: std::collections::BTreeSet<[u32; 3]> =
+        a.2.iter()
+            .map(|p| p.to_array().map(|v| (v * 64.0) as u32))
+            .collect();
     assert!(distinct.len() > 10, "{} distinct colours", distinct.len());
 }
 
@@ -164,7 +169,9 @@ fn look(scene: &Scene, x: f32, y: f32) -> Color {
 ///   a point before the green marker.
 #[test]
 fn texture_transform_test_markers() {
-    let Some(dir) = assets("scena/khronos/TextureTransformTest") else { return };
+    let Some(dir) = assets("scena/khronos/TextureTransformTest") else {
+        return;
+    };
     let (builder, _) =
         glint::scene_file::gltf::load_standalone(&dir.join("TextureTransformTest.gltf")).unwrap();
     let scene = builder.build();
@@ -207,7 +214,10 @@ const BROKEN: &[(&str, &str)] = &[
         "draco/2CylinderEngine.gltf",
         "requires the extension KHR_draco_mesh_compression",
     ),
-    ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "POSITION"),
+    (
+        "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+        "POSITION",
+    ),
     ("IncorrectVertexArrays/Cube.gltf", "POSITION"),
     (
         "IndexOutOfRange/IndexOutOfRange.gltf",
@@ -218,10 +228,16 @@ const BROKEN: &[(&str, &str)] = &[
         "meshes[0].primitives[0].indices: index 65535 is out of range",
     ),
     ("MissingBin/BoxTextured.gltf", "buffers[0].uri: cannot read"),
-    ("RecursiveNodes/RecursiveNodes.gltf", "nodes[0]: is reached twice"),
+    (
+        "RecursiveNodes/RecursiveNodes.gltf",
+        "nodes[0]: is reached twice",
+    ),
     ("SchemaFailures/sceneWrongType.gltf", "invalid type"),
     ("TestNoRootNode/NoScene.gltf", "scene"),
-    ("TestNoRootNode/SceneWithoutNodes.gltf", "missing field `nodes`"),
+    (
+        "TestNoRootNode/SceneWithoutNodes.gltf",
+        "missing field `nodes`",
+    ),
     ("wrongTypes/badArray.gltf", "invalid type"),
     ("wrongTypes/badExtension.gltf", "invalid type"),
     ("wrongTypes/badNumber.gltf", "invalid type"),
@@ -232,7 +248,9 @@ const BROKEN: &[(&str, &str)] = &[
 
 #[test]
 fn every_broken_file_fails_cleanly_with_status_2() {
-    let Some(dir) = assets("assimp/glTF2") else { return };
+    let Some(dir) = assets("assimp/glTF2") else {
+        return;
+    };
     for (rel, message) in BROKEN {
         let file = dir.join(rel);
         let out_dir = tempfile::tempdir().unwrap();
@@ -240,7 +258,11 @@ fn every_broken_file_fails_cleanly_with_status_2() {
             let output = if command == "render" {
                 render(&file, &out_dir.path().join("out.png"), &[])
             } else {
-                Command::new(GLINT).arg("check").arg(&file).output().unwrap()
+                Command::new(GLINT)
+                    .arg("check")
+                    .arg(&file)
+                    .output()
+                    .unwrap()
             };
             let stderr = String::from_utf8_lossy(&output.stderr);
             assert_eq!(output.status.code(), Some(2), "{command} {rel}: {stderr}");
@@ -261,7 +283,9 @@ fn every_broken_file_fails_cleanly_with_status_2() {
 
 #[test]
 fn cameras_file_uses_its_first_camera_and_check_summarises() {
-    let Some(dir) = assets("assimp/glTF2/cameras") else { return };
+    let Some(dir) = assets("assimp/glTF2/cameras") else {
+        return;
+    };
     let output = Command::new(GLINT)
         .arg("check")
         .arg(dir.join("Cameras.gltf"))
@@ -269,5 +293,231 @@ fn cameras_file_uses_its_first_camera_and_check_summarises() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stdout}");
-    assert!(stdout.contains("gltf:") && stdout.contains("triangles:"), "{stdout}");
+    assert!(
+        stdout.contains("gltf:") && stdout.contains("triangles:"),
+        "{stdout}"
+    );
+}
+
+/// Standard base64 (tests only).
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A 2×2 quad in z = 0 facing +Z, a white rough dielectric, a directional light of 1 lux
+/// shining down −Z, and an orthographic camera 3 units tall looking down −Z from z = 5.
+fn quad_gltf(dir: &Path) -> PathBuf {
+    let positions: [[f32; 3]; 4] = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let mut data: Vec<u8> = positions
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        data.extend_from_slice(&i.to_le_bytes());
+    }
+    let json = format!(
+        r#"{{
+  "asset": {{"version": "2.0"}},
+  "extensionsUsed": ["KHR_lights_punctual", "EXT_unknown_optional"],
+  "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "directional", "intensity": 1.0}}]}}}},
+  "scene": 0,
+  "scenes": [{{"nodes": [0, 1, 2]}}],
+  "nodes": [
+    {{"mesh": 0}},
+    {{"camera": 0, "translation": [0, 0, 5]}},
+    {{"extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}
+  ],
+  "cameras": [{{"type": "orthographic", "orthographic": {{"xmag": 1.5, "ymag": 1.5, "znear": 0.1, "zfar": 100}}}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0, "roughnessFactor": 1}}}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1, "material": 0}}]}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+  ]
+}}"#,
+        len = data.len(),
+        b64 = base64(&data)
+    );
+    let path = dir.join("quad.gltf");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+/// The mapping's energy check end to end: a white glTF dielectric lit head-on by 1 lux renders
+/// 1/π (diffuse (1 − F0)/π plus the normalised highlight F0·8/(8π) at roughness 1), and the
+/// background stays black around it under the orthographic camera of the file.
+#[test]
+fn white_quad_under_one_lux_renders_one_over_pi() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = quad_gltf(dir.path());
+    let (builder, summary) = glint::scene_file::gltf::load_standalone(&file).unwrap();
+    assert_eq!(summary.triangles, (2, 2));
+    assert!(
+        builder
+            .warnings
+            .iter()
+            .any(|w| w.contains("EXT_unknown_optional")),
+        "{:?}",
+        builder.warnings
+    );
+    let scene = builder.build();
+    let centre = look(&scene, 0.3, -0.2);
+    let expected = 1.0 / std::f32::consts::PI;
+    assert!(
+        (centre - Color::splat(expected)).abs().max_element() < 1e-5,
+        "{centre:?}"
+    );
+    assert_eq!(look(&scene, 1.2, 0.0), Color::ZERO);
+    // the file's orthographic camera, 3 × 3 units: the image width follows its aspect ratio
+    assert_eq!((scene.settings.width, scene.settings.height), (480, 480));
+    let out = dir.path().join("quad.exr");
+    let output = Command::new(GLINT)
+        .args(["render", "--quiet", "--width", "30", "--height", "30", "-o"])
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let (w, _, pixels) = glint::image_io::read_exr(&out).unwrap();
+    // the quad spans x ∈ [−1, 1] of the 3-unit view: pixels 5..25 of 30
+    let row = &pixels[15 * w as usize..16 * w as usize];
+    assert_eq!(row[2], Color::ZERO);
+    assert!((row[15].x - expected).abs() < 1e-4, "{:?}", row[15]);
+}
+
+/// `[geometry.NAME] type = "gltf"` places the file's scene like any geometry: two instances,
+/// one moved, one with a material override.
+#[test]
+fn gltf_geometry_in_a_toml_scene_is_instanced() {
+    let dir = tempfile::tempdir().unwrap();
+    quad_gltf(dir.path());
+    let toml = r#"
+[camera]
+position = [0, 0, 10]
+look_at = [0, 0, 0]
+
+[materials.red]
+kd = [0.5, 0, 0]
+
+[[lights]]
+type = "directional"
+direction = [0, 0, -1]
+intensity = 1
+
+[geometry.quad]
+type = "gltf"
+file = "quad.gltf"
+
+[[objects]]
+type = "instance"
+geometry = "quad"
+
+[[objects]]
+type = "instance"
+geometry = "quad"
+material = "red"
+transform = [{ translate = [5, 0, 0] }]
+"#;
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, toml).unwrap();
+    let scene = glint::scene_file::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        scene.counts().instances,
+        2 + 1,
+        "two placements of a one-instance group"
+    );
+    let white = look(&scene, 0.0, 0.0);
+    assert!(
+        (white.x - 1.0 / std::f32::consts::PI).abs() < 1e-5,
+        "{white:?}"
+    );
+    let red = look(&scene, 5.0, 0.0);
+    assert!(
+        (red - Color::new(0.5, 0.0, 0.0)).abs().max_element() < 1e-6,
+        "{red:?}"
+    );
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("lights of the glTF file are not placed")),
+        "{:?}",
+        scene.warnings
+    );
+}
+
+#[test]
+fn orthographic_camera_in_toml() {
+    let dir = tempfile::tempdir().unwrap();
+    quad_gltf(dir.path());
+    let toml = r#"
+[render]
+width = 40
+height = 20
+
+[camera]
+type = "orthographic"
+height = 4
+position = [0, 0, 10]
+look_at = [0, 0, 0]
+
+[[lights]]
+type = "directional"
+direction = [0, 0, -1]
+intensity = 1
+
+[geometry.quad]
+type = "gltf"
+file = "quad.gltf"
+
+[[objects]]
+type = "instance"
+geometry = "quad"
+"#;
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, toml).unwrap();
+    let out = dir.path().join("o.exr");
+    let output = Command::new(GLINT)
+        .args(["render", "--quiet", "-o"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let (w, h, pixels) = glint::image_io::read_exr(&out).unwrap();
+    assert_eq!((w, h), (40, 20));
+    // 8 × 4 units over 40 × 20 pixels: the 2 × 2 quad covers columns 15..25 and rows 5..15
+    let lit = |x: usize, y: usize| pixels[y * w as usize + x].x > 0.1;
+    assert!(lit(15, 5) && lit(24, 14) && lit(20, 10));
+    assert!(!lit(14, 10) && !lit(25, 10) && !lit(20, 4) && !lit(20, 15));
 }

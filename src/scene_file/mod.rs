@@ -636,9 +636,7 @@ impl Loader<'_> {
             ObjectTable::Mesh { .. }
             | ObjectTable::Gltf { .. }
             | ObjectTable::Instance { .. }
-            | ObjectTable::Group { .. } => {
-                return Ok(None)
-            }
+            | ObjectTable::Group { .. } => return Ok(None),
         }))
     }
 

@@ -325,15 +325,19 @@ impl Loader<'_> {
         scene: Option<usize>,
         builder: &mut SceneBuilder,
     ) -> Result<GeometryId> {
-        let base = self.path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+        let base = self
+            .path
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
         let path = base.join(file);
         let fail = |message: String| SceneError::Mesh {
             path: self.path.clone(),
             key: format!("{key}.file"),
             message,
         };
-        let imported =
-            crate::scene_file::gltf::import(&path, scene, builder).map_err(|e| fail(e.to_string()))?;
+        let imported = crate::scene_file::gltf::import(&path, scene, builder)
+            .map_err(|e| fail(e.to_string()))?;
         if !imported.lights.is_empty() {
             builder.warnings.push(format!(
                 "{}: {} lights of the glTF file are not placed (a geometry's lights are ignored)",
@@ -341,9 +345,12 @@ impl Loader<'_> {
                 imported.lights.len()
             ));
         }
-        imported
-            .into_group(builder)
-            .ok_or_else(|| fail(format!("{}: the glTF scene draws no triangles", path.display())))
+        imported.into_group(builder).ok_or_else(|| {
+            fail(format!(
+                "{}: the glTF scene draws no triangles",
+                path.display()
+            ))
+        })
     }
 
     /// The object-to-world transform of `transform = [...]` (applied in order) or `matrix = [...]`.

@@ -36,8 +36,15 @@ pub fn read_camera(
     let position = world.transform_point3(Vec3::ZERO);
     let forward = world.transform_vector3(-Vec3::Z).normalize_or_zero();
     let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
-    if !position.is_finite() || forward == Vec3::ZERO || up == Vec3::ZERO || forward.cross(up).length() < 1e-6 {
-        return Err(fail(key, "its node's transform leaves no usable view direction".into()));
+    if !position.is_finite()
+        || forward == Vec3::ZERO
+        || up == Vec3::ZERO
+        || forward.cross(up).length() < 1e-6
+    {
+        return Err(fail(
+            key,
+            "its node's transform leaves no usable view direction".into(),
+        ));
     }
     let (projection, fov, aspect_ratio) = match camera.projection() {
         gltf::camera::Projection::Perspective(p) => {
@@ -126,7 +133,10 @@ mod tests {
                 if i & 4 == 0 { lo.z } else { hi.z },
             );
             let p = cam.project(corner).unwrap();
-            assert!((0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y), "{corner} at {p}");
+            assert!(
+                (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y),
+                "{corner} at {p}"
+            );
         }
         assert_eq!(d.look_at, (lo + hi) * 0.5);
     }

@@ -67,15 +67,8 @@ impl Document {
                 ));
             }
         }
-        let document = gltf::Document::from_json(document.into_json()).map_err(|e| {
-            fail(
-                "",
-                format!(
-                    "not a valid {what} file: {}",
-                    describe(&e)
-                ),
-            )
-        })?;
+        let document = gltf::Document::from_json(document.into_json())
+            .map_err(|e| fail("", format!("not a valid {what} file: {}", describe(&e))))?;
         let mut notes = Vec::new();
         for name in document.extensions_used() {
             if !SUPPORTED_EXTENSIONS.contains(&name) {
@@ -92,7 +85,10 @@ impl Document {
             let key = format!("buffers[{}]", buffer.index());
             let data = match buffer.source() {
                 gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
-                    fail(&key, "refers to the GLB binary chunk, which is missing".into())
+                    fail(
+                        &key,
+                        "refers to the GLB binary chunk, which is missing".into(),
+                    )
                 })?,
                 gltf::buffer::Source::Uri(uri) => {
                     read_uri(base, uri).map_err(|m| fail(&format!("{key}.uri"), m))?
@@ -299,7 +295,8 @@ pub fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
             truncate(uri)
         ));
     }
-    let name = percent_decode(uri).ok_or_else(|| format!("`{}` is not valid percent-encoded UTF-8", truncate(uri)))?;
+    let name = percent_decode(uri)
+        .ok_or_else(|| format!("`{}` is not valid percent-encoded UTF-8", truncate(uri)))?;
     let file = base.join(&name);
     std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
 }

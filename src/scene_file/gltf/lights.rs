@@ -34,8 +34,14 @@ pub fn read_light(
     let [r, g, b] = light.color();
     let intensity = light.intensity();
     let color = Color::new(r, g, b) * (intensity * PHOTOMETRIC_SCALE);
-    if ![r, g, b, intensity].iter().all(|v| v.is_finite() && *v >= 0.0) {
-        return Err(fail(key, "color and intensity must be finite and non-negative".into()));
+    if ![r, g, b, intensity]
+        .iter()
+        .all(|v| v.is_finite() && *v >= 0.0)
+    {
+        return Err(fail(
+            key,
+            "color and intensity must be finite and non-negative".into(),
+        ));
     }
     let position = world.transform_point3(Vec3::ZERO);
     let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
@@ -45,7 +51,10 @@ pub fn read_light(
     let range = light.range();
     if let Some(range) = range {
         if !(range.is_finite() && range > 0.0) {
-            return Err(fail(format!("{key}.range"), format!("must be positive, got {range}")));
+            return Err(fail(
+                format!("{key}.range"),
+                format!("must be positive, got {range}"),
+            ));
         }
     }
     use gltf::khr_lights_punctual::Kind;

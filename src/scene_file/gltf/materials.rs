@@ -174,9 +174,15 @@ pub fn read_material(
     ) * vertex_color;
     let alpha = finite(a, "pbrMetallicRoughness.baseColorFactor")?;
     let metallic = finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?;
-    let roughness = finite(pbr.roughness_factor(), "pbrMetallicRoughness.roughnessFactor")?;
+    let roughness = finite(
+        pbr.roughness_factor(),
+        "pbrMetallicRoughness.roughnessFactor",
+    )?;
     let transmission = match material.transmission() {
-        Some(t) => finite(t.transmission_factor(), "extensions.KHR_materials_transmission")?,
+        Some(t) => finite(
+            t.transmission_factor(),
+            "extensions.KHR_materials_transmission",
+        )?,
         None => 0.0,
     };
     let ior = material.ior().unwrap_or(1.5);
@@ -196,7 +202,12 @@ pub fn read_material(
     let base_texture = match pbr.base_color_texture() {
         Some(info) => {
             let tkey = format!("{key}.pbrMetallicRoughness.baseColorTexture");
-            Some(texture_map(doc, &info.texture(), info.texture_transform(), &tkey)?)
+            Some(texture_map(
+                doc,
+                &info.texture(),
+                info.texture_transform(),
+                &tkey,
+            )?)
         }
         None => None,
     };

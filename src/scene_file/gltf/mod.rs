@@ -112,7 +112,8 @@ impl Imported {
     /// The instances as one group geometry (for `[geometry.NAME] type = "gltf"`); `None` when
     /// the scene draws nothing.
     pub fn into_group(self, builder: &mut SceneBuilder) -> Option<GeometryId> {
-        (!self.instances.is_empty()).then(|| builder.add_geometry(GeometryDraft::Group(self.instances)))
+        (!self.instances.is_empty())
+            .then(|| builder.add_geometry(GeometryDraft::Group(self.instances)))
     }
 }
 
@@ -128,7 +129,10 @@ pub fn import(
     let index = match scene {
         Some(i) if i < scenes => i,
         Some(i) => {
-            return Err(doc.error("scene", format!("scene {i} does not exist ({scenes} scenes)")))
+            return Err(doc.error(
+                "scene",
+                format!("scene {i} does not exist ({scenes} scenes)"),
+            ))
         }
         None => doc.gltf.default_scene().map_or(0, |s| s.index()),
     };
@@ -162,7 +166,11 @@ pub fn load_standalone(path: &Path) -> Result<(SceneBuilder, Summary), GltfError
     let mut builder = SceneBuilder::default();
     let imported = import(path, None, &mut builder)?;
     let Some((lo, hi)) = imported.bounds else {
-        return Err(GltfError::new(path, "scenes", "the scene draws no triangles"));
+        return Err(GltfError::new(
+            path,
+            "scenes",
+            "the scene draws no triangles",
+        ));
     };
     let camera = match imported.cameras.first() {
         Some(c) => {

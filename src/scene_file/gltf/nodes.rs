@@ -65,11 +65,13 @@ pub fn traverse(
     };
     let node_count = doc.gltf.nodes().len();
     let mut visited = vec![false; node_count];
-    let scene = doc.gltf.scenes().nth(scene_index).expect("checked by the caller");
-    let mut stack: Vec<(usize, Mat4)> = scene
-        .nodes()
-        .map(|n| (n.index(), Mat4::IDENTITY))
-        .collect();
+    let scene = doc
+        .gltf
+        .scenes()
+        .nth(scene_index)
+        .expect("checked by the caller");
+    let mut stack: Vec<(usize, Mat4)> =
+        scene.nodes().map(|n| (n.index(), Mat4::IDENTITY)).collect();
     stack.reverse();
     let gltf = doc.gltf.clone();
     while let Some((index, parent)) = stack.pop() {
@@ -82,7 +84,10 @@ pub fn traverse(
         }
         let node = gltf.nodes().nth(index).expect("validated index");
         let local = node_matrix(&node).ok_or_else(|| {
-            doc.error(&key, "its transform (matrix or translation/rotation/scale) is not finite")
+            doc.error(
+                &key,
+                "its transform (matrix or translation/rotation/scale) is not finite",
+            )
         })?;
         let world = parent * local;
         for child in node.children().collect::<Vec<_>>().into_iter().rev() {
@@ -115,7 +120,9 @@ pub fn traverse(
             )?;
             meshes.insert(mesh.index(), geometry);
         }
-        let Some(geometry) = &meshes[&mesh.index()] else { continue };
+        let Some(geometry) = &meshes[&mesh.index()] else {
+            continue;
+        };
         let placements = match gpu_instances(doc, &node, &key)? {
             Some(list) => list.into_iter().map(|m| world * m).collect(),
             None => vec![world],
@@ -177,7 +184,11 @@ fn node_matrix(node: &gltf::Node) -> Option<Mat4> {
             scale,
         } => {
             let q = Quat::from_array(rotation);
-            let q = if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
+            let q = if q.length_squared() > 0.0 {
+                q.normalize()
+            } else {
+                Quat::IDENTITY
+            };
             Mat4::from_scale_rotation_translation(
                 Vec3::from_array(scale),
                 q,
@@ -287,7 +298,9 @@ fn gpu_instances(
         return Err(doc.error(key, "is missing"));
     };
     let read = |name: &str, dims: usize| -> Result<Option<Vec<[f32; 4]>>, GltfError> {
-        let Some(v) = attributes.get(name) else { return Ok(None) };
+        let Some(v) = attributes.get(name) else {
+            return Ok(None);
+        };
         let k = format!("{key}.{name}");
         let accessor = v
             .as_u64()
@@ -298,11 +311,12 @@ fn gpu_instances(
         } else {
             gltf::accessor::Dimensions::Vec4
         };
-        if accessor.dimensions() != want || accessor.data_type() != gltf::accessor::DataType::F32
-        {
+        if accessor.dimensions() != want || accessor.data_type() != gltf::accessor::DataType::F32 {
             return Err(doc.error(
                 &k,
-                format!("must be a float {want:?} accessor (normalised integers are not supported)"),
+                format!(
+                    "must be a float {want:?} accessor (normalised integers are not supported)"
+                ),
             ));
         }
         let get = doc.buffer_data();
@@ -321,18 +335,28 @@ fn gpu_instances(
     let t = read("TRANSLATION", 3)?;
     let r = read("ROTATION", 4)?;
     let s = read("SCALE", 3)?;
-    let counts: Vec<usize> = [&t, &r, &s].iter().filter_map(|v| v.as_ref().map(Vec::len)).collect();
+    let counts: Vec<usize> = [&t, &r, &s]
+        .iter()
+        .filter_map(|v| v.as_ref().map(Vec::len))
+        .collect();
     let Some(&n) = counts.first() else {
         return Err(doc.error(key, "names none of TRANSLATION, ROTATION, SCALE"));
     };
     if counts.iter().any(|&c| c != n) {
-        return Err(doc.error(key, format!("its accessors have different counts: {counts:?}")));
+        return Err(doc.error(
+            key,
+            format!("its accessors have different counts: {counts:?}"),
+        ));
     }
     Ok(Some(
         (0..n)
             .map(|i| {
-                let tr = t.as_ref().map_or(Vec3::ZERO, |v| Vec3::new(v[i][0], v[i][1], v[i][2]));
-                let sc = s.as_ref().map_or(Vec3::ONE, |v| Vec3::new(v[i][0], v[i][1], v[i][2]));
+                let tr = t
+                    .as_ref()
+                    .map_or(Vec3::ZERO, |v| Vec3::new(v[i][0], v[i][1], v[i][2]));
+                let sc = s
+                    .as_ref()
+                    .map_or(Vec3::ONE, |v| Vec3::new(v[i][0], v[i][1], v[i][2]));
                 let q = r.as_ref().map_or(Quat::IDENTITY, |v| {
                     let q = Quat::from_array(v[i]);
                     if q.length_squared() > 0.0 {

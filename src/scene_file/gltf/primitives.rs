@@ -49,8 +49,15 @@ fn check_type(
                 accessor.index(),
                 accessor.dimensions(),
                 accessor.data_type(),
-                dims.iter().map(|d| format!("{d:?}")).collect::<Vec<_>>().join("/"),
-                types.iter().map(|d| format!("{d:?}")).collect::<Vec<_>>().join("/"),
+                dims.iter()
+                    .map(|d| format!("{d:?}"))
+                    .collect::<Vec<_>>()
+                    .join("/"),
+                types
+                    .iter()
+                    .map(|d| format!("{d:?}"))
+                    .collect::<Vec<_>>()
+                    .join("/"),
             ),
         ));
     }
@@ -67,7 +74,13 @@ pub fn read_primitive(
     let Some(pos_acc) = primitive.get(&gltf::Semantic::Positions) else {
         return Err(doc.error(attr("POSITION"), "is missing"));
     };
-    check_type(doc, &pos_acc, &attr("POSITION"), &[Dimensions::Vec3], &[DataType::F32])?;
+    check_type(
+        doc,
+        &pos_acc,
+        &attr("POSITION"),
+        &[Dimensions::Vec3],
+        &[DataType::F32],
+    )?;
     let n = pos_acc.count();
     if n > u32::MAX as usize {
         return Err(doc.error(attr("POSITION"), "has more than 2³² vertices"));
@@ -98,7 +111,13 @@ pub fn read_primitive(
     }
     let normals = match primitive.get(&gltf::Semantic::Normals) {
         Some(acc) => {
-            check_type(doc, &acc, &attr("NORMAL"), &[Dimensions::Vec3], &[DataType::F32])?;
+            check_type(
+                doc,
+                &acc,
+                &attr("NORMAL"),
+                &[Dimensions::Vec3],
+                &[DataType::F32],
+            )?;
             let v: Vec<Vec3> = reader
                 .read_normals()
                 .ok_or_else(|| unreadable(attr("NORMAL")))?
@@ -178,10 +197,7 @@ pub fn read_primitive(
                 .into_u32()
                 .collect();
             if let Some(bad) = v.iter().find(|&&i| i as usize >= n) {
-                return Err(doc.error(
-                    k,
-                    format!("index {bad} is out of range for {n} vertices"),
-                ));
+                return Err(doc.error(k, format!("index {bad} is out of range for {n} vertices")));
             }
             v
         }
@@ -225,10 +241,7 @@ fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
         Mode::TriangleFan => (1..idx.len().saturating_sub(1))
             .map(|i| [idx[0], idx[i], idx[i + 1]])
             .collect(),
-        _ => idx
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
+        _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
     }
 }
 
@@ -239,8 +252,14 @@ mod tests {
     #[test]
     fn strips_and_fans_keep_a_consistent_winding() {
         // a quad 0-1-2-3 as a strip (0,1,2,3) and as a fan (0,1,2,3): two triangles each
-        assert_eq!(assemble(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
-        assert_eq!(assemble(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(
+            assemble(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [2, 1, 3]]
+        );
+        assert_eq!(
+            assemble(Mode::TriangleFan, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [0, 2, 3]]
+        );
         assert_eq!(assemble(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
         assert!(assemble(Mode::TriangleStrip, &[0, 1]).is_empty());
         assert!(assemble(Mode::TriangleFan, &[]).is_empty());
