@@ -296,8 +296,9 @@ fn wrap(i: i64, n: u32, mode: Wrap) -> u32 {
 }
 
 /// An affine map of texture coordinates: `uv' = T(offset) · R(rotation) · S(scale) · uv`, as
-/// `KHR_texture_transform` defines it (rotation in radians; its GLSL column-major
-/// `mat3(cos, sin, 0, −sin, cos, 0, …)` is the row form `[cos, −sin; sin, cos]`).
+/// `KHR_texture_transform` defines it, with the rotation (radians) as the row matrix
+/// `[cos, sin; −sin, cos]`: the direction Khronos' TextureTransformTest asset marks as correct
+/// (and three.js uses), checked in tests/gltf.rs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
     /// Added last.
@@ -419,14 +420,14 @@ mod tests {
 
     #[test]
     fn uv_transform_matches_the_khr_definition() {
-        // scale, then rotate by 90° ([cos −sin; sin cos] · (x, y) = (−y, x)), then offset
+        // scale, then rotate by 90° ([cos sin; −sin cos] · (x, y) = (y, −x)), then offset
         let t = UvTransform {
             offset: Vec2::new(0.5, 1.0),
             rotation: std::f32::consts::FRAC_PI_2,
             scale: Vec2::new(2.0, 3.0),
         };
         let p = t.apply(Vec2::new(1.0, 1.0));
-        assert!((p - Vec2::new(-3.0 + 0.5, 2.0 + 1.0)).length() < 1e-5);
+        assert!((p - Vec2::new(3.0 + 0.5, -2.0 + 1.0)).length() < 1e-5);
         assert_eq!(
             UvTransform::default().apply(Vec2::new(0.3, 0.7)),
             Vec2::new(0.3, 0.7)

@@ -339,8 +339,8 @@ mod tests {
         let out = constant(&m.kd) * e + m.km * radiance;
         assert!((out.x - radiance).abs() < 1e-5, "{out:?}");
         // ambient acts as that environment too
-        assert!((constant(&m.ka).r + m.km.x - 1.0).abs() < 1e-6);
-        assert_eq!(m.km, Color::splat(0.04));
+        assert!((constant(&m.ka).x + m.km.x - 1.0).abs() < 1e-6);
+        assert!((m.km - Color::splat(0.04)).abs().max_element() < 1e-7);
     }
 
     #[test]

@@ -109,16 +109,15 @@ pub fn traverse(
             );
             doc.notes.push(note);
         }
-        if !meshes.contains_key(&mesh.index()) {
-            let geometry = mesh_geometry(
+        if let std::collections::hash_map::Entry::Vacant(slot) = meshes.entry(mesh.index()) {
+            slot.insert(mesh_geometry(
                 doc,
                 builder,
                 &mesh,
                 &mut materials,
                 &mut skipped,
                 &mut degenerate,
-            )?;
-            meshes.insert(mesh.index(), geometry);
+            )?);
         }
         let Some(geometry) = &meshes[&mesh.index()] else {
             continue;
