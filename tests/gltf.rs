@@ -521,3 +521,33 @@ geometry = "quad"
     assert!(lit(15, 5) && lit(24, 14) && lit(20, 10));
     assert!(!lit(14, 10) && !lit(25, 10) && !lit(20, 4) && !lit(20, 15));
 }
+
+#[test]
+fn toml_camera_from_a_gltf_geometry() {
+    let dir = tempfile::tempdir().unwrap();
+    quad_gltf(dir.path());
+    let scene_text = |camera: &str| {
+        format!(
+            "{camera}\n[geometry.quad]\ntype = \"gltf\"\nfile = \"quad.gltf\"\n\n[[objects]]\ntype = \"instance\"\ngeometry = \"quad\"\n"
+        )
+    };
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, scene_text("[camera]\nfrom = \"quad\"\n")).unwrap();
+    let scene = glint::scene_file::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let c = &scene.camera_description;
+    assert_eq!(c.position, Vec3::new(0.0, 0.0, 5.0));
+    assert_eq!(
+        c.projection,
+        glint::camera::Projection::Orthographic { height: 3.0 }
+    );
+    std::fs::write(&path, scene_text("[camera]\nfrom = \"nothing\"\n")).unwrap();
+    let e = glint::scene_file::load_scene(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("camera.from") && e.contains("`nothing`"), "{e}");
+    std::fs::write(&path, scene_text("[camera]\nlook_at = [0, 0, 0]\n")).unwrap();
+    let e = glint::scene_file::load_scene(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing field `position`"), "{e}");
+}

@@ -162,7 +162,64 @@ impl Loader<'_> {
             )?;
             builder.objects.push(o);
         }
+        if let Some(name) = &camera.get_ref().from {
+            builder.camera = Some(self.camera_from(&camera, name, &geometry)?);
+        }
         Ok(builder)
+    }
+
+    /// `[camera] from = "NAME"`: the first camera of the glTF file of `[geometry.NAME]`, in the
+    /// file's own coordinates (a geometry may be placed many times; its instances' transforms
+    /// do not move the camera).
+    fn camera_from(
+        &self,
+        camera: &toml::Spanned<CameraTable>,
+        name: &str,
+        geometry: &BTreeMap<String, toml::Spanned<ObjectTable>>,
+    ) -> Result<CameraDescription> {
+        let span = Some(camera.span());
+        let c = camera.get_ref();
+        if c.position.is_some() || c.look_at.is_some() || c.fov.is_some() || c.kind.is_some() {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                "takes the whole camera from the file: give no position, look_at, fov or type",
+            ));
+        }
+        let Some(ObjectTable::Gltf { file, scene, .. }) = geometry.get(name).map(|g| g.get_ref())
+        else {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                format!("`{name}` is not a `[geometry.NAME]` of type \"gltf\""),
+            ));
+        };
+        let base = self
+            .path
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
+        let path = base.join(file);
+        // a scratch builder: only the cameras are kept (the file is read a second time)
+        let imported = gltf::import(&path, *scene, &mut SceneBuilder::default()).map_err(|e| {
+            SceneError::Mesh {
+                path: self.path.clone(),
+                key: "camera.from".into(),
+                message: e.to_string(),
+            }
+        })?;
+        let Some(first) = imported.cameras.into_iter().next() else {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                format!("{} has no camera", path.display()),
+            ));
+        };
+        let mut description = first.description;
+        description.aperture =
+            self.non_negative(span.clone(), "camera.aperture", c.aperture.unwrap_or(0.0))?;
+        description.shutter = c.shutter.unwrap_or([0.0, 0.0]);
+        Ok(description)
     }
 
     /// Types a [`schema::RawTable`] by its schema `T`. On an error the message names the key at
@@ -269,8 +326,29 @@ impl Loader<'_> {
     fn camera(&self, camera: &toml::Spanned<CameraTable>) -> Result<CameraDescription> {
         let span = Some(camera.span());
         let c = camera.get_ref();
-        let position = self.point(span.clone(), "camera.position", c.position)?;
-        let look_at = self.point(span.clone(), "camera.look_at", c.look_at)?;
+        if c.from.is_some() {
+            // resolved once the geometry is known (see `camera_from`)
+            return Ok(CameraDescription::default());
+        }
+        let required = |v: Option<Triple>, name: &str| {
+            v.ok_or_else(|| {
+                self.invalid(
+                    span.clone(),
+                    "camera",
+                    format!("missing field `{name}` (or take a glTF file's camera with `from`)"),
+                )
+            })
+        };
+        let position = self.point(
+            span.clone(),
+            "camera.position",
+            required(c.position, "position")?,
+        )?;
+        let look_at = self.point(
+            span.clone(),
+            "camera.look_at",
+            required(c.look_at, "look_at")?,
+        )?;
         if position == look_at {
             return Err(self.invalid(span, "camera.look_at", "must differ from camera.position"));
         }

@@ -68,8 +68,10 @@ pub struct CameraTable {
     pub kind: Option<String>,
     /// Orthographic: the height of the viewed rectangle in scene units.
     pub height: Option<f32>,
-    pub position: Triple,
-    pub look_at: Triple,
+    /// The first camera of the glTF file of `[geometry.NAME]`, instead of the keys below.
+    pub from: Option<String>,
+    pub position: Option<Triple>,
+    pub look_at: Option<Triple>,
     pub up: Option<Triple>,
     pub fov: Option<f32>,
     pub aperture: Option<f32>,
