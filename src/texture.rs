@@ -301,30 +301,51 @@ fn wrap(i: i64, n: u32, mode: Wrap) -> u32 {
 /// (and three.js uses), checked in tests/gltf.rs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
-    /// Added last.
-    pub offset: Vec2,
-    /// Radians.
-    pub rotation: f32,
-    /// Applied first.
-    pub scale: Vec2,
+    offset: Vec2,
+    rotation: f32,
+    scale: Vec2,
+    /// `(cos, sin)` of the rotation, computed once (lookups happen per shading point).
+    cos_sin: Vec2,
 }
 
 impl Default for UvTransform {
     fn default() -> Self {
-        UvTransform {
-            offset: Vec2::ZERO,
-            rotation: 0.0,
-            scale: Vec2::ONE,
-        }
+        UvTransform::new(Vec2::ZERO, 0.0, Vec2::ONE)
     }
 }
 
 impl UvTransform {
+    /// Offset (added last), rotation in radians, scale (applied first).
+    pub fn new(offset: Vec2, rotation: f32, scale: Vec2) -> Self {
+        let (sin, cos) = rotation.sin_cos();
+        UvTransform {
+            offset,
+            rotation,
+            scale,
+            cos_sin: Vec2::new(cos, sin),
+        }
+    }
+
+    /// The offset.
+    pub fn offset(&self) -> Vec2 {
+        self.offset
+    }
+
+    /// The rotation in radians.
+    pub fn rotation(&self) -> f32 {
+        self.rotation
+    }
+
+    /// The scale.
+    pub fn scale(&self) -> Vec2 {
+        self.scale
+    }
+
     /// The transformed coordinates.
     #[inline]
     pub fn apply(&self, uv: Vec2) -> Vec2 {
         let s = uv * self.scale;
-        let (sin, cos) = self.rotation.sin_cos();
+        let (cos, sin) = (self.cos_sin.x, self.cos_sin.y);
         let r = Vec2::new(cos * s.x + sin * s.y, -sin * s.x + cos * s.y);
         r + self.offset
     }
@@ -421,11 +442,11 @@ mod tests {
     #[test]
     fn uv_transform_matches_the_khr_definition() {
         // scale, then rotate by 90° ([cos sin; −sin cos] · (x, y) = (y, −x)), then offset
-        let t = UvTransform {
-            offset: Vec2::new(0.5, 1.0),
-            rotation: std::f32::consts::FRAC_PI_2,
-            scale: Vec2::new(2.0, 3.0),
-        };
+        let t = UvTransform::new(
+            Vec2::new(0.5, 1.0),
+            std::f32::consts::FRAC_PI_2,
+            Vec2::new(2.0, 3.0),
+        );
         let p = t.apply(Vec2::new(1.0, 1.0));
         assert!((p - Vec2::new(3.0 + 0.5, -2.0 + 1.0)).length() < 1e-5);
         assert_eq!(

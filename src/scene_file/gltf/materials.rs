@@ -288,11 +288,11 @@ fn texture_map(
                     "offset, rotation and scale must be finite",
                 ));
             }
-            UvTransform {
-                offset: crate::math::Vec2::new(ox, oy),
-                rotation: r,
-                scale: crate::math::Vec2::new(sx, sy),
-            }
+            UvTransform::new(
+                crate::math::Vec2::new(ox, oy),
+                r,
+                crate::math::Vec2::new(sx, sy),
+            )
         }
         None => UvTransform::default(),
     };
