@@ -551,3 +551,51 @@ fn toml_camera_from_a_gltf_geometry() {
         .to_string();
     assert!(e.contains("missing field `position`"), "{e}");
 }
+
+/// Deterministic mutations of a valid file (every digit turned to 9 or deleted, every
+/// punctuation character deleted, truncations): the importer answers each with a scene or an
+/// error, never a panic.
+#[test]
+fn mutated_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(quad_gltf(dir.path())).unwrap();
+    let bytes = text.as_bytes();
+    let mut variants: Vec<Vec<u8>> = Vec::new();
+    for (i, &b) in bytes.iter().enumerate() {
+        if b.is_ascii_digit() {
+            let mut v = bytes.to_vec();
+            v[i] = b'9';
+            variants.push(v);
+        }
+        if b.is_ascii_digit() || b"{}[],:\"".contains(&b) {
+            let mut v = bytes.to_vec();
+            v.remove(i);
+            variants.push(v);
+        }
+    }
+    for cut in (0..bytes.len()).step_by(97) {
+        variants.push(bytes[..cut].to_vec());
+    }
+    let path = dir.path().join("mutant.gltf");
+    let mut errors = 0;
+    for (k, v) in variants.iter().enumerate() {
+        std::fs::write(&path, v).unwrap();
+        let result = std::panic::catch_unwind(|| {
+            let mut builder = glint::scene::SceneBuilder::default();
+            glint::scene_file::gltf::import(&path, None, &mut builder).map(|_| ())
+        });
+        match result {
+            Ok(Err(e)) => {
+                errors += 1;
+                assert!(e.to_string().contains("mutant.gltf"), "{e}");
+            }
+            Ok(Ok(())) => {}
+            Err(_) => panic!("variant {k} panicked: {}", String::from_utf8_lossy(v)),
+        }
+    }
+    assert!(
+        errors > variants.len() / 4,
+        "{errors} of {}",
+        variants.len()
+    );
+}

@@ -67,7 +67,30 @@ impl Document {
                 ));
             }
         }
-        let document = gltf::Document::from_json(document.into_json())
+        let json = document.into_json();
+        // gltf-json's validation indexes the accessor list with POSITION's index unchecked (a
+        // panic for an index past the list), so attribute indices are checked first
+        for (m, mesh) in json.meshes.iter().enumerate() {
+            for (p, primitive) in mesh.primitives.iter().enumerate() {
+                for (semantic, index) in &primitive.attributes {
+                    if index.value() >= json.accessors.len() {
+                        let name = match semantic {
+                            gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                            gltf::json::validation::Checked::Invalid => "?".to_string(),
+                        };
+                        return Err(fail(
+                            &format!("meshes[{m}].primitives[{p}].attributes.{name}"),
+                            format!(
+                                "accessor {} does not exist ({} accessors)",
+                                index.value(),
+                                json.accessors.len()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        let document = gltf::Document::from_json(json)
             .map_err(|e| fail("", format!("not a valid {what} file: {}", describe(&e))))?;
         let mut notes = Vec::new();
         for name in document.extensions_used() {
