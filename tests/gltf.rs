@@ -599,3 +599,34 @@ fn mutated_files_never_panic() {
         variants.len()
     );
 }
+
+/// Byte mutations and truncations of BoxTextured.glb (header, JSON, binary chunk and PNG):
+/// never a panic.
+#[test]
+fn mutated_glb_never_panics() {
+    let Some(dir) = assets("assimp/glTF2/BoxTextured-glTF-Binary") else {
+        return;
+    };
+    let bytes = std::fs::read(dir.join("BoxTextured.glb")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("mutant.glb");
+    let mut variants: Vec<Vec<u8>> = Vec::new();
+    for i in (0..bytes.len()).step_by(5) {
+        for value in [0x00, 0xff, bytes[i] ^ 0x10] {
+            let mut v = bytes.clone();
+            v[i] = value;
+            variants.push(v);
+        }
+    }
+    for cut in (0..bytes.len()).step_by(61) {
+        variants.push(bytes[..cut].to_vec());
+    }
+    for (k, v) in variants.iter().enumerate() {
+        std::fs::write(&path, v).unwrap();
+        let result = std::panic::catch_unwind(|| {
+            let mut builder = glint::scene::SceneBuilder::default();
+            glint::scene_file::gltf::import(&path, None, &mut builder).map(|_| ())
+        });
+        assert!(result.is_ok(), "variant {k} panicked");
+    }
+}

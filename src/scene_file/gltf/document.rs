@@ -90,6 +90,7 @@ impl Document {
                 }
             }
         }
+        check_unwrapped(&json).map_err(|(key, message)| fail(&key, message))?;
         let document = gltf::Document::from_json(json)
             .map_err(|e| fail("", format!("not a valid {what} file: {}", describe(&e))))?;
         let mut notes = Vec::new();
@@ -260,6 +261,42 @@ impl Document {
     pub fn image_bytes(&self) -> usize {
         self.images.values().map(|t| t.memory_bytes()).sum()
     }
+}
+
+/// What the crate's accessors `unwrap` without its validation having checked it: an image
+/// from a buffer view needs a `mimeType` and every image a source; a camera's `type` must
+/// match the projection object it has.
+fn check_unwrapped(json: &gltf::json::Root) -> Result<(), (String, String)> {
+    for (i, image) in json.images.iter().enumerate() {
+        if image.buffer_view.is_some() && image.mime_type.is_none() {
+            return Err((
+                format!("images[{i}].mimeType"),
+                "is required for an image in a buffer view".into(),
+            ));
+        }
+        if image.buffer_view.is_none() && image.uri.is_none() {
+            return Err((
+                format!("images[{i}]"),
+                "has neither a uri nor a bufferView".into(),
+            ));
+        }
+    }
+    for (i, camera) in json.cameras.iter().enumerate() {
+        use gltf::json::camera::Type;
+        use gltf::json::validation::Checked;
+        let ok = match camera.type_ {
+            Checked::Valid(Type::Orthographic) => camera.orthographic.is_some(),
+            Checked::Valid(Type::Perspective) => camera.perspective.is_some(),
+            Checked::Invalid => true, // reported by the validation
+        };
+        if !ok {
+            return Err((
+                format!("cameras[{i}]"),
+                "its `type` names a projection the camera does not define".into(),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A one-line description of a crate error (its JSON errors carry line and column).

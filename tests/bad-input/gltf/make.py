@@ -53,3 +53,10 @@ d = triangle(); d["nodes"][0]["matrix"] = [1e39] * 16
 write("huge-matrix.gltf", d)
 with open(os.path.join(here, "truncated.glb"), "wb") as f:
     f.write(b"glTF" + struct.pack("<II", 2, 1000) + b"\x10\0\0\0JSON{")
+# each of these made the gltf crate panic before glint checked it first
+d = triangle(); d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 9
+write("position-accessor-missing.gltf", d)
+d = triangle(); d["images"] = [{"bufferView": 0}]
+write("image-view-without-mime-type.gltf", d)
+d = triangle(); d["cameras"] = [{"type": "orthographic", "perspective": {"yfov": 1, "znear": 0.1}}]
+write("camera-type-mismatch.gltf", d)
