@@ -630,3 +630,93 @@ fn mutated_glb_never_panics() {
         assert!(result.is_ok(), "variant {k} panicked");
     }
 }
+
+/// The quad file with `edit` applied to its JSON, written as `name`.
+fn edited_quad(dir: &Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> PathBuf {
+    let text = std::fs::read_to_string(quad_gltf(dir)).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    edit(&mut json);
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    path
+}
+
+/// A spot light 2 units in front of the quad, pointing at it (a light shines down its node's
+/// −Z), 4 cd with cones of 0.2 and 0.4 rad: 1 lux on axis, so 1/π as in the directional case;
+/// nothing outside the outer cone; and a ranged point light fades as glTF's window says.
+#[test]
+fn gltf_spot_and_ranged_point_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_quad(dir.path(), "spot.gltf", |j| {
+        j["extensions"]["KHR_lights_punctual"]["lights"] = serde_json::json!([
+            {"type": "spot", "intensity": 4.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.4}}
+        ]);
+        j["nodes"][2]["translation"] = serde_json::json!([0, 0, 2]);
+    });
+    let (builder, _) = glint::scene_file::gltf::load_standalone(&file).unwrap();
+    let scene = builder.build();
+    let pi = std::f32::consts::PI;
+    assert!((look(&scene, 0.0, 0.0).x - 1.0 / pi).abs() < 1e-5);
+    // 0.3 off axis at distance 2: tan⁻¹(0.15) ≈ 0.149 rad < inner: full intensity, I/r² times
+    // kd·cosθ + ks (glint's highlight term has no cosine; p = 0 at roughness 1)
+    let r2 = 4.0f32 + 0.09;
+    let expected = 4.0 / r2 * (0.96 / pi * (2.0 / r2.sqrt()) + 0.04 / pi);
+    assert!((look(&scene, 0.3, 0.0).x - expected).abs() < 1e-5);
+    // 0.9 off axis: tan⁻¹(0.45) ≈ 0.42 rad > outer: dark
+    assert_eq!(look(&scene, 0.9, 0.0), Color::ZERO);
+
+    let file = edited_quad(dir.path(), "ranged.gltf", |j| {
+        j["extensions"]["KHR_lights_punctual"]["lights"] =
+            serde_json::json!([{"type": "point", "intensity": 4.0, "range": 4.0}]);
+        j["nodes"][2]["translation"] = serde_json::json!([0, 0, 2]);
+    });
+    let (builder, _) = glint::scene_file::gltf::load_standalone(&file).unwrap();
+    let scene = builder.build();
+    let window = (1.0f32 - 0.5f32.powi(4)).powi(2);
+    assert!((look(&scene, 0.0, 0.0).x - window / pi).abs() < 1e-5);
+}
+
+/// EXT_mesh_gpu_instancing: three translations of the quad's node, one mesh stored.
+#[test]
+fn gpu_instancing_places_every_instance() {
+    let dir = tempfile::tempdir().unwrap();
+    let offsets: [[f32; 3]; 3] = [[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
+    let data: Vec<u8> = offsets
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let file = edited_quad(dir.path(), "instanced.gltf", |j| {
+        j["buffers"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({
+                "byteLength": 36,
+                "uri": format!("data:application/octet-stream;base64,{}", base64(&data))
+            }));
+        j["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"buffer": 1, "byteOffset": 0, "byteLength": 36}));
+        j["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!(
+                {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC3"}
+            ));
+        j["nodes"][0]["extensions"] =
+            serde_json::json!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": 2}}});
+        j["extensionsUsed"] = serde_json::json!(["KHR_lights_punctual", "EXT_mesh_gpu_instancing"]);
+    });
+    let (builder, summary) = glint::scene_file::gltf::load_standalone(&file).unwrap();
+    assert_eq!(summary.triangles, (2, 6), "one mesh stored, three drawn");
+    let scene = builder.build();
+    let lit = 1.0 / std::f32::consts::PI;
+    for x in [-3.0, 0.0, 3.0] {
+        assert!(
+            (look(&scene, x, 0.5).x - lit).abs() < 1e-5,
+            "instance at {x}"
+        );
+    }
+    assert_eq!(look(&scene, 1.5, 0.0), Color::ZERO, "between the instances");
+}
