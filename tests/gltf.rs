@@ -720,3 +720,22 @@ fn gpu_instancing_places_every_instance() {
     }
     assert_eq!(look(&scene, 1.5, 0.0), Color::ZERO, "between the instances");
 }
+
+/// The example glTF (written by examples/gltf/make.py) and the TOML scene that places it load,
+/// with the file's camera, lights, texture and both copies.
+#[test]
+fn the_gltf_examples_load() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (builder, summary) =
+        glint::scene_file::gltf::load_standalone(&root.join("examples/gltf/tiles.gltf")).unwrap();
+    assert_eq!(summary.images.0, 1);
+    assert_eq!(builder.lights.len(), 2);
+    assert_eq!(
+        (builder.settings.width, builder.settings.height),
+        (720, 480)
+    );
+    let scene = glint::scene_file::load_scene(&root.join("examples/gltf.toml")).unwrap();
+    // two placements of one group of three instances (the group is stored once)
+    assert_eq!(scene.counts().instances, 2 + 3);
+    assert_eq!(scene.camera_description.position, Vec3::new(0.0, 2.2, 5.5));
+}
