@@ -50,6 +50,17 @@ pub enum SceneError {
         #[source]
         source: Box<crate::mesh_io::MeshError>,
     },
+    /// A glTF file referenced by the scene could not be imported.
+    #[error("{}: {key}: {source}", path.display())]
+    Gltf {
+        /// The scene file.
+        path: PathBuf,
+        /// Key path of the table that names the glTF file.
+        key: String,
+        /// Why the file could not be imported (its message names the glTF file and JSON path).
+        #[source]
+        source: Box<crate::scene_file::gltf::GltfError>,
+    },
     /// A scene assembled through [`crate::scene::SceneBuilder`] that fails one of its checks
     /// (every importer's scene goes through them; the TOML reader maps them back to its keys).
     #[error("{element}: {key}: {message}")]

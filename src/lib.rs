@@ -35,6 +35,7 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod scene_file;
+pub mod texture;
 
 pub use checkpoint::{CheckpointError, CheckpointProblem};
 pub use error::SceneError;

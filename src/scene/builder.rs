@@ -100,17 +100,6 @@ impl Default for SceneBuilder {
     }
 }
 
-/// The camera of a builder that sets none.
-const DEFAULT_CAMERA: CameraDescription = CameraDescription {
-    position: Vec3::new(0.0, 0.0, 5.0),
-    look_at: Vec3::ZERO,
-    up: Vec3::Y,
-    fov_degrees: 40.0,
-    aperture: 0.0,
-    focus_distance: None,
-    shutter: [0.0, 0.0],
-};
-
 impl SceneBuilder {
     /// Adds a material and returns its id.
     pub fn add_material(&mut self, material: Material) -> MaterialId {
@@ -174,7 +163,7 @@ impl SceneBuilder {
                 radiance,
                 ..
             } => Some((Shape::Sphere(Sphere { center, radius }), radiance)),
-            Light::Point { .. } | Light::Directional { .. } => None,
+            Light::Point { .. } | Light::Directional { .. } | Light::Spot(_) => None,
         };
         self.light_objects
             .push(emitter.as_ref().map(|_| self.objects.len() as u32));
@@ -233,7 +222,7 @@ impl SceneBuilder {
     /// Runs every check of a renderable scene without building anything.
     pub fn check(&self) -> Result<(), SceneError> {
         self.check_settings()?;
-        check_camera(self.camera.as_ref().unwrap_or(&DEFAULT_CAMERA))
+        check_camera(&self.camera.clone().unwrap_or_default())
             .map_err(|(key, message)| error(SceneElement::Camera, key, message))?;
         for (i, material) in self.materials.iter().enumerate() {
             check_material(material)
@@ -313,7 +302,7 @@ impl SceneBuilder {
     pub fn build(self) -> Result<Scene, SceneError> {
         self.check()?;
         let start = std::time::Instant::now();
-        let camera_description = self.camera.unwrap_or(DEFAULT_CAMERA);
+        let camera_description = self.camera.unwrap_or_default();
         let shutter = camera_description.shutter;
         let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
         for draft in self.geometries {
@@ -617,15 +606,15 @@ mod tests {
         let b = SceneBuilder {
             camera: Some(CameraDescription {
                 fov_degrees: 180.0,
-                ..DEFAULT_CAMERA
+                ..CameraDescription::default()
             }),
             ..SceneBuilder::default()
         };
         assert_eq!(refusal(b).1, "fov");
         let b = SceneBuilder {
             camera: Some(CameraDescription {
-                look_at: DEFAULT_CAMERA.position,
-                ..DEFAULT_CAMERA
+                look_at: CameraDescription::default().position,
+                ..CameraDescription::default()
             }),
             ..SceneBuilder::default()
         };

@@ -124,6 +124,7 @@ pub(super) fn check_texture(key: &'static str, t: &Texture) -> Result<(), Proble
             check_color(odd).map_err(|m| (key, m))?;
             check_positive(size).map_err(|m| (key, format!("checker size {m}")))
         }
+        Texture::Image(ref map) => check_color(map.factor).map_err(|m| (key, format!("factor {m}"))),
     }
 }
 
@@ -150,6 +151,26 @@ pub(super) fn check_light(light: &Light, limits: &Limits) -> Result<(), Problem>
         }
     };
     match *light {
+        Light::Spot(ref spot) => {
+            check_vector(spot.position).map_err(|m| ("position", m))?;
+            check_direction(spot.direction).map_err(|m| ("direction", m))?;
+            check_color(spot.intensity).map_err(|m| ("intensity", m))?;
+            if !(spot.cos_inner.is_finite()
+                && spot.cos_outer.is_finite()
+                && (-1.0..=1.0).contains(&spot.cos_outer)
+                && spot.cos_outer <= spot.cos_inner
+                && spot.cos_inner <= 1.0)
+            {
+                return Err((
+                    "outer_angle",
+                    "the cone angles must satisfy 0 <= inner <= outer <= 180 degrees".into(),
+                ));
+            }
+            match spot.range {
+                Some(r) => check_positive(r).map_err(|m| ("range", m)),
+                None => Ok(()),
+            }
+        }
         Light::Point {
             position,
             intensity,

@@ -287,6 +287,15 @@ fn texture(h: &mut ContentHasher, t: &Texture) {
             h.vec3(odd);
             h.f32(size);
         }
+        Texture::Image(ref map) => {
+            h.u8(2);
+            map.image.hash_content(&mut |bytes| h.bytes(bytes));
+            h.vec3(map.factor);
+            map.transform.hash_content(&mut |bytes| h.bytes(bytes));
+            h.u8(map.sampler.wrap_u as u8);
+            h.u8(map.sampler.wrap_v as u8);
+            h.u8(map.sampler.filter as u8);
+        }
     }
 }
 
@@ -299,10 +308,26 @@ fn material(h: &mut ContentHasher, m: &Material) {
     h.vec3(m.kt);
     h.f32(m.ior);
     h.f32(m.gloss);
+    h.vec3(m.ke);
 }
 
 fn light(h: &mut ContentHasher, l: &Light) {
     match *l {
+        Light::Spot(ref spot) => {
+            h.u8(5);
+            h.vec3(spot.position);
+            h.vec3(spot.direction);
+            h.f32(spot.cos_inner);
+            h.f32(spot.cos_outer);
+            h.vec3(spot.intensity);
+            match spot.range {
+                None => h.u8(0),
+                Some(r) => {
+                    h.u8(1);
+                    h.f32(r);
+                }
+            }
+        }
         Light::Point {
             position,
             intensity,

@@ -5,6 +5,7 @@
 //! zero-length normal, a non-finite number, a field of view outside (0°, 180°)) are errors that
 //! name the file, the line and column or the key path, and what is expected.
 
+pub mod gltf;
 mod objects;
 mod references;
 mod schema;
@@ -22,7 +23,7 @@ use schema::{
     TextureValue, Triple,
 };
 
-use crate::camera::CameraDescription;
+use crate::camera::{CameraDescription, Projection};
 use crate::color::Color;
 use crate::error::{line_column, SceneElement, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
@@ -76,6 +77,17 @@ impl std::ops::DerefMut for SceneDraft {
 }
 
 impl SceneDraft {
+    /// A builder that did not come from a TOML file (e.g. a glTF import): the builder's errors
+    /// then name `path` and the element.
+    pub fn from_builder(builder: SceneBuilder, path: &Path) -> Self {
+        SceneDraft {
+            builder,
+            path: path.to_path_buf(),
+            source: String::new(),
+            keys: ElementKeys::new(),
+        }
+    }
+
     /// Runs the builder's checks and builds the scene; a failed check names the file, the line
     /// and the key path of the table it came from.
     pub fn build(self) -> Result<Scene> {
@@ -251,7 +263,64 @@ impl Loader<'_> {
             let index = builder.add_object(o);
             self.record(SceneElement::Object(index), &key, Some(raw.span()));
         }
+        if let Some(name) = &camera.get_ref().from {
+            builder.camera = Some(self.camera_from(&camera, name, &geometry)?);
+        }
         Ok(builder)
+    }
+
+    /// `[camera] from = "NAME"`: the first camera of the glTF file of `[geometry.NAME]`, in the
+    /// file's own coordinates (a geometry may be placed many times; its instances' transforms
+    /// do not move the camera).
+    fn camera_from(
+        &self,
+        camera: &toml::Spanned<CameraTable>,
+        name: &str,
+        geometry: &BTreeMap<String, toml::Spanned<ObjectTable>>,
+    ) -> Result<CameraDescription> {
+        let span = Some(camera.span());
+        let c = camera.get_ref();
+        if c.position.is_some() || c.look_at.is_some() || c.fov.is_some() || c.kind.is_some() {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                "takes the whole camera from the file: give no position, look_at, fov or type",
+            ));
+        }
+        let Some(ObjectTable::Gltf { file, scene, .. }) = geometry.get(name).map(|g| g.get_ref())
+        else {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                format!("`{name}` is not a `[geometry.NAME]` of type \"gltf\""),
+            ));
+        };
+        let base = self
+            .path
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
+        let path = base.join(file);
+        // a scratch builder: only the cameras are kept (the file is read a second time)
+        let imported = gltf::import(&path, *scene, &mut SceneBuilder::default()).map_err(|e| {
+            SceneError::Gltf {
+                path: self.path.clone(),
+                key: "camera.from".into(),
+                source: Box::new(e),
+            }
+        })?;
+        let Some(first) = imported.cameras.into_iter().next() else {
+            return Err(self.invalid(
+                span,
+                "camera.from",
+                format!("{} has no camera", path.display()),
+            ));
+        };
+        let mut description = first.description;
+        description.aperture =
+            self.non_negative(span.clone(), "camera.aperture", c.aperture.unwrap_or(0.0))?;
+        description.shutter = c.shutter.unwrap_or([0.0, 0.0]);
+        Ok(description)
     }
 
     /// Types a [`schema::RawTable`] by its schema `T`. On an error the message names the key at
@@ -322,8 +391,29 @@ impl Loader<'_> {
     fn camera(&self, camera: &toml::Spanned<CameraTable>) -> Result<CameraDescription> {
         let span = Some(camera.span());
         let c = camera.get_ref();
-        let position = self.point(span.clone(), "camera.position", c.position)?;
-        let look_at = self.point(span.clone(), "camera.look_at", c.look_at)?;
+        if c.from.is_some() {
+            // resolved once the geometry is known (see `camera_from`)
+            return Ok(CameraDescription::default());
+        }
+        let required = |v: Option<Triple>, name: &str| {
+            v.ok_or_else(|| {
+                self.invalid(
+                    span.clone(),
+                    "camera",
+                    format!("missing field `{name}` (or take a glTF file's camera with `from`)"),
+                )
+            })
+        };
+        let position = self.point(
+            span.clone(),
+            "camera.position",
+            required(c.position, "position")?,
+        )?;
+        let look_at = self.point(
+            span.clone(),
+            "camera.look_at",
+            required(c.look_at, "look_at")?,
+        )?;
         if position == look_at {
             return Err(self.invalid(span, "camera.look_at", "must differ from camera.position"));
         }
@@ -379,7 +469,37 @@ impl Loader<'_> {
                 format!("must be [open, close] with open <= close, got {shutter:?}"),
             ));
         }
+        let projection = match c.kind.as_deref() {
+            None | Some("perspective") => Projection::Perspective,
+            Some("orthographic") => {
+                let height = c.height.ok_or_else(|| {
+                    self.invalid(
+                        span.clone(),
+                        "camera.height",
+                        "an orthographic camera needs `height` (scene units)",
+                    )
+                })?;
+                Projection::Orthographic {
+                    height: self.positive(span.clone(), "camera.height", height)?,
+                }
+            }
+            Some(other) => {
+                return Err(self.invalid(
+                    span,
+                    "camera.type",
+                    format!("unknown camera type `{other}` (perspective, orthographic)"),
+                ))
+            }
+        };
+        if c.height.is_some() && projection == Projection::Perspective {
+            return Err(self.invalid(
+                span,
+                "camera.height",
+                "only an orthographic camera has a height (set type = \"orthographic\")",
+            ));
+        }
         Ok(CameraDescription {
+            projection,
             position,
             look_at,
             up,
@@ -404,7 +524,7 @@ impl Loader<'_> {
         };
         let ka = match &m.ka {
             Some(t) => self.texture(span.clone(), &key("ka"), t)?,
-            None => kd,
+            None => kd.clone(),
         };
         let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
             v.map_or(Ok(Color::ZERO), |c| self.color(span.clone(), &key(k), c))
@@ -431,6 +551,7 @@ impl Loader<'_> {
             kt: opt_color("kt", m.kt)?,
             ior,
             gloss: self.non_negative(span, &key("gloss"), m.gloss.unwrap_or(0.0))?,
+            ke: Color::ZERO,
         })
     }
 
@@ -646,9 +767,10 @@ impl Loader<'_> {
                 material.as_ref(),
                 velocity(v)?,
             ),
-            ObjectTable::Mesh { .. } | ObjectTable::Instance { .. } | ObjectTable::Group { .. } => {
-                return Ok(None)
-            }
+            ObjectTable::Mesh { .. }
+            | ObjectTable::Gltf { .. }
+            | ObjectTable::Instance { .. }
+            | ObjectTable::Group { .. } => return Ok(None),
         }))
     }
 

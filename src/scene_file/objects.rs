@@ -136,6 +136,20 @@ impl Loader<'_> {
                 transform,
                 matrix,
             ),
+            ObjectTable::Gltf {
+                file,
+                scene,
+                material,
+                velocity,
+                transform,
+                matrix,
+            } => (
+                self.gltf_geometry(key, file, *scene, builder)?,
+                material,
+                velocity,
+                transform,
+                matrix,
+            ),
             ObjectTable::Group {
                 objects: members,
                 material,
@@ -324,6 +338,46 @@ impl Loader<'_> {
         );
         objects.meshes.insert((path, smooth), id);
         Ok(id)
+    }
+
+    /// A glTF file's scene as one group geometry (its lights are not placed: a geometry may be
+    /// instanced many times; see docs/gltf.md).
+    fn gltf_geometry(
+        &self,
+        key: &str,
+        file: &str,
+        scene: Option<usize>,
+        builder: &mut SceneBuilder,
+    ) -> Result<GeometryId> {
+        let base = self
+            .path
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
+        let path = base.join(file);
+        let imported = crate::scene_file::gltf::import(&path, scene, builder).map_err(|e| {
+            SceneError::Gltf {
+                path: self.path.clone(),
+                key: format!("{key}.file"),
+                source: Box::new(e),
+            }
+        })?;
+        if !imported.lights.is_empty() {
+            builder.warnings.push(format!(
+                "{}: {} lights of the glTF file are not placed (a geometry's lights are ignored)",
+                path.display(),
+                imported.lights.len()
+            ));
+        }
+        imported.into_group(builder).ok_or_else(|| SceneError::Gltf {
+            path: self.path.clone(),
+            key: format!("{key}.file"),
+            source: Box::new(crate::scene_file::gltf::GltfError {
+                path: path.clone(),
+                key: "scene".into(),
+                message: "the glTF scene draws no triangles".into(),
+            }),
+        })
     }
 
     /// The object-to-world transform of `transform = [...]` (applied in order) or `matrix = [...]`.

@@ -63,8 +63,15 @@ pub struct RenderTable {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraTable {
-    pub position: Triple,
-    pub look_at: Triple,
+    /// `"perspective"` (default) or `"orthographic"`.
+    #[serde(rename = "type")]
+    pub kind: Option<String>,
+    /// Orthographic: the height of the viewed rectangle in scene units.
+    pub height: Option<f32>,
+    /// The first camera of the glTF file of `[geometry.NAME]`, instead of the keys below.
+    pub from: Option<String>,
+    pub position: Option<Triple>,
+    pub look_at: Option<Triple>,
     pub up: Option<Triple>,
     pub fov: Option<f32>,
     pub aperture: Option<f32>,
@@ -222,6 +229,15 @@ pub enum ObjectTable {
     },
     Instance {
         geometry: String,
+        material: Option<String>,
+        velocity: Option<Triple>,
+        transform: Option<Vec<TransformOp>>,
+        matrix: Option<[[f32; 4]; 4]>,
+    },
+    /// A glTF file's scene (see `crate::scene_file::gltf`).
+    Gltf {
+        file: String,
+        scene: Option<usize>,
         material: Option<String>,
         velocity: Option<Triple>,
         transform: Option<Vec<TransformOp>>,

@@ -30,6 +30,7 @@ pub fn describe(light: &Light) -> String {
             vector(*normal)
         ),
         Light::Sphere { samples, .. } => format!("sphere ({samples} samples) emitting all around"),
+        Light::Spot(spot) => format!("spot towards {}", vector(spot.direction)),
     }
 }
 
@@ -69,6 +70,7 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
 fn light_kind(light: &Light) -> &'static str {
     match light {
         Light::Point { .. } => "point",
+        Light::Spot(_) => "spot",
         Light::Directional { .. } => "directional",
         Light::Rect { .. } => "rect",
         Light::Disk { .. } => "disk",

@@ -24,7 +24,7 @@ use crate::{advice, args, Failure};
 /// Arguments of `glint render`.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// The scene file (TOML).
+    /// The scene file: TOML, or a glTF file (.gltf/.glb) rendered on its own.
     pub scene: PathBuf,
     /// Output image; the format follows the extension (.png or .exr). Default: the scene's file
     /// stem + .png in the current folder.
@@ -141,13 +141,19 @@ fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure
     // before any BVH is built: the switch selects their kernels
     glint::accel::Kernels::from_env().map_err(Failure::usage)?;
     let started = std::time::Instant::now();
-    let source = std::fs::read_to_string(&args.scene).map_err(|e| {
-        Failure::usage(format!(
-            "{}: cannot read the scene file: {e}",
-            args.scene.display()
-        ))
-    })?;
-    let mut builder = parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?;
+    let mut builder = if glint::scene_file::gltf::is_gltf_path(&args.scene) {
+        let (builder, _) =
+            glint::scene_file::gltf::load_standalone(&args.scene).map_err(Failure::usage)?;
+        glint::scene_file::SceneDraft::from_builder(builder, &args.scene)
+    } else {
+        let source = std::fs::read_to_string(&args.scene).map_err(|e| {
+            Failure::usage(format!(
+                "{}: cannot read the scene file: {e}",
+                args.scene.display()
+            ))
+        })?;
+        parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?
+    };
     timings.parse = started.elapsed().as_secs_f64();
     let limits = Limits::default();
     let s = &mut builder.settings;
