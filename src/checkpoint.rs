@@ -403,6 +403,7 @@ fn decode_after_checksum<R: Read>(
         shadow: reader.u64()?,
         reflection: reader.u64()?,
         refraction: reader.u64()?,
+        emitter: 0,
     };
     let expected_tiles = tiles(expected.width, expected.height, expected.crop);
     let tile_count = reader.u32()? as usize;

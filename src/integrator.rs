@@ -26,6 +26,7 @@
 //! Area lights send their `samples` shadow rays from camera-ray hits and one from deeper hits.
 
 use crate::color::Color;
+use crate::light::LightSample;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
@@ -43,6 +44,9 @@ pub struct RayCounters {
     pub reflection: u64,
     /// Refracted rays.
     pub refraction: u64,
+    /// Of the shadow rays, those towards emissive surfaces (materials with `ke`). Checkpoints do
+    /// not keep it (their format predates it): after `--resume` it counts the resumed part only.
+    pub emitter: u64,
 }
 
 impl RayCounters {
@@ -52,6 +56,7 @@ impl RayCounters {
         self.shadow += other.shadow;
         self.reflection += other.reflection;
         self.refraction += other.refraction;
+        self.emitter += other.emitter;
     }
 
     /// All rays.
@@ -136,6 +141,10 @@ impl<'a> Integrator<'a> {
         };
         let point = surface.point;
         let mut color = material.ka.evaluate(surface.uv) * settings.ambient;
+        if material.emits() {
+            // emissive surfaces emit from both sides (see crate::emitters)
+            color += material.ke.evaluate(surface.uv);
+        }
 
         let kd = material.kd.evaluate(surface.uv);
         if kd != Color::ZERO || material.ks != Color::ZERO {
@@ -298,6 +307,45 @@ impl<'a> Integrator<'a> {
         counters: &mut RayCounters,
     ) -> Color {
         let mut total = Color::ZERO;
+        let shade = |sample: &LightSample,
+                     stream_counters: &mut RayCounters,
+                     emitter: bool,
+                     light_index: usize|
+         -> Color {
+            let cosine = n.dot(sample.wi);
+            if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                return Color::ZERO;
+            }
+            let origin = offset_ray_origin(point, ng, error, sample.wi);
+            let limit = if sample.distance.is_finite() {
+                shadow_ray_limit(
+                    (point + sample.wi * sample.distance - origin).length(),
+                    point + sample.wi * sample.distance,
+                )
+            } else {
+                f32::INFINITY
+            };
+            let ray = Ray::with_time(origin, sample.wi, time);
+            let blocked = if emitter {
+                // the ray stops short of the sampled point, so the emitter does not shadow itself
+                stream_counters.emitter += 1;
+                stream_counters.shadow += 1;
+                self.scene.occluded(&ray, limit)
+            } else {
+                stream_counters.shadow += 1;
+                self.scene.occluded_towards_light(&ray, limit, light_index)
+            };
+            if blocked {
+                return Color::ZERO;
+            }
+            let half = (sample.wi - d).normalize_or_zero();
+            let specular = if ks == Color::ZERO {
+                Color::ZERO
+            } else {
+                ks * n.dot(half).max(0.0).powf(shininess)
+            };
+            sample.radiance * (kd * cosine + specular)
+        };
         for (light_index, light) in self.scene.lights().iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             let set = stream.next_2d_set(count);
@@ -306,34 +354,23 @@ impl<'a> Integrator<'a> {
                 let Some(sample) = light.sample(point, u) else {
                     continue;
                 };
-                let cosine = n.dot(sample.wi);
-                if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                sum += shade(&sample, counters, false, light_index);
+            }
+            total += sum / count as f32;
+        }
+        for group in self.scene.emitters().groups() {
+            if group.samples == 0 {
+                continue;
+            }
+            let ke = &self.scene.material(group.material).ke;
+            let count = if all_samples { group.samples } else { 1 };
+            let set = stream.next_2d_set(count);
+            let mut sum = Color::ZERO;
+            for u in set.points() {
+                let Some(sample) = group.sample(point, u, ke) else {
                     continue;
-                }
-                let origin = offset_ray_origin(point, ng, error, sample.wi);
-                let limit = if sample.distance.is_finite() {
-                    shadow_ray_limit(
-                        (point + sample.wi * sample.distance - origin).length(),
-                        point + sample.wi * sample.distance,
-                    )
-                } else {
-                    f32::INFINITY
                 };
-                counters.shadow += 1;
-                if self.scene.occluded_towards_light(
-                    &Ray::with_time(origin, sample.wi, time),
-                    limit,
-                    light_index,
-                ) {
-                    continue;
-                }
-                let half = (sample.wi - d).normalize_or_zero();
-                let specular = if ks == Color::ZERO {
-                    Color::ZERO
-                } else {
-                    ks * n.dot(half).max(0.0).powf(shininess)
-                };
-                sum += sample.radiance * (kd * cosine + specular);
+                sum += shade(&sample, counters, true, usize::MAX);
             }
             total += sum / count as f32;
         }

@@ -17,6 +17,7 @@ pub mod bench;
 pub mod camera;
 pub mod checkpoint;
 pub mod color;
+pub mod emitters;
 pub mod error;
 pub mod farm;
 pub mod film;

@@ -87,15 +87,35 @@ pub struct Material {
     pub ior: f32,
     /// Width of the glossy lobe (0: perfect specular).
     pub gloss: f32,
-    /// Emitted radiance (glTF `emissiveFactor × emissiveStrength`; the issue's `ke`). Recorded
-    /// by importers for the emissive-surface work; the integrator does not read it yet.
-    pub ke: Color,
+    /// Emitted radiance `ke` (glTF `emissiveFactor × emissiveStrength`): seen by every ray that
+    /// hits the surface, and sampled by shadow rays as a light ([`crate::emitters`]).
+    pub ke: Texture,
+    /// Shadow rays towards this material's emitting surfaces from camera-ray hits.
+    pub emit_samples: u32,
+    /// How a primitive of the emitting surfaces is picked for a shadow ray.
+    pub emit_sampling: EmitSampling,
+}
+
+/// How shadow rays choose among the primitives of an emissive material.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EmitSampling {
+    /// In proportion to area.
+    Area,
+    /// In proportion to area × luminance of `ke` at the primitive's centre.
+    #[default]
+    Power,
 }
 
 impl Material {
     /// True when a texture of the material reads texture coordinates (so hits must compute them).
     pub fn uses_uv(&self) -> bool {
-        self.ka.uses_uv() || self.kd.uses_uv()
+        self.ka.uses_uv() || self.kd.uses_uv() || self.ke.uses_uv()
+    }
+
+    /// True when the material emits light (`ke` is not constant black).
+    #[inline]
+    pub fn emits(&self) -> bool {
+        !matches!(self.ke, Texture::Constant(c) if c == Color::ZERO)
     }
 }
 
@@ -111,7 +131,9 @@ impl Default for Material {
             kt: Color::ZERO,
             ior: 1.5,
             gloss: 0.0,
-            ke: Color::ZERO,
+            ke: Texture::Constant(Color::ZERO),
+            emit_samples: 16,
+            emit_sampling: EmitSampling::Power,
         }
     }
 }

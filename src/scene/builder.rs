@@ -225,7 +225,7 @@ impl SceneBuilder {
         check_camera(&self.camera.clone().unwrap_or_default())
             .map_err(|(key, message)| error(SceneElement::Camera, key, message))?;
         for (i, material) in self.materials.iter().enumerate() {
-            check_material(material)
+            check_material(material, &self.limits)
                 .map_err(|(key, message)| error(SceneElement::Material(i), key, message))?;
         }
         for (i, light) in self.lights.iter().enumerate() {
@@ -320,6 +320,11 @@ impl SceneBuilder {
             };
             geometries.push(built);
         }
+        let emitters =
+            crate::emitters::Emitters::collect(&self.objects, &geometries, &self.materials)
+                .map_err(|(index, key, message)| {
+                    error(SceneElement::Object(index), key, message)
+                })?;
         let top = ObjectSet::new(self.objects, &geometries, shutter, &self.object_bvh);
         let camera = Camera::new(
             &camera_description,
@@ -335,6 +340,7 @@ impl SceneBuilder {
             geometries,
             top,
             light_objects: self.light_objects,
+            emitters,
             build_seconds: start.elapsed().as_secs_f64(),
             warnings: self.warnings,
         })

@@ -124,13 +124,25 @@ pub(super) fn check_texture(key: &'static str, t: &Texture) -> Result<(), Proble
             check_color(odd).map_err(|m| (key, m))?;
             check_positive(size).map_err(|m| (key, format!("checker size {m}")))
         }
-        Texture::Image(ref map) => check_color(map.factor).map_err(|m| (key, format!("factor {m}"))),
+        Texture::Image(ref map) => {
+            check_color(map.factor).map_err(|m| (key, format!("factor {m}")))
+        }
     }
 }
 
-pub(super) fn check_material(m: &Material) -> Result<(), Problem> {
+pub(super) fn check_material(m: &Material, limits: &Limits) -> Result<(), Problem> {
     check_texture("ka", &m.ka)?;
     check_texture("kd", &m.kd)?;
+    check_texture("ke", &m.ke)?;
+    if m.emit_samples > limits.max_light_samples {
+        return Err((
+            "emit_samples",
+            format!(
+                "{} exceeds the limit of {}",
+                m.emit_samples, limits.max_light_samples
+            ),
+        ));
+    }
     check_color(m.ks).map_err(|e| ("ks", e))?;
     check_color(m.km).map_err(|e| ("km", e))?;
     check_color(m.kt).map_err(|e| ("kt", e))?;

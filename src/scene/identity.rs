@@ -308,7 +308,9 @@ fn material(h: &mut ContentHasher, m: &Material) {
     h.vec3(m.kt);
     h.f32(m.ior);
     h.f32(m.gloss);
-    h.vec3(m.ke);
+    texture(h, &m.ke);
+    h.u32(m.emit_samples);
+    h.u8(m.emit_sampling as u8);
 }
 
 fn light(h: &mut ContentHasher, l: &Light) {

@@ -52,6 +52,8 @@ pub struct Scene {
     top: ObjectSet,
     /// For each light, the index of its emitting object among the top-level objects.
     light_objects: Vec<Option<u32>>,
+    /// Every surface whose material emits, for shadow rays ([`crate::emitters`]).
+    emitters: crate::emitters::Emitters,
     build_seconds: f64,
     warnings: Vec<String>,
 }
@@ -80,6 +82,11 @@ impl Scene {
     /// Lights, in the order added.
     pub fn lights(&self) -> &[Light] {
         &self.lights
+    }
+
+    /// The emissive surfaces, grouped by material.
+    pub fn emitters(&self) -> &crate::emitters::Emitters {
+        &self.emitters
     }
 
     /// Non-fatal problems found while loading.

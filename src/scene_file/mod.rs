@@ -28,7 +28,7 @@ use crate::color::Color;
 use crate::error::{line_column, SceneElement, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
 use crate::light::Light;
-use crate::material::{Material, MaterialId, Texture};
+use crate::material::{EmitSampling, Material, MaterialId, Texture};
 use crate::math::Vec3;
 use crate::scene::{RenderSettings, Scene, SceneBuilder};
 
@@ -529,6 +529,21 @@ impl Loader<'_> {
         let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
             v.map_or(Ok(Color::ZERO), |c| self.color(span.clone(), &key(k), c))
         };
+        let ke = match &m.ke {
+            Some(t) => self.texture(span.clone(), &key("ke"), t)?,
+            None => Texture::Constant(Color::ZERO),
+        };
+        let emit_sampling = match m.emit_sampling.as_deref() {
+            None | Some("power") => EmitSampling::Power,
+            Some("area") => EmitSampling::Area,
+            Some(other) => {
+                return Err(self.invalid(
+                    span,
+                    key("emit_sampling"),
+                    format!("must be \"power\" or \"area\", got \"{other}\""),
+                ))
+            }
+        };
         let ior = m.ior.unwrap_or(1.5);
         if !(ior.is_finite() && ior > 0.0) {
             return Err(self.invalid(
@@ -550,8 +565,10 @@ impl Loader<'_> {
             km: opt_color("km", m.km)?,
             kt: opt_color("kt", m.kt)?,
             ior,
-            gloss: self.non_negative(span, &key("gloss"), m.gloss.unwrap_or(0.0))?,
-            ke: Color::ZERO,
+            gloss: self.non_negative(span.clone(), &key("gloss"), m.gloss.unwrap_or(0.0))?,
+            ke,
+            emit_samples: m.emit_samples.unwrap_or(16),
+            emit_sampling,
         })
     }
 

@@ -91,6 +91,9 @@ pub struct MaterialTable {
     pub kt: Option<Triple>,
     pub ior: Option<f32>,
     pub gloss: Option<f32>,
+    pub ke: Option<TextureValue>,
+    pub emit_samples: Option<u32>,
+    pub emit_sampling: Option<String>,
 }
 
 /// A colour, or a procedural texture table.

@@ -14,7 +14,7 @@
 //! | `gloss` | min(2α, 1) | the reflected lobe turns by twice the microfacet normal's tilt (≈ α) |
 //! | `ks`, `shininess` | F·(p + 8)/(8π), p = 2/α² − 2 (≤ 10⁴) | the highlight of delta lights: normalised Blinn–Phong |
 //! | `kt`, `ior` | t(1 − m)·ρ, η | `KHR_materials_transmission`, `KHR_materials_ior` |
-//! | `ke` | emissiveFactor × emissiveStrength | recorded for emissive surfaces |
+//! | `ke` | emissiveFactor × emissiveStrength | emission (unlit: baseColor, with `emit_samples = 0`) |
 //!
 //! Check of the 1/π: a white (ρ = 1) dielectric under a uniform white environment of radiance L
 //! receives E = πL, so its diffuse term is (1 − F0)·ρ/π·πL = (1 − F0)L, and its mirror term
@@ -89,7 +89,9 @@ pub fn map_material(p: &PbrParameters) -> Material {
             ka: scaled(p, coverage),
             kt: Color::splat(blend_pass),
             ior: if blend_pass > 0.0 { 1.0 } else { 1.5 },
-            ke: rho_mean,
+            // shown by the rays that hit it, but not a light: unlit is a look, not a lamp
+            ke: Texture::Constant(rho_mean),
+            emit_samples: 0,
             ..Material::default()
         };
     }
@@ -117,7 +119,8 @@ pub fn map_material(p: &PbrParameters) -> Material {
         kt,
         ior,
         gloss: (2.0 * alpha).min(1.0),
-        ke: p.emissive,
+        ke: Texture::Constant(p.emissive),
+        ..Material::default()
     }
 }
 
@@ -368,7 +371,7 @@ mod tests {
         assert_eq!(constant(&m.kd), Color::ZERO);
         assert_eq!(m.kt, Color::ONE);
         assert_eq!(m.ior, 1.33);
-        assert_eq!(m.ke, Color::splat(3.0));
+        assert_eq!(m.ke, Texture::Constant(Color::splat(3.0)));
         let mut p = white();
         p.blend = true;
         p.alpha = 0.25;
