@@ -789,6 +789,7 @@ mod tests {
             shadow: u64::MAX,
             reflection: 3,
             refraction: 4,
+            emitter: 0,
         };
         state
     }

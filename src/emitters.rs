@@ -211,7 +211,7 @@ impl EmitterGroup {
         let (y, normal, uv) = self.primitives[i].sample_point(Vec2::new(x, u.y));
         let to = y - point;
         let distance_squared = to.length_squared();
-        if !(distance_squared > 0.0) {
+        if distance_squared.is_nan() || distance_squared <= 0.0 {
             return None;
         }
         let distance = distance_squared.sqrt();
