@@ -11,7 +11,7 @@ mod references;
 mod schema;
 mod strict;
 
-pub use references::referenced_files;
+pub use references::{gltf_dependencies, referenced_files};
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};

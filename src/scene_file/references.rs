@@ -6,6 +6,11 @@
 //! ones to report). It collects the string value of every `file` key in `[[objects]]` and
 //! `[geometry.*]` tables, at any depth (group members included); a new key that names a file
 //! must be added here.
+//!
+//! A glTF file (a `type = "gltf"` geometry, which `[camera] from` also names) brings its own
+//! dependencies: the external buffers and images its JSON names by relative URI (resolved
+//! against the glTF file's folder; `data:` URIs are inside the file and skipped). They are listed
+//! right after the glTF file, relative to the scene's folder like it.
 
 use std::path::{Component, Path, PathBuf};
 
@@ -32,14 +37,52 @@ pub fn referenced_files(source: &str, path: &Path) -> Result<Vec<PathBuf>, Scene
             collect(value, &mut found);
         }
     }
+    let folder = path.parent().unwrap_or(Path::new(""));
     let mut out: Vec<PathBuf> = Vec::new();
     for file in found {
         let normalised = normalise(Path::new(&file));
-        if !out.contains(&normalised) {
-            out.push(normalised);
+        let gltf = crate::scene_file::gltf::is_gltf_path(&normalised);
+        push_once(&mut out, normalised.clone());
+        if gltf {
+            // relative to the scene's folder, like the glTF file's own entry
+            for dependency in gltf_dependencies(&folder.join(&normalised)) {
+                let relative = normalised.parent().unwrap_or(Path::new("")).join(dependency);
+                push_once(&mut out, normalise(&relative));
+            }
         }
     }
     Ok(out)
+}
+
+fn push_once(out: &mut Vec<PathBuf>, path: PathBuf) {
+    if !out.contains(&path) {
+        out.push(path);
+    }
+}
+
+/// The external files (buffers, then images) that the glTF or GLB file at `path` reads, relative
+/// to its folder and normalised, each once. A file that cannot be read or parsed lists nothing:
+/// the loader, which runs first, reports its errors.
+pub fn gltf_dependencies(path: &Path) -> Vec<PathBuf> {
+    let Ok(bytes) = std::fs::read(path) else {
+        return Vec::new();
+    };
+    let Ok(parsed) = gltf::Gltf::from_slice_without_validation(&bytes) else {
+        return Vec::new();
+    };
+    let json = parsed.document.into_json();
+    let uris = json
+        .buffers
+        .iter()
+        .filter_map(|b| b.uri.as_deref())
+        .chain(json.images.iter().filter_map(|i| i.uri.as_deref()));
+    let mut out = Vec::new();
+    for uri in uris.filter(|u| !u.starts_with("data:")) {
+        if let Ok(file) = crate::scene_file::gltf::document::uri_file(Path::new(""), uri) {
+            push_once(&mut out, normalise(&file));
+        }
+    }
+    out
 }
 
 /// Every string under a `file` key inside `value`.
@@ -118,6 +161,38 @@ mod tests {
             .unwrap()
             .is_empty());
         assert!(referenced_files("[camera", Path::new("s.toml")).is_err());
+    }
+
+    #[test]
+    fn gltf_geometries_bring_their_external_buffers_and_images() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("models/tex")).unwrap();
+        let gltf = r#"{"asset": {"version": "2.0"},
+            "buffers": [{"uri": "box%20data.bin", "byteLength": 4},
+                        {"uri": "data:application/octet-stream;base64,AAAA", "byteLength": 3}],
+            "images": [{"uri": "tex/../tex/wood.png"}, {"uri": "box%20data.bin"},
+                       {"bufferView": 0, "mimeType": "image/png"}]}"#;
+        std::fs::write(dir.path().join("models/box.gltf"), gltf).unwrap();
+        let scene = r#"
+            [geometry.box]
+            type = "gltf"
+            file = "models/box.gltf"
+            [camera]
+            from = "box"
+        "#;
+        let files = referenced_files(scene, &dir.path().join("s.toml")).unwrap();
+        assert_eq!(
+            files,
+            ["models/box.gltf", "models/box data.bin", "models/tex/wood.png"]
+                .map(PathBuf::from)
+                .to_vec()
+        );
+        assert_eq!(
+            gltf_dependencies(&dir.path().join("models/box.gltf")),
+            ["box data.bin", "tex/wood.png"].map(PathBuf::from).to_vec()
+        );
+        // unreadable: nothing beyond the file itself (the loader reports it)
+        assert!(gltf_dependencies(&dir.path().join("missing.gltf")).is_empty());
     }
 
     #[test]

@@ -7,8 +7,9 @@ use glint::scene_file::load_scene;
 
 use crate::{check_lights, Failure};
 
-/// Parses and validates the scene and prints a one-screen summary.
-pub fn run(path: &Path) -> Result<(), Failure> {
+/// Parses and validates the scene and prints a one-screen summary; `verbose` adds the files it
+/// reads.
+pub fn run(path: &Path, verbose: bool) -> Result<(), Failure> {
     let scene = if glint::scene_file::gltf::is_gltf_path(path) {
         let (builder, summary) =
             glint::scene_file::gltf::load_standalone(path).map_err(Failure::usage)?;
@@ -77,6 +78,11 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         .filter(|n| !n.starts_with('<'))
         .collect();
     println!("materials: {} [{}]", materials.len(), materials.join(", "));
+    if verbose {
+        for file in crate::plan_cmd::input_files(path)? {
+            println!("reads:     {}", file.display());
+        }
+    }
     Ok(())
 }
 

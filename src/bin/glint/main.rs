@@ -41,6 +41,10 @@ enum Command {
     Check {
         /// The scene file (TOML), or a glTF file (.gltf/.glb).
         scene: PathBuf,
+        /// Also list the files the scene reads (meshes, glTF buffers and images). The loader's
+        /// notes are printed always, as `warning:` lines.
+        #[arg(long)]
+        verbose: bool,
     },
     /// Build the BVH of a mesh and trace a fixed ray set against it; prints one JSON object.
     Bench(bench_cmd::BenchArgs),
@@ -102,7 +106,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
-        Command::Check { scene } => check_cmd::run(&scene),
+        Command::Check { scene, verbose } => check_cmd::run(&scene, verbose),
         Command::Bench(args) => bench_cmd::run(args),
         Command::Compare { a, b } => compare_cmd::run(&a, &b),
         Command::Merge(args) => merge_cmd::run(args),

@@ -44,16 +44,33 @@ fn parse_by(text: &str) -> Result<SplitBy, String> {
     }
 }
 
+fn read_scene(path: &Path) -> Result<String, Failure> {
+    std::fs::read_to_string(path).map_err(|e| {
+        Failure::usage(format!("{}: cannot read the scene file: {e}", path.display()))
+    })
+}
+
+/// The files the scene at `path` reads besides itself, relative to its folder: a TOML scene's
+/// meshes and glTF files (with their buffers and images), or a standalone glTF file's buffers
+/// and images.
+pub fn input_files(path: &Path) -> Result<Vec<PathBuf>, Failure> {
+    if glint::scene_file::gltf::is_gltf_path(path) {
+        return Ok(glint::scene_file::gltf_dependencies(path));
+    }
+    referenced_files(&read_scene(path)?, path).map_err(Failure::usage)
+}
+
 /// Prints the plan on stdout.
 pub fn run(args: PlanArgs) -> Result<(), Failure> {
-    let source = std::fs::read_to_string(&args.scene).map_err(|e| {
-        Failure::usage(format!(
-            "{}: cannot read the scene file: {e}",
-            args.scene.display()
-        ))
-    })?;
     // the whole loader, meshes included: a scene that cannot render has no plan
-    let mut builder = parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?;
+    let mut builder = if glint::scene_file::gltf::is_gltf_path(&args.scene) {
+        let (builder, _) =
+            glint::scene_file::gltf::load_standalone(&args.scene).map_err(Failure::usage)?;
+        glint::scene_file::SceneDraft::from_builder(builder, &args.scene)
+    } else {
+        let source = read_scene(&args.scene)?;
+        parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?
+    };
     let limits = glint::scene_file::Limits::default();
     let mut overrides: Vec<String> = Vec::new();
     let settings = &mut builder.settings;
@@ -82,7 +99,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
             overrides.extend([format!("--{flag}"), v.to_string()]);
         }
     }
-    let files = referenced_files(&source, &args.scene).map_err(Failure::usage)?;
+    let files = input_files(&args.scene)?;
     let frames = args
         .frames
         .as_deref()

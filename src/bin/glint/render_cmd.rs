@@ -61,6 +61,10 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Print the loader's notes on stderr (e.g. a glTF file's ignored optional extensions,
+    /// skipped primitives), one `glint: note:` line each.
+    #[arg(long)]
+    pub verbose: bool,
     /// Continue the render saved in this checkpoint (written beside the output as OUT.ckpt when a
     /// render is interrupted, stopped by --time-limit, or by --checkpoint-every). The scene and
     /// every setting must be the same; the result is exactly the uninterrupted image.
@@ -187,6 +191,11 @@ fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure
     let started = std::time::Instant::now();
     let scene = builder.build().map_err(Failure::usage)?;
     timings.build = started.elapsed().as_secs_f64();
+    if args.verbose {
+        for note in scene.warnings() {
+            eprintln!("glint: note: {note}");
+        }
+    }
     Ok(scene)
 }
 

@@ -349,6 +349,14 @@ pub fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
         }
         return decode_base64(payload).ok_or_else(|| "invalid base64 in a data: URI".into());
     }
+    let file = uri_file(base, uri)?;
+    std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+}
+
+/// The file a non-`data:` URI names, relative to `base` (the .gltf's folder): percent-decoded,
+/// URLs refused. Shared with [`crate::scene_file::references`], so that the files a farm ships
+/// are exactly the ones the importer reads.
+pub fn uri_file(base: &Path, uri: &str) -> Result<std::path::PathBuf, String> {
     if uri.contains("://") {
         return Err(format!(
             "`{}` is not a relative file name (glint reads no URLs)",
@@ -357,8 +365,7 @@ pub fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
     }
     let name = percent_decode(uri)
         .ok_or_else(|| format!("`{}` is not valid percent-encoded UTF-8", truncate(uri)))?;
-    let file = base.join(&name);
-    std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+    Ok(base.join(&name))
 }
 
 fn truncate(s: &str) -> String {
@@ -370,7 +377,7 @@ fn truncate(s: &str) -> String {
 }
 
 /// `%XX` escapes undone; `None` unless the result is UTF-8.
-fn percent_decode(s: &str) -> Option<String> {
+pub(crate) fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;

@@ -173,8 +173,8 @@ pub fn read_material(
         finite(b, "pbrMetallicRoughness.baseColorFactor")?,
     ) * vertex_color;
     let alpha = finite(a, "pbrMetallicRoughness.baseColorFactor")?;
-    let metallic = finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?;
-    let roughness = finite(
+    let mut metallic = finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?;
+    let mut roughness = finite(
         pbr.roughness_factor(),
         "pbrMetallicRoughness.roughnessFactor",
     )?;
@@ -199,6 +199,25 @@ pub fn read_material(
         finite(eg, "emissiveFactor")?,
         finite(eb, "emissiveFactor")?,
     ) * finite(strength, "extensions.KHR_materials_emissive_strength")?;
+    // `ke` is one colour in glint: the emissive texture's mean (sRGB-decoded) scales the factor
+    let emissive = match material.emissive_texture() {
+        Some(info) => {
+            let tkey = format!("{key}.emissiveTexture");
+            let image = doc.image(info.texture().source().index(), true, &tkey)?;
+            let [r, g, b, _] = image.mean();
+            emissive * Color::new(r, g, b)
+        }
+        None => emissive,
+    };
+    // glint's gloss and km are one value per material: the texture's mean (B = metal,
+    // G = roughness, linear data) scales the factors, as docs/gltf.md says
+    if let Some(info) = pbr.metallic_roughness_texture() {
+        let tkey = format!("{key}.pbrMetallicRoughness.metallicRoughnessTexture");
+        let image = doc.image(info.texture().source().index(), false, &tkey)?;
+        let [_, g, b, _] = image.mean();
+        metallic *= b;
+        roughness *= g;
+    }
     let base_texture = match pbr.base_color_texture() {
         Some(info) => {
             let tkey = format!("{key}.pbrMetallicRoughness.baseColorTexture");
