@@ -391,7 +391,10 @@ fn white_quad_under_one_lux_renders_one_over_pi() {
     );
     assert_eq!(look(&scene, 1.2, 0.0), Color::ZERO);
     // the file's orthographic camera, 3 × 3 units: the image width follows its aspect ratio
-    assert_eq!((scene.settings().width, scene.settings().height), (480, 480));
+    assert_eq!(
+        (scene.settings().width, scene.settings().height),
+        (480, 480)
+    );
     let out = dir.path().join("quad.exr");
     let output = Command::new(GLINT)
         .args(["render", "--quiet", "--width", "30", "--height", "30", "-o"])
@@ -737,5 +740,153 @@ fn the_gltf_examples_load() {
     let scene = glint::scene_file::load_scene(&root.join("examples/gltf.toml")).unwrap();
     // two placements of one group of three instances (the group is stored once)
     assert_eq!(scene.counts().instances, 2 + 3);
-    assert_eq!(scene.camera_description().position, Vec3::new(0.0, 2.2, 5.5));
+    assert_eq!(
+        scene.camera_description().position,
+        Vec3::new(0.0, 2.2, 5.5)
+    );
+}
+
+/// `glint plan` ships a glTF file with its external buffer and image, standalone and as a TOML
+/// geometry (`[camera] from`, which names such a geometry, is covered by references.rs's unit
+/// test: BoxTextured has no camera).
+#[test]
+fn plan_inputs_include_gltf_buffers_and_images() {
+    let Some(dir) = assets("assimp/glTF2/BoxTextured-glTF") else {
+        return;
+    };
+    let plan = |scene: &Path| -> Vec<String> {
+        let out = Command::new(GLINT)
+            .arg("plan")
+            .arg(scene)
+            .args(["--parts", "2"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        json["inputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(
+        plan(&dir.join("BoxTextured.gltf")),
+        ["BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"]
+    );
+    let work = tempfile::tempdir().unwrap();
+    let models = work.path().join("models");
+    std::fs::create_dir(&models).unwrap();
+    for name in ["BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"] {
+        std::fs::copy(dir.join(name), models.join(name)).unwrap();
+    }
+    let scene = work.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[geometry.box]\ntype = \"gltf\"\nfile = \"models/BoxTextured.gltf\"\n\
+         [camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [0, -1, -1]\n\
+         [[objects]]\ntype = \"instance\"\ngeometry = \"box\"\n",
+    )
+    .unwrap();
+    assert_eq!(
+        plan(&scene),
+        [
+            "scene.toml",
+            "models/BoxTextured.gltf",
+            "models/BoxTextured0.bin",
+            "models/CesiumLogoFlat.png"
+        ]
+    );
+    // check --verbose lists the same files
+    let out = Command::new(GLINT)
+        .args(["check", "--verbose"])
+        .arg(&scene)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("reads:     models/CesiumLogoFlat.png"),
+        "{text}"
+    );
+}
+
+/// The importer's notes (here: an unknown optional extension) appear on stderr under `--verbose`
+/// only; `glint check` prints them always.
+#[test]
+fn verbose_prints_the_importers_notes() {
+    let Some(dir) = assets("assimp/glTF2/ClearCoat-glTF") else {
+        return;
+    };
+    let file = dir.join("ClearCoatTest.gltf");
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("o.png");
+    let note = "KHR_materials_clearcoat is not supported and is ignored";
+    let quiet = render(&file, &out, &["--spp", "1"]);
+    assert!(quiet.status.success());
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains(note));
+    let verbose = render(&file, &out, &["--spp", "1", "--verbose"]);
+    assert!(verbose.status.success());
+    let stderr = String::from_utf8_lossy(&verbose.stderr);
+    assert!(
+        stderr.contains("glint: note: ") && stderr.contains(note),
+        "{stderr}"
+    );
+    let check = Command::new(GLINT)
+        .arg("check")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&check.stdout).contains(note));
+}
+
+/// metallicRoughnessTexture (B = metal, G = roughness, linear) and emissiveTexture (sRGB) are
+/// baked as their means into glint's per-material `km`, `gloss` and `ke`.
+#[test]
+fn metallic_roughness_and_emissive_textures_are_baked_as_means() {
+    let dir = tempfile::tempdir().unwrap();
+    // two texels: metal 1 and 0 (mean 0.5); roughness 1 and 0 (mean 0.5)
+    image::RgbImage::from_raw(2, 1, vec![0, 255, 255, 0, 0, 0])
+        .unwrap()
+        .save(dir.path().join("mr.png"))
+        .unwrap();
+    // sRGB 255 and 0 decode to 1 and 0 exactly: mean (1, 0.5, 0)
+    image::RgbImage::from_raw(2, 1, vec![255, 255, 0, 255, 0, 0])
+        .unwrap()
+        .save(dir.path().join("glow.png"))
+        .unwrap();
+    let file = edited_quad(dir.path(), "mr.gltf", |j| {
+        j["images"] = serde_json::json!([{"uri": "mr.png"}, {"uri": "glow.png"}]);
+        j["textures"] = serde_json::json!([{"source": 0}, {"source": 1}]);
+        j["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = serde_json::json!(1.0);
+        j["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] =
+            serde_json::json!({"index": 0});
+        j["materials"][0]["emissiveFactor"] = serde_json::json!([2.0, 2.0, 2.0]);
+        j["materials"][0]["emissiveTexture"] = serde_json::json!({"index": 1});
+    });
+    let (builder, _) = glint::scene_file::gltf::load_standalone(&file).unwrap();
+    let scene = builder.build().unwrap();
+    let m = scene
+        .materials()
+        .iter()
+        .find(|m| !m.name.starts_with('<'))
+        .unwrap();
+    // m = 0.5, ρ = 1: km = (1 − m)·0.04 + m = 0.52; r = 0.5, α = 0.25: gloss = 2α = 0.5
+    assert!((m.km.x - 0.52).abs() < 1e-5, "{:?}", m.km);
+    assert!((m.gloss - 0.5).abs() < 1e-5, "{}", m.gloss);
+    assert!(
+        (m.ke - Color::new(2.0, 1.0, 0.0)).abs().max_element() < 1e-5,
+        "{:?}",
+        m.ke
+    );
+    // and the plan ships both images
+    assert_eq!(
+        glint::scene_file::gltf_dependencies(&file),
+        [PathBuf::from("mr.png"), PathBuf::from("glow.png")]
+    );
 }

@@ -46,7 +46,10 @@ pub fn referenced_files(source: &str, path: &Path) -> Result<Vec<PathBuf>, Scene
         if gltf {
             // relative to the scene's folder, like the glTF file's own entry
             for dependency in gltf_dependencies(&folder.join(&normalised)) {
-                let relative = normalised.parent().unwrap_or(Path::new("")).join(dependency);
+                let relative = normalised
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .join(dependency);
                 push_once(&mut out, normalise(&relative));
             }
         }
@@ -183,9 +186,13 @@ mod tests {
         let files = referenced_files(scene, &dir.path().join("s.toml")).unwrap();
         assert_eq!(
             files,
-            ["models/box.gltf", "models/box data.bin", "models/tex/wood.png"]
-                .map(PathBuf::from)
-                .to_vec()
+            [
+                "models/box.gltf",
+                "models/box data.bin",
+                "models/tex/wood.png"
+            ]
+            .map(PathBuf::from)
+            .to_vec()
         );
         assert_eq!(
             gltf_dependencies(&dir.path().join("models/box.gltf")),

@@ -46,7 +46,10 @@ fn parse_by(text: &str) -> Result<SplitBy, String> {
 
 fn read_scene(path: &Path) -> Result<String, Failure> {
     std::fs::read_to_string(path).map_err(|e| {
-        Failure::usage(format!("{}: cannot read the scene file: {e}", path.display()))
+        Failure::usage(format!(
+            "{}: cannot read the scene file: {e}",
+            path.display()
+        ))
     })
 }
 
