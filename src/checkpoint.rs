@@ -9,7 +9,7 @@
 //! to another scene or other settings, or that is damaged, is refused with a
 //! [`CheckpointError`] — never mixed in.
 //!
-//! # File format (version 2, all integers little-endian)
+//! # File format (version 3, all integers little-endian)
 //!
 //! | field | encoding |
 //! |---|---|
@@ -21,7 +21,7 @@
 //! | width, height | `u32` each |
 //! | crop | `u8` 0, or `u8` 1 + `x0 y0 x1 y1` as `u32` |
 //! | sample range | `first`, `end` as `u32` |
-//! | ray counters | camera, shadow, reflection, refraction as `u64` |
+//! | ray counters | camera, shadow, reflection, refraction, environment as `u64` |
 //! | tiles | `u32` count, then per tile `x0 y0 width height next_sample` as `u32` |
 //! | film | `u32` width, `u32` height, then per pixel (row-major) the sums r, g, b and the weight as zig-zag LEB128 `i128`, and the sample count as LEB128 `u32` |
 //! | checksum | CRC-32 (IEEE) of every byte before it, `u32` |
@@ -44,7 +44,7 @@ use crate::scene::Scene;
 pub const MAGIC: [u8; 8] = *b"GLINTCKP";
 
 /// The version of the file layout this glint writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Extension appended to the output path to name its checkpoint (`OUT.png` → `OUT.png.ckpt`).
 pub const CHECKPOINT_EXTENSION: &str = "ckpt";
@@ -403,6 +403,7 @@ fn decode_after_checksum<R: Read>(
         shadow: reader.u64()?,
         reflection: reader.u64()?,
         refraction: reader.u64()?,
+        environment: reader.u64()?,
     };
     let expected_tiles = tiles(expected.width, expected.height, expected.crop);
     let tile_count = reader.u32()? as usize;
@@ -578,7 +579,7 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     out.write_all(&FORMAT_VERSION.to_le_bytes())?;
     write_identity_fields(identity, out)?;
     let c = &state.counters;
-    for v in [c.camera, c.shadow, c.reflection, c.refraction] {
+    for v in [c.camera, c.shadow, c.reflection, c.refraction, c.environment] {
         out.write_all(&v.to_le_bytes())?;
     }
     out.write_all(&(state.tiles.len() as u32).to_le_bytes())?;
@@ -788,6 +789,7 @@ mod tests {
             shadow: u64::MAX,
             reflection: 3,
             refraction: 4,
+            environment: 5,
         };
         state
     }

@@ -13,8 +13,10 @@
 //! where `A` is the ambient light, `E_j` the light sample's irradiance per unit cosine
 //! ([`crate::light::LightSample::radiance`]), `V` the shadow-ray visibility, `h_j` the half vector
 //! of `l_j` and the direction to the viewer, and `R` Schlick's reflectance. The reflection and
-//! refraction terms do not depend on the shadow test. Rays that leave the scene return the
-//! background; rays that hit an area light's surface from its emitting side return its radiance.
+//! refraction terms do not depend on the shadow test. An environment light
+//! ([`crate::environment`]) adds `(1/N) Σ_j V(x, ω_j) · L_env(ω_j)/pdf(ω_j) · (kd·max(0, n·ω_j) +
+//! ks·max(0, n·h_j)^p)` over its `samples` directions. Rays that leave the scene return the
+//! environment's radiance, or else the background; rays that hit an area light's surface from its emitting side return its radiance.
 //! Secondary rays are traced while `depth < max_depth` (camera rays have depth 0); past that the
 //! term is zero.
 //!
@@ -26,6 +28,7 @@
 //! Area lights send their `samples` shadow rays from camera-ray hits and one from deeper hits.
 
 use crate::color::Color;
+use crate::environment::Environment;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
@@ -43,6 +46,9 @@ pub struct RayCounters {
     pub reflection: u64,
     /// Refracted rays.
     pub refraction: u64,
+    /// Shadow rays towards the environment light: a subset of `shadow`, not added to the total
+    /// again.
+    pub environment: u64,
 }
 
 impl RayCounters {
@@ -52,6 +58,7 @@ impl RayCounters {
         self.shadow += other.shadow;
         self.reflection += other.reflection;
         self.refraction += other.refraction;
+        self.environment += other.environment;
     }
 
     /// All rays.
@@ -119,7 +126,10 @@ impl<'a> Integrator<'a> {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
-            return settings.background;
+            return match scene.environment() {
+                Some(environment) => environment.radiance(ray.direction),
+                None => settings.background,
+            };
         };
         let material = scene.material(hit.material);
         let surface = hit.surface_with(material.uses_uv());
@@ -337,6 +347,78 @@ impl<'a> Integrator<'a> {
             }
             total += sum / count as f32;
         }
+        if let Some(environment) = self.scene.environment() {
+            total += self.environment_light(
+                environment,
+                point,
+                n,
+                ng,
+                error,
+                d,
+                time,
+                all_samples,
+                kd,
+                ks,
+                shininess,
+                stream,
+                counters,
+            );
+        }
         total
+    }
+
+    /// The environment's share of [`Integrator::direct_light`]: `samples` shadow rays (one past
+    /// camera-ray hits) in directions drawn by [`Environment::sample`], each weighted `L/pdf`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn environment_light(
+        &self,
+        environment: &Environment,
+        point: Vec3,
+        n: Vec3,
+        ng: Vec3,
+        error: Vec3,
+        d: Vec3,
+        time: f32,
+        all_samples: bool,
+        kd: Color,
+        ks: Color,
+        shininess: f32,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let count = if all_samples {
+            environment.samples()
+        } else {
+            1
+        };
+        let set = stream.next_2d_set(count);
+        let mut sum = Color::ZERO;
+        for u in set.points() {
+            let Some(sample) = environment.sample(n, u) else {
+                continue;
+            };
+            let cosine = n.dot(sample.wi);
+            if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                continue;
+            }
+            let origin = offset_ray_origin(point, ng, error, sample.wi);
+            counters.shadow += 1;
+            counters.environment += 1;
+            if self
+                .scene
+                .occluded(&Ray::with_time(origin, sample.wi, time), f32::INFINITY)
+            {
+                continue;
+            }
+            let half = (sample.wi - d).normalize_or_zero();
+            let specular = if ks == Color::ZERO {
+                Color::ZERO
+            } else {
+                ks * n.dot(half).max(0.0).powf(shininess)
+            };
+            sum += sample.radiance * ((kd * cosine + specular) / sample.pdf);
+        }
+        sum / count as f32
     }
 }

@@ -15,6 +15,7 @@
 pub mod accel;
 pub mod bench;
 pub mod camera;
+pub mod environment;
 pub mod checkpoint;
 pub mod color;
 pub mod error;

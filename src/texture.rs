@@ -122,24 +122,40 @@ impl ImageTexture {
         }
     }
 
-    /// Decodes a PNG or JPEG file's bytes (the format is recognised from the bytes). `name` is
-    /// used in messages.
+    /// Decodes a PNG, JPEG, OpenEXR or Radiance HDR file's bytes (the format is recognised from
+    /// the bytes). 8-bit images are decoded with `space`; float images (EXR, HDR) keep their
+    /// linear values whatever `space` says. `name` is used in messages.
     pub fn decode(bytes: &[u8], space: ColorSpace, name: &str) -> Result<Self, TextureError> {
+        const READ: &str = "PNG, JPEG, OpenEXR or Radiance HDR";
         let format = image::guess_format(bytes).map_err(|_| {
-            TextureError(format!(
-                "{name}: not an image format glint reads (PNG or JPEG)"
-            ))
+            TextureError(format!("{name}: not an image format glint reads ({READ})"))
         })?;
-        if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
+        use image::ImageFormat as F;
+        if !matches!(format, F::Png | F::Jpeg | F::OpenExr | F::Hdr) {
             return Err(TextureError(format!(
-                "{name}: {format:?} images are not supported here (PNG or JPEG)"
+                "{name}: {format:?} images are not supported ({READ})"
             )));
         }
         let decoded = image::load_from_memory_with_format(bytes, format)
             .map_err(|e| TextureError(format!("{name}: cannot decode the image: {e}")))?;
+        if matches!(format, F::OpenExr | F::Hdr) {
+            let rgba = decoded.to_rgba32f();
+            let (w, h) = rgba.dimensions();
+            let data = rgba
+                .into_raw()
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
+            return Self::from_rgba32f(name, w, h, data);
+        }
         let rgba = decoded.to_rgba8();
         let (w, h) = rgba.dimensions();
         Self::from_rgba8(name, w, h, rgba.into_raw(), space)
+    }
+
+    /// True when the texels are stored as floats (EXR, HDR): linear whatever the colour space.
+    pub fn is_float(&self) -> bool {
+        matches!(self.texels, Texels::RgbaF32(_))
     }
 
     /// A texture from 8-bit RGBA rows, top row first.
@@ -218,6 +234,12 @@ impl ImageTexture {
             Texels::Rgba8(t) => t.len() * 4,
             Texels::RgbaF32(t) => t.len() * 16,
         }
+    }
+
+    /// Linear RGBA of texel `(x, y)` (`x < width`, `y < height`; row 0 is the top row).
+    #[inline]
+    pub fn texel_linear(&self, x: u32, y: u32) -> [f32; 4] {
+        self.texel(x, y)
     }
 
     #[inline]
@@ -513,5 +535,33 @@ mod tests {
         );
         assert_eq!(t.sample(Vec2::new(0.5, 0.75), &s), [0.0, 0.0, 1.0, 1.0]);
         assert_eq!(t.memory_bytes(), 8);
+    }
+
+    #[test]
+    fn decodes_hdr_and_exr_as_linear_floats() {
+        let pixels = vec![0.25f32, 2.0, 8.0, 1.0, 0.5, 1.0, 16.0, 1.0];
+        for format in [image::ImageFormat::Hdr, image::ImageFormat::OpenExr] {
+            let img = image::Rgb32FImage::from_raw(
+                2,
+                1,
+                pixels
+                    .chunks(4)
+                    .flat_map(|c| [c[0], c[1], c[2]])
+                    .collect::<Vec<f32>>(),
+            )
+            .unwrap();
+            let mut bytes = Vec::new();
+            image::DynamicImage::ImageRgb32F(img)
+                .write_to(&mut std::io::Cursor::new(&mut bytes), format)
+                .unwrap();
+            let t = ImageTexture::decode(&bytes, ColorSpace::Srgb, "sky").unwrap();
+            assert!(t.is_float());
+            let texel = t.texel_linear(0, 0);
+            // Radiance HDR keeps 8-bit mantissas with a shared exponent: 1% relative
+            for (got, want) in texel[..3].iter().zip([0.25, 2.0, 8.0]) {
+                assert!((got - want).abs() <= 0.01 * want, "{format:?}: {texel:?}");
+            }
+            assert_eq!(t.memory_bytes(), 2 * 16);
+        }
     }
 }

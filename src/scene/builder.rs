@@ -69,6 +69,9 @@ pub struct SceneBuilder {
     pub mesh_bvh: BuildOptions,
     /// Non-fatal problems found while loading (e.g. degenerate mesh triangles skipped).
     pub warnings: Vec<String>,
+    /// The environment light (`None`: rays leaving the scene see `settings.background` and
+    /// nothing lights the scene from afar).
+    pub environment: Option<crate::environment::Environment>,
     materials: Vec<Material>,
     lights: Vec<Light>,
     objects: Vec<Object>,
@@ -91,6 +94,7 @@ impl Default for SceneBuilder {
             object_bvh: BuildOptions::OBJECTS,
             mesh_bvh: MESH_BUILD_OPTIONS,
             warnings: Vec::new(),
+            environment: None,
             materials: vec![grey],
             lights: Vec::new(),
             objects: Vec::new(),
@@ -216,6 +220,22 @@ impl SceneBuilder {
                 GeometryDraft::Group(objects) => objects.len() as u64 * per_object,
             };
         }
+        // each decoded image once, however many materials share it
+        let mut images: Vec<*const crate::texture::ImageTexture> = Vec::new();
+        for material in &self.materials {
+            for texture in [&material.ka, &material.kd] {
+                if let Texture::Image(map) = texture {
+                    let p = std::sync::Arc::as_ptr(&map.image);
+                    if !images.contains(&p) {
+                        images.push(p);
+                        bytes += map.image.memory_bytes() as u64;
+                    }
+                }
+            }
+        }
+        if let Some(environment) = &self.environment {
+            bytes += environment.memory_bytes() as u64;
+        }
         bytes
     }
 
@@ -337,6 +357,7 @@ impl SceneBuilder {
             light_objects: self.light_objects,
             build_seconds: start.elapsed().as_secs_f64(),
             warnings: self.warnings,
+            environment: self.environment,
         })
     }
 

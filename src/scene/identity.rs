@@ -129,6 +129,11 @@ pub fn scene_hash(scene: &Scene) -> ContentHash {
     for g in scene.geometries() {
         geometry(&mut h, g);
     }
+    // nothing for no environment, so that the identities of scenes without one stay as they were
+    if let Some(environment) = scene.environment() {
+        h.str("environment");
+        environment.hash_content(&mut |bytes| h.bytes(bytes));
+    }
     h.finish()
 }
 

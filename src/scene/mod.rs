@@ -54,9 +54,16 @@ pub struct Scene {
     light_objects: Vec<Option<u32>>,
     build_seconds: f64,
     warnings: Vec<String>,
+    environment: Option<crate::environment::Environment>,
 }
 
 impl Scene {
+    /// The environment light, if any.
+    #[inline]
+    pub fn environment(&self) -> Option<&crate::environment::Environment> {
+        self.environment.as_ref()
+    }
+
     /// Image and sampling settings.
     pub fn settings(&self) -> &RenderSettings {
         &self.settings

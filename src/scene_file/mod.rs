@@ -19,17 +19,19 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use schema::{
-    CameraTable, LightTable, MaterialTable, ObjectTable, RawTable, RenderTable, SceneFile,
-    TextureValue, Triple,
+    CameraTable, EnvironmentTable, FilterName, ImageValue, LightTable, MaterialTable, ObjectTable,
+    RawTable, RenderTable, ScaleUv, SceneFile, TextureValue, Triple, WrapName,
 };
 
 use crate::camera::{CameraDescription, Projection};
 use crate::color::Color;
 use crate::error::{line_column, SceneElement, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
-use crate::light::Light;
+use crate::environment::{Environment, EnvironmentSource};
+use crate::light::{Light, SpotLight};
 use crate::material::{Material, MaterialId, Texture};
-use crate::math::Vec3;
+use crate::math::{Vec2, Vec3};
+use crate::texture::{ColorSpace, ImageMap, ImageTexture, Sampler, UvTransform, Wrap};
 use crate::scene::{RenderSettings, Scene, SceneBuilder};
 
 pub use crate::scene::Limits;
@@ -153,6 +155,7 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
         limits: Limits::default(),
         materials: Default::default(),
         keys: Default::default(),
+        images: Default::default(),
     };
     let builder = loader.build(file)?;
     Ok(SceneDraft {
@@ -171,6 +174,9 @@ struct Loader<'a> {
     materials: std::cell::RefCell<std::collections::BTreeMap<String, MaterialId>>,
     /// Where each builder element came from.
     keys: std::cell::RefCell<ElementKeys>,
+    /// Decoded images by canonical path and colour space: a file used by several keys is read
+    /// and held once.
+    images: std::cell::RefCell<HashMap<(PathBuf, bool), std::sync::Arc<ImageTexture>>>,
 }
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -262,6 +268,21 @@ impl Loader<'_> {
             )?;
             let index = builder.add_object(o);
             self.record(SceneElement::Object(index), &key, Some(raw.span()));
+        }
+        if let Some(raw) = &file.environment {
+            let table: EnvironmentTable = self.typed("environment", raw)?;
+            if file
+                .render
+                .as_ref()
+                .is_some_and(|r| r.get_ref().contains_key("background"))
+            {
+                return Err(self.invalid(
+                    Some(raw.span()),
+                    "environment",
+                    "replaces render.background: give one of them",
+                ));
+            }
+            builder.environment = Some(self.environment(&table, raw.span())?);
         }
         if let Some(name) = &camera.get_ref().from {
             builder.camera = Some(self.camera_from(&camera, name, &geometry)?);
@@ -519,11 +540,11 @@ impl Loader<'_> {
         let key = |k: &str| format!("materials.{name}.{k}");
         let span = Some(span);
         let kd = match &m.kd {
-            Some(t) => self.texture(span.clone(), &key("kd"), t)?,
+            Some(t) => self.color_or_texture(span.clone(), &key("kd"), t, ColorSpace::Srgb)?,
             None => Texture::Constant(Color::ZERO),
         };
         let ka = match &m.ka {
-            Some(t) => self.texture(span.clone(), &key("ka"), t)?,
+            Some(t) => self.color_or_texture(span.clone(), &key("ka"), t, ColorSpace::Srgb)?,
             None => kd.clone(),
         };
         let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
@@ -555,15 +576,21 @@ impl Loader<'_> {
         })
     }
 
-    fn texture(
+    /// The value of a key that takes a colour or a texture (`kd`, `ka`; any future colour key
+    /// such as `ke` should call this too): `[r, g, b]`, `{ type = "checker", … }` or
+    /// `{ type = "image", file = …, scale, offset, wrap, filter }`. `space` is how 8-bit images
+    /// are decoded: [`ColorSpace::Srgb`] for colours, [`ColorSpace::Linear`] for data; float
+    /// images (EXR, HDR) are linear either way.
+    pub(crate) fn color_or_texture(
         &self,
         span: Option<std::ops::Range<usize>>,
         key: &str,
         t: &TextureValue,
+        space: ColorSpace,
     ) -> Result<Texture> {
-        Ok(match *t {
-            TextureValue::Color(c) => Texture::Constant(self.color(span, key, c)?),
-            TextureValue::Checker { even, odd, size } => {
+        Ok(match t {
+            &TextureValue::Color(c) => Texture::Constant(self.color(span, key, c)?),
+            &TextureValue::Checker { even, odd, size } => {
                 if !(size.is_finite() && size > 0.0) {
                     return Err(self.invalid(
                         span,
@@ -577,7 +604,130 @@ impl Loader<'_> {
                     size,
                 }
             }
+            TextureValue::Image(image) => Texture::Image(self.image_map(span, key, image, space)?),
         })
+    }
+
+    fn image_map(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        v: &ImageValue,
+        space: ColorSpace,
+    ) -> Result<ImageMap> {
+        let scale = match v.scale {
+            None => Vec2::ONE,
+            Some(ScaleUv::Uniform(s)) => Vec2::splat(s),
+            Some(ScaleUv::PerAxis(s)) => Vec2::from_array(s),
+        };
+        if !(scale.is_finite() && scale.x != 0.0 && scale.y != 0.0) {
+            return Err(self.invalid(
+                span,
+                format!("{key}.scale"),
+                format!("must be finite and non-zero, got {scale}"),
+            ));
+        }
+        let offset = Vec2::from_array(v.offset.unwrap_or([0.0, 0.0]));
+        if !offset.is_finite() {
+            return Err(self.invalid(
+                span,
+                format!("{key}.offset"),
+                format!("must be finite, got {offset}"),
+            ));
+        }
+        let wrap = match v.wrap.unwrap_or(WrapName::Repeat) {
+            WrapName::Repeat => Wrap::Repeat,
+            WrapName::Mirror => Wrap::MirroredRepeat,
+            WrapName::Clamp => Wrap::ClampToEdge,
+        };
+        let filter = match v.filter.unwrap_or(FilterName::Bilinear) {
+            FilterName::Nearest => crate::texture::Filter::Nearest,
+            FilterName::Bilinear => crate::texture::Filter::Bilinear,
+        };
+        let image = self.image(span, &format!("{key}.file"), &v.file, space)?;
+        Ok(ImageMap {
+            image,
+            factor: Color::ONE,
+            transform: UvTransform::new(offset, 0.0, scale),
+            sampler: Sampler {
+                wrap_u: wrap,
+                wrap_v: wrap,
+                filter,
+            },
+        })
+    }
+
+    /// The image `file` (relative to the scene's folder), decoded once per scene load.
+    fn image(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        file: &str,
+        space: ColorSpace,
+    ) -> Result<std::sync::Arc<ImageTexture>> {
+        let base = self.path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let path = base.join(file);
+        let fail = |message: String| self.invalid(span.clone(), key, message);
+        let canonical = std::fs::canonicalize(&path)
+            .map_err(|e| fail(format!("cannot read image {}: {e}", path.display())))?;
+        let cache_key = (canonical, space == ColorSpace::Srgb);
+        if let Some(image) = self.images.borrow().get(&cache_key) {
+            return Ok(image.clone());
+        }
+        let bytes = std::fs::read(&cache_key.0)
+            .map_err(|e| fail(format!("cannot read image {}: {e}", path.display())))?;
+        let image = ImageTexture::decode(&bytes, space, &path.display().to_string())
+            .map_err(|e| fail(e.0))?;
+        let image = std::sync::Arc::new(image);
+        self.images.borrow_mut().insert(cache_key, image.clone());
+        Ok(image)
+    }
+
+    fn environment(
+        &self,
+        t: &EnvironmentTable,
+        span: std::ops::Range<usize>,
+    ) -> Result<Environment> {
+        let span = Some(span);
+        let source = match (&t.color, &t.file) {
+            (Some(_), Some(_)) | (None, None) => {
+                return Err(self.invalid(
+                    span,
+                    "environment",
+                    "give exactly one of `color = [r, g, b]` and `file = \"sky.exr\"`",
+                ))
+            }
+            (Some(c), None) => {
+                EnvironmentSource::Constant(self.color(span.clone(), "environment.color", *c)?)
+            }
+            (None, Some(file)) => EnvironmentSource::Image(self.image(
+                span.clone(),
+                "environment.file",
+                file,
+                ColorSpace::Srgb,
+            )?),
+        };
+        let intensity = self.non_negative(
+            span.clone(),
+            "environment.intensity",
+            t.intensity.unwrap_or(1.0),
+        )?;
+        let rotate = t.rotate.unwrap_or(0.0);
+        if !rotate.is_finite() {
+            return Err(self.invalid(span, "environment.rotate", "must be finite degrees"));
+        }
+        let samples = t.samples.unwrap_or(16);
+        if samples == 0 || samples > self.limits.max_light_samples {
+            return Err(self.invalid(
+                span,
+                "environment.samples",
+                format!(
+                    "must be in 1..={}, got {samples}",
+                    self.limits.max_light_samples
+                ),
+            ));
+        }
+        Ok(Environment::new(source, intensity, rotate, samples))
     }
 
     fn light(&self, key: &str, l: &LightTable, span: std::ops::Range<usize>) -> Result<Light> {
@@ -604,6 +754,40 @@ impl Loader<'_> {
                 irradiance: self.color(span.clone(), &k("color"), color.unwrap_or([1.0; 3]))?
                     * self.non_negative(span, &k("intensity"), intensity.unwrap_or(1.0))?,
             },
+            LightTable::Spot {
+                position,
+                direction,
+                inner_angle,
+                outer_angle,
+                color,
+                intensity,
+            } => {
+                if !(inner_angle.is_finite() && (0.0..=180.0).contains(&inner_angle)) {
+                    return Err(self.invalid(
+                        span,
+                        k("inner_angle"),
+                        format!("must be a half-angle in [0, 180] degrees, got {inner_angle}"),
+                    ));
+                }
+                if !(outer_angle.is_finite() && (inner_angle..=180.0).contains(&outer_angle)) {
+                    return Err(self.invalid(
+                        span,
+                        k("outer_angle"),
+                        format!(
+                            "must be a half-angle in [inner_angle, 180] degrees, got {outer_angle}"
+                        ),
+                    ));
+                }
+                Light::Spot(SpotLight {
+                    position: self.point(span.clone(), &k("position"), position)?,
+                    direction: self.direction(span.clone(), &k("direction"), direction)?,
+                    cos_inner: inner_angle.to_radians().cos(),
+                    cos_outer: outer_angle.to_radians().cos(),
+                    intensity: self.color(span.clone(), &k("color"), color.unwrap_or([1.0; 3]))?
+                        * self.non_negative(span, &k("intensity"), intensity.unwrap_or(1.0))?,
+                    range: None,
+                })
+            }
             LightTable::Rect {
                 corner,
                 edge1,

@@ -1,11 +1,12 @@
-//! The files a scene file reads besides itself (meshes today), for tools that must ship a scene
+//! The files a scene file reads besides itself (meshes, glTF files, image textures and the
+//! environment map), for tools that must ship a scene
 //! with everything it needs, such as `glint plan`'s `inputs`.
 //!
 //! It reads the TOML on its own, as plain tables, rather than from the loader, so that it stays a
 //! small separate pass: call it on a scene that has already loaded (the loader's errors are the
-//! ones to report). It collects the string value of every `file` key in `[[objects]]` and
-//! `[geometry.*]` tables, at any depth (group members included); a new key that names a file
-//! must be added here.
+//! ones to report). It collects the string value of every `file` key in `[[objects]]`,
+//! `[geometry.*]` and `[materials.*]` tables (image textures), at any depth (group members
+//! included), and `[environment] file`; a new key that names a file must be added here.
 
 use std::path::{Component, Path, PathBuf};
 
@@ -27,7 +28,7 @@ pub fn referenced_files(source: &str, path: &Path) -> Result<Vec<PathBuf>, Scene
         }
     })?;
     let mut found = Vec::new();
-    for key in ["objects", "geometry"] {
+    for key in ["objects", "geometry", "materials", "environment"] {
         if let Some(value) = document.get(key) {
             collect(value, &mut found);
         }
@@ -118,6 +119,29 @@ mod tests {
             .unwrap()
             .is_empty());
         assert!(referenced_files("[camera", Path::new("s.toml")).is_err());
+    }
+
+    #[test]
+    fn image_textures_and_the_environment_map_are_listed() {
+        let scene = r#"
+            [camera]
+            position = [0, 0, 5]
+            look_at = [0, 0, 0]
+            [materials.wood]
+            kd = { type = "image", file = "tex/wood.png", scale = 2 }
+            ka = { type = "image", file = "./tex/wood.png" }
+            [materials.file]
+            kd = [1, 1, 1]
+            [environment]
+            file = "../skies/sky.hdr"
+        "#;
+        let files = referenced_files(scene, Path::new("scenes/s.toml")).unwrap();
+        assert_eq!(
+            files,
+            ["tex/wood.png", "../skies/sky.hdr"]
+                .map(PathBuf::from)
+                .to_vec()
+        );
     }
 
     #[test]

@@ -34,6 +34,20 @@ pub struct SceneFile {
     /// `[geometry.NAME]`: geometry that instances place, typed later as [`ObjectTable`].
     #[serde(default)]
     pub geometry: BTreeMap<String, RawTable>,
+    /// `[environment]`, typed later as [`EnvironmentTable`].
+    #[serde(default)]
+    pub environment: Option<RawTable>,
+}
+
+/// `[environment]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentTable {
+    pub color: Option<Triple>,
+    pub file: Option<String>,
+    pub intensity: Option<f32>,
+    pub rotate: Option<f32>,
+    pub samples: Option<u32>,
 }
 
 /// A table read as plain TOML first and typed by the loader on its own, so that an error names
@@ -104,6 +118,45 @@ pub enum TextureValue {
         odd: Triple,
         size: f32,
     },
+    /// `{ type = "image", file = "wood.png", scale = [1, 1], offset = [0, 0], wrap = "repeat",
+    /// filter = "bilinear" }`.
+    Image(ImageValue),
+}
+
+/// The keys of an image texture.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageValue {
+    pub file: String,
+    pub scale: Option<ScaleUv>,
+    pub offset: Option<[f32; 2]>,
+    pub wrap: Option<WrapName>,
+    pub filter: Option<FilterName>,
+}
+
+/// `wrap = "repeat" | "mirror" | "clamp"`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WrapName {
+    Repeat,
+    Mirror,
+    Clamp,
+}
+
+/// `filter = "nearest" | "bilinear"`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FilterName {
+    Nearest,
+    Bilinear,
+}
+
+/// A texture scale: one number for both axes or `[su, sv]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleUv {
+    Uniform(f32),
+    PerAxis([f32; 2]),
 }
 
 #[derive(Deserialize)]
@@ -114,6 +167,13 @@ enum TextureTable {
         odd: Triple,
         size: Option<f32>,
     },
+    Image {
+        file: String,
+        scale: Option<ScaleUv>,
+        offset: Option<[f32; 2]>,
+        wrap: Option<WrapName>,
+        filter: Option<FilterName>,
+    },
 }
 
 impl<'de> Deserialize<'de> for TextureValue {
@@ -122,7 +182,7 @@ impl<'de> Deserialize<'de> for TextureValue {
         impl<'de> Visitor<'de> for TextureVisitor {
             type Value = TextureValue;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a colour [r, g, b] or a texture table such as { type = \"checker\", even = [..], odd = [..], size = 1 }")
+                f.write_str("a colour [r, g, b] or a texture table such as { type = \"checker\", even = [..], odd = [..], size = 1 } or { type = \"image\", file = \"wood.png\" }")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<TextureValue, A::Error> {
                 Triple::deserialize(de::value::SeqAccessDeserializer::new(seq))
@@ -135,6 +195,19 @@ impl<'de> Deserialize<'de> for TextureValue {
                         odd,
                         size: size.unwrap_or(1.0),
                     }),
+                    TextureTable::Image {
+                        file,
+                        scale,
+                        offset,
+                        wrap,
+                        filter,
+                    } => Ok(TextureValue::Image(ImageValue {
+                        file,
+                        scale,
+                        offset,
+                        wrap,
+                        filter,
+                    })),
                 }
             }
         }
@@ -153,6 +226,14 @@ pub enum LightTable {
     },
     Directional {
         direction: Triple,
+        color: Option<Triple>,
+        intensity: Option<f32>,
+    },
+    Spot {
+        position: Triple,
+        direction: Triple,
+        inner_angle: f32,
+        outer_angle: f32,
         color: Option<Triple>,
         intensity: Option<f32>,
     },

@@ -644,6 +644,7 @@ fn write_stats(
             "shadow": c.shadow,
             "reflection": c.reflection,
             "refraction": c.refraction,
+            "environment": c.environment,
             "total": c.total(),
         },
         "rays_per_second": c.total() as f64 / result.wall_seconds.max(1e-9),
