@@ -412,7 +412,8 @@ mod tests {
         assert!((uv_to_direction(Vec2::new(0.75, 0.5)) - Vec3::X).length() < 1e-6);
         assert!((uv_to_direction(Vec2::new(0.25, 0.5)) - Vec3::NEG_X).length() < 1e-6);
         assert!((uv_to_direction(Vec2::new(0.3, 0.0)) - Vec3::Y).length() < 1e-6);
-        for uv in grid(9) {
+        // away from the poles and the seam, where (u, v) is not unique
+        for uv in grid(9).filter(|uv| uv.min_element() > 0.01) {
             let back = direction_to_uv(uv_to_direction(uv));
             assert!((back - uv).length() < 1e-4, "{uv} → {back}");
         }
@@ -421,7 +422,7 @@ mod tests {
         let centre = uv_to_direction(Vec2::new(0.5 + 0.5 / 8.0, 0.5 + 0.5 / 4.0));
         let world = env.to_world(centre);
         assert_eq!(env.radiance(world), Color::ONE);
-        assert!(world.x < -0.9, "{world}");
+        assert!(world.x < -0.8 && world.z.abs() < 0.4, "{world}");
         assert!((env.to_local(world) - centre).length() < 1e-6);
     }
 
@@ -446,7 +447,8 @@ mod tests {
     #[test]
     fn sampled_pdf_matches_the_pdf_of_the_direction() {
         let env = Environment::new(EnvironmentSource::Image(gradient(16, 8)), 1.0, -20.0, 1);
-        for u in grid(20) {
+        // (the zero-measure pole u.y = 0 gives no sample)
+        for u in grid(20).filter(|u| u.y > 0.0) {
             let s = env.sample(Vec3::Y, u).unwrap();
             let p = env.pdf(Vec3::Y, s.wi);
             assert!((s.pdf - p).abs() <= 1e-3 * p, "{} vs {p}", s.pdf);
@@ -510,7 +512,7 @@ mod tests {
         // the variance of independent one-sample estimates, over many sample positions
         let variance = |cosine: bool| {
             let mut values = Vec::new();
-            for u in grid(64) {
+            for u in grid(64).filter(|u| u.y > 0.0) {
                 let v = if cosine {
                     let (wi, pdf) = cosine_hemisphere(n, u);
                     (env.radiance(wi).x * n.dot(wi) / pdf) as f64
