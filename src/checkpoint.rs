@@ -579,7 +579,13 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     out.write_all(&FORMAT_VERSION.to_le_bytes())?;
     write_identity_fields(identity, out)?;
     let c = &state.counters;
-    for v in [c.camera, c.shadow, c.reflection, c.refraction, c.environment] {
+    for v in [
+        c.camera,
+        c.shadow,
+        c.reflection,
+        c.refraction,
+        c.environment,
+    ] {
         out.write_all(&v.to_le_bytes())?;
     }
     out.write_all(&(state.tiles.len() as u32).to_le_bytes())?;

@@ -418,7 +418,12 @@ mod tests {
             assert!((back - uv).length() < 1e-4, "{uv} → {back}");
         }
         // rotate = 90: the image centre faces −X
-        let env = Environment::new(EnvironmentSource::Image(patch(8, 4, 4, 2, 1.0)), 1.0, 90.0, 1);
+        let env = Environment::new(
+            EnvironmentSource::Image(patch(8, 4, 4, 2, 1.0)),
+            1.0,
+            90.0,
+            1,
+        );
         let centre = uv_to_direction(Vec2::new(0.5 + 0.5 / 8.0, 0.5 + 0.5 / 4.0));
         let world = env.to_world(centre);
         assert_eq!(env.radiance(world), Color::ONE);
@@ -495,7 +500,12 @@ mod tests {
         // one bright texel of a 64×32 map, above the horizon of an up-facing point
         let (w, h, bi, bj) = (64u32, 32u32, 20u32, 6u32);
         let value = 1000.0;
-        let env = Environment::new(EnvironmentSource::Image(patch(w, h, bi, bj, value)), 1.0, 0.0, 1);
+        let env = Environment::new(
+            EnvironmentSource::Image(patch(w, h, bi, bj, value)),
+            1.0,
+            0.0,
+            1,
+        );
         // analytic: E = L ∫_texel cos θ dω = L · Δφ · ∫ cos θ sin θ dθ = L Δφ (sin²θ1 − sin²θ0)/2
         let dphi = 2.0 * std::f64::consts::PI / w as f64;
         let (t0, t1) = (

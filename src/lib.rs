@@ -15,9 +15,9 @@
 pub mod accel;
 pub mod bench;
 pub mod camera;
-pub mod environment;
 pub mod checkpoint;
 pub mod color;
+pub mod environment;
 pub mod error;
 pub mod farm;
 pub mod film;

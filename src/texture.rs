@@ -357,7 +357,13 @@ pub struct UvTransform {
 impl UvTransform {
     /// Feeds the transform's defining values, little-endian, to `feed` (for content identities).
     pub fn hash_content(&self, feed: &mut dyn FnMut(&[u8])) {
-        for v in [self.offset.x, self.offset.y, self.rotation, self.scale.x, self.scale.y] {
+        for v in [
+            self.offset.x,
+            self.offset.y,
+            self.rotation,
+            self.scale.x,
+            self.scale.y,
+        ] {
             feed(&v.to_bits().to_le_bytes());
         }
     }

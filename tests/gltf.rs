@@ -391,7 +391,10 @@ fn white_quad_under_one_lux_renders_one_over_pi() {
     );
     assert_eq!(look(&scene, 1.2, 0.0), Color::ZERO);
     // the file's orthographic camera, 3 × 3 units: the image width follows its aspect ratio
-    assert_eq!((scene.settings().width, scene.settings().height), (480, 480));
+    assert_eq!(
+        (scene.settings().width, scene.settings().height),
+        (480, 480)
+    );
     let out = dir.path().join("quad.exr");
     let output = Command::new(GLINT)
         .args(["render", "--quiet", "--width", "30", "--height", "30", "-o"])
@@ -737,5 +740,8 @@ fn the_gltf_examples_load() {
     let scene = glint::scene_file::load_scene(&root.join("examples/gltf.toml")).unwrap();
     // two placements of one group of three instances (the group is stored once)
     assert_eq!(scene.counts().instances, 2 + 3);
-    assert_eq!(scene.camera_description().position, Vec3::new(0.0, 2.2, 5.5));
+    assert_eq!(
+        scene.camera_description().position,
+        Vec3::new(0.0, 2.2, 5.5)
+    );
 }

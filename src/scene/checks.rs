@@ -124,7 +124,9 @@ pub(super) fn check_texture(key: &'static str, t: &Texture) -> Result<(), Proble
             check_color(odd).map_err(|m| (key, m))?;
             check_positive(size).map_err(|m| (key, format!("checker size {m}")))
         }
-        Texture::Image(ref map) => check_color(map.factor).map_err(|m| (key, format!("factor {m}"))),
+        Texture::Image(ref map) => {
+            check_color(map.factor).map_err(|m| (key, format!("factor {m}")))
+        }
     }
 }
 

@@ -25,14 +25,14 @@ use schema::{
 
 use crate::camera::{CameraDescription, Projection};
 use crate::color::Color;
+use crate::environment::{Environment, EnvironmentSource};
 use crate::error::{line_column, SceneElement, SceneError};
 use crate::geometry::{AxisBox, Disk, Plane, Quad, Shape, Sphere, Triangle};
-use crate::environment::{Environment, EnvironmentSource};
 use crate::light::{Light, SpotLight};
 use crate::material::{Material, MaterialId, Texture};
 use crate::math::{Vec2, Vec3};
-use crate::texture::{ColorSpace, ImageMap, ImageTexture, Sampler, UvTransform, Wrap};
 use crate::scene::{RenderSettings, Scene, SceneBuilder};
+use crate::texture::{ColorSpace, ImageMap, ImageTexture, Sampler, UvTransform, Wrap};
 
 pub use crate::scene::Limits;
 
@@ -665,7 +665,11 @@ impl Loader<'_> {
         file: &str,
         space: ColorSpace,
     ) -> Result<std::sync::Arc<ImageTexture>> {
-        let base = self.path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let base = self
+            .path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
         let path = base.join(file);
         let fail = |message: String| self.invalid(span.clone(), key, message);
         let canonical = std::fs::canonicalize(&path)

@@ -369,15 +369,17 @@ impl Loader<'_> {
                 imported.lights.len()
             ));
         }
-        imported.into_group(builder).ok_or_else(|| SceneError::Gltf {
-            path: self.path.clone(),
-            key: format!("{key}.file"),
-            source: Box::new(crate::scene_file::gltf::GltfError {
-                path: path.clone(),
-                key: "scene".into(),
-                message: "the glTF scene draws no triangles".into(),
-            }),
-        })
+        imported
+            .into_group(builder)
+            .ok_or_else(|| SceneError::Gltf {
+                path: self.path.clone(),
+                key: format!("{key}.file"),
+                source: Box::new(crate::scene_file::gltf::GltfError {
+                    path: path.clone(),
+                    key: "scene".into(),
+                    message: "the glTF scene draws no triangles".into(),
+                }),
+            })
     }
 
     /// The object-to-world transform of `transform = [...]` (applied in order) or `matrix = [...]`.
