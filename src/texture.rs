@@ -545,7 +545,7 @@ mod tests {
 
     #[test]
     fn decodes_hdr_and_exr_as_linear_floats() {
-        let pixels = vec![0.25f32, 2.0, 8.0, 1.0, 0.5, 1.0, 16.0, 1.0];
+        let pixels = [0.25f32, 2.0, 8.0, 1.0, 0.5, 1.0, 16.0, 1.0];
         for format in [image::ImageFormat::Hdr, image::ImageFormat::OpenExr] {
             let img = image::Rgb32FImage::from_raw(
                 2,
