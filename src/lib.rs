@@ -18,6 +18,8 @@ pub mod camera;
 pub mod checkpoint;
 pub mod color;
 pub mod emitters;
+
+pub mod environment;
 pub mod error;
 pub mod farm;
 pub mod film;

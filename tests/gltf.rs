@@ -879,10 +879,12 @@ fn metallic_roughness_and_emissive_textures_are_baked_as_means() {
     // m = 0.5, ρ = 1: km = (1 − m)·0.04 + m = 0.52; r = 0.5, α = 0.25: gloss = 2α = 0.5
     assert!((m.km.x - 0.52).abs() < 1e-5, "{:?}", m.km);
     assert!((m.gloss - 0.5).abs() < 1e-5, "{}", m.gloss);
+    let glint::material::Texture::Constant(ke) = m.ke else {
+        panic!("baked emission is a constant: {:?}", m.ke)
+    };
     assert!(
-        (m.ke - Color::new(2.0, 1.0, 0.0)).abs().max_element() < 1e-5,
-        "{:?}",
-        m.ke
+        (ke - Color::new(2.0, 1.0, 0.0)).abs().max_element() < 1e-5,
+        "{ke:?}"
     );
     // and the plan ships both images
     assert_eq!(

@@ -56,9 +56,16 @@ pub struct Scene {
     emitters: crate::emitters::Emitters,
     build_seconds: f64,
     warnings: Vec<String>,
+    environment: Option<crate::environment::Environment>,
 }
 
 impl Scene {
+    /// The environment light, if any.
+    #[inline]
+    pub fn environment(&self) -> Option<&crate::environment::Environment> {
+        self.environment.as_ref()
+    }
+
     /// Image and sampling settings.
     pub fn settings(&self) -> &RenderSettings {
         &self.settings

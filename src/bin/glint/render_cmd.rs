@@ -654,6 +654,8 @@ fn write_stats(
             "reflection": c.reflection,
             "refraction": c.refraction,
             "emitter": c.emitter,
+
+            "environment": c.environment,
             "total": c.total(),
         },
         "rays_per_second": c.total() as f64 / result.wall_seconds.max(1e-9),
