@@ -92,20 +92,49 @@ impl ScalarHit {
     };
 }
 
+/// A vertex moved into the sheared ray space of [`RayShear::vertex`]: `x`, `y` across the ray and
+/// `z` along it (not yet scaled by `sz`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShearedVertex {
+    pub x: f32,
+    pub y: f32,
+    pub z: f32,
+}
+
+impl RayShear {
+    /// `p` in sheared ray space. A vertex shared by several triangles (a quad's diagonal) can be
+    /// moved once and given to [`intersect_sheared`] for each: the values are the same either way.
+    #[inline(always)]
+    pub fn vertex(&self, p: Vec3) -> ShearedVertex {
+        let (x, y, z) = self.transform(p[self.kx], p[self.ky], p[self.kz]);
+        ShearedVertex { x, y, z }
+    }
+}
+
 /// The watertight test of one triangle, two-sided; a hit needs `0 < t < t_max`. The scalar reference
 /// that the vectorised pack test of `MeshAccel` follows operation for operation (tests compare them
 /// bit for bit), and the test of the single triangles and quads of [`crate::geometry`], so every
 /// triangle in a scene is hit the same way.
 #[inline]
 pub(crate) fn intersect_triangle(shear: &RayShear, p: [Vec3; 3], t_max: f32) -> Option<ScalarHit> {
-    let (kx, ky, kz) = (shear.kx, shear.ky, shear.kz);
-    let (ax, ay, az) = shear.transform(p[0][kx], p[0][ky], p[0][kz]);
-    let (bx, by, bz) = shear.transform(p[1][kx], p[1][ky], p[1][kz]);
-    let (cx, cy, cz) = shear.transform(p[2][kx], p[2][ky], p[2][kz]);
+    intersect_sheared(
+        shear,
+        [shear.vertex(p[0]), shear.vertex(p[1]), shear.vertex(p[2])],
+        t_max,
+    )
+}
+
+/// [`intersect_triangle`] for vertices already in sheared ray space ([`RayShear::vertex`]).
+#[inline(always)]
+pub(crate) fn intersect_sheared(
+    shear: &RayShear,
+    [a, b, c]: [ShearedVertex; 3],
+    t_max: f32,
+) -> Option<ScalarHit> {
     // U weighs vertex 0 (edge 1→2), V vertex 1 (edge 2→0), W vertex 2 (edge 0→1).
-    let u = edge_function(cx, cy, bx, by);
-    let v = edge_function(ax, ay, cx, cy);
-    let w = edge_function(bx, by, ax, ay);
+    let u = edge_function(c.x, c.y, b.x, b.y);
+    let v = edge_function(a.x, a.y, c.x, c.y);
+    let w = edge_function(b.x, b.y, a.x, a.y);
     if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
         return None;
     }
@@ -113,7 +142,7 @@ pub(crate) fn intersect_triangle(shear: &RayShear, p: [Vec3; 3], t_max: f32) -> 
     if det == 0.0 {
         return None;
     }
-    let t_scaled = u * (shear.sz * az) + v * (shear.sz * bz) + w * (shear.sz * cz);
+    let t_scaled = u * (shear.sz * a.z) + v * (shear.sz * b.z) + w * (shear.sz * c.z);
     // Compare t = t_scaled / det with 0 and t_max without dividing: flip both signs to det's.
     let sign = det.to_bits() & 0x8000_0000;
     let t_signed = f32::from_bits(t_scaled.to_bits() ^ sign);

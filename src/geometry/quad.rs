@@ -1,7 +1,7 @@
 //! Parallelograms `corner + s·edge1 + t·edge2`, `s, t ∈ [0, 1]`.
 
 use super::{barycentric_point_error, ShapeHit, SurfaceHit};
-use crate::accel::watertight::{intersect_triangle, RayShear};
+use crate::accel::watertight::{intersect_sheared, RayShear};
 use crate::accel::Aabb;
 use crate::math::{Ray, Vec2, Vec3};
 
@@ -35,11 +35,16 @@ impl Quad {
 
     /// Hit distance, by the watertight triangle test of meshes on each half; `uv` holds the
     /// parallelogram coordinates `(s, t)` and `part` the half that was hit.
+    ///
+    /// The four corners are moved into sheared ray space once, not once per half: the diagonal's
+    /// two ends are shared, and the values (hence the hits) are the same as two separate triangle
+    /// tests would compute.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit> {
-        let shear = RayShear::new(ray);
-        let [first, second] = self.halves();
-        if let Some(h) = intersect_triangle(&shear, first, t_max) {
+        let shear = &RayShear::new(ray);
+        let [[c, c1, c12], [_, _, c2]] = self.halves();
+        let (c, c1, c12) = (shear.vertex(c), shear.vertex(c1), shear.vertex(c12));
+        if let Some(h) = intersect_sheared(shear, [c, c1, c12], t_max) {
             // point = c + (u + v)·e1 + v·e2
             return Some(ShapeHit {
                 t: h.t,
@@ -47,7 +52,7 @@ impl Quad {
                 part: 0,
             });
         }
-        let h = intersect_triangle(&shear, second, t_max)?;
+        let h = intersect_sheared(shear, [c, c12, shear.vertex(c2)], t_max)?;
         // point = c + u·e1 + (u + v)·e2
         Some(ShapeHit {
             t: h.t,
@@ -134,6 +139,53 @@ mod tests {
             q.intersect(&Ray::new(Vec3::new(-0.5, 1.0, 0.5), -Vec3::Y), 9.0)
                 .unwrap()
                 .part
+        );
+    }
+
+    /// The shared-vertex routine must answer exactly what two separate triangle tests did before
+    /// it (images stay bit-identical): the same half, distance and barycentrics, to the bit.
+    #[test]
+    fn quad_test_equals_two_triangle_tests_bit_for_bit() {
+        use crate::accel::test_util::{random_ray, TestRng};
+        use crate::accel::watertight::intersect_triangle;
+        let mut rng = TestRng::new(23);
+        let mut hits = [0; 2];
+        for _ in 0..200 {
+            let q = Quad {
+                corner: rng.point_in(Vec3::splat(-1.0), Vec3::splat(1.0)),
+                edge1: rng.point_in(Vec3::splat(-1.5), Vec3::splat(1.5)),
+                edge2: rng.point_in(Vec3::splat(-1.5), Vec3::splat(1.5)),
+            };
+            for _ in 0..100 {
+                let ray = random_ray(&mut rng);
+                let t_max = if rng.next_f32() < 0.3 {
+                    rng.range(0.0, 3.0)
+                } else {
+                    f32::INFINITY
+                };
+                let shear = RayShear::new(&ray);
+                let [first, second] = q.halves();
+                let expected = match intersect_triangle(&shear, first, t_max) {
+                    Some(h) => Some((0, h.t, h.u + h.v, h.v)),
+                    None => {
+                        intersect_triangle(&shear, second, t_max).map(|h| (1, h.t, h.u, h.u + h.v))
+                    }
+                };
+                let found = q
+                    .intersect(&ray, t_max)
+                    .map(|h| (h.part, h.t, h.uv.x, h.uv.y));
+                let bits = |x: Option<(u32, f32, f32, f32)>| {
+                    x.map(|(p, t, s, r)| (p, t.to_bits(), s.to_bits(), r.to_bits()))
+                };
+                assert_eq!(bits(found), bits(expected), "{q:?} {ray:?} {t_max}");
+                if let Some((part, ..)) = found {
+                    hits[part as usize] += 1;
+                }
+            }
+        }
+        assert!(
+            hits[0] > 50 && hits[1] > 50,
+            "both halves were tested: {hits:?}"
         );
     }
 }
