@@ -341,61 +341,65 @@ pub fn render(
         reason.is_some()
     };
 
-    let run = || {
-        use rayon::prelude::*;
-        loop {
-            // the next pass: every unfinished tile advances to its next pass boundary
-            let work: Vec<(usize, u32, u32)> = {
-                let s = shared.lock().unwrap();
-                let every_pixel_sampled = s.tile_samples.iter().all(|&done| done > first_sample);
-                time_limit_armed.store(every_pixel_sampled, Ordering::Relaxed);
-                s.tile_samples
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &done)| done < end_sample)
-                    .map(|(i, &done)| (i, done, pass_end(done, end_sample)))
-                    .collect()
-            };
-            if work.is_empty() || should_stop() {
-                break;
-            }
-            work.par_iter().for_each(|&(tile_index, from, to)| {
-                if should_stop() {
-                    return;
-                }
-                let tile = shared.lock().unwrap().tiles[tile_index];
-                let mut counters = RayCounters::default();
-                let block = render_tile(
-                    scene,
-                    &integrator,
-                    &sampler,
-                    &filter,
-                    tile,
-                    from,
-                    to,
-                    &mut counters,
-                );
-                let mut s = shared.lock().unwrap();
-                s.film
-                    .merge_block(tile.x0, tile.y0, tile.width, tile.height, &block);
-                s.tile_samples[tile_index] = to;
-                s.counters.add(&counters);
-                if let Some(progress) = options.progress {
-                    progress(&Progress {
-                        samples_done: s.samples_done(first_sample),
-                        samples_total,
-                        elapsed: start.elapsed(),
-                    });
-                }
-                if let Some((interval, save)) = options.checkpoint {
-                    let mut last = last_checkpoint.lock().unwrap();
-                    if last.elapsed() >= interval {
-                        save(&s);
-                        *last = Instant::now();
-                    }
-                }
+    // Work units are tile-passes, handed out least-sampled tile first from one queue with no
+    // barrier between passes: a thread that finishes early takes the next pass of any tile instead
+    // of waiting for the slowest tile of the pass (what kept small renders from using the second
+    // core). The order of the units changes nothing in the image: the film sums are exact.
+    let queue = Mutex::new({
+        let s = shared.lock().unwrap();
+        TileQueue::new(&s.tile_samples, first_sample, end_sample)
+    });
+    let worker = || loop {
+        if should_stop() {
+            return;
+        }
+        let Some((tile_index, from)) = ({
+            let mut q = queue.lock().unwrap();
+            time_limit_armed.store(q.every_pixel_sampled(), Ordering::Relaxed);
+            q.pop()
+        }) else {
+            return;
+        };
+        let to = pass_end(from, end_sample);
+        let tile = shared.lock().unwrap().tiles[tile_index];
+        let mut counters = RayCounters::default();
+        let block = render_tile(
+            scene,
+            &integrator,
+            &sampler,
+            &filter,
+            tile,
+            from,
+            to,
+            &mut counters,
+        );
+        let mut s = shared.lock().unwrap();
+        s.film
+            .merge_block(tile.x0, tile.y0, tile.width, tile.height, &block);
+        s.tile_samples[tile_index] = to;
+        s.counters.add(&counters);
+        queue.lock().unwrap().finished(tile_index, from, to);
+        if let Some(progress) = options.progress {
+            progress(&Progress {
+                samples_done: s.samples_done(first_sample),
+                samples_total,
+                elapsed: start.elapsed(),
             });
         }
+        if let Some((interval, save)) = options.checkpoint {
+            let mut last = last_checkpoint.lock().unwrap();
+            if last.elapsed() >= interval {
+                save(&s);
+                *last = Instant::now();
+            }
+        }
+    };
+    let run = || {
+        rayon::scope(|scope| {
+            for _ in 0..rayon::current_num_threads() {
+                scope.spawn(|_| worker());
+            }
+        })
     };
     match options.threads {
         Some(n) => match rayon::ThreadPoolBuilder::new()
@@ -421,6 +425,56 @@ pub fn render(
         outcome,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The tile-passes still to render, least-sampled tile first (ties: lower tile index), so the
+/// image fills in pass by pass as before: every tile gets its first samples before any tile gets
+/// more, though no pass waits for the previous one to finish.
+struct TileQueue {
+    /// `(next sample, tile index)` of every unfinished tile that no thread is rendering.
+    ready: std::collections::BinaryHeap<std::cmp::Reverse<(u32, usize)>>,
+    end: u32,
+    first: u32,
+    /// Tiles that have no sample yet (waiting or being rendered).
+    unsampled: usize,
+}
+
+impl TileQueue {
+    fn new(tile_samples: &[u32], first: u32, end: u32) -> Self {
+        TileQueue {
+            ready: tile_samples
+                .iter()
+                .enumerate()
+                .filter(|(_, &done)| done < end)
+                .map(|(i, &done)| std::cmp::Reverse((done, i)))
+                .collect(),
+            end,
+            first,
+            unsampled: tile_samples.iter().filter(|&&done| done <= first).count(),
+        }
+    }
+
+    /// The next tile-pass to render: the tile and its first sample.
+    fn pop(&mut self) -> Option<(usize, u32)> {
+        self.ready
+            .pop()
+            .map(|std::cmp::Reverse((done, tile))| (tile, done))
+    }
+
+    /// Tile `tile` has finished samples `[from, to)`.
+    fn finished(&mut self, tile: usize, from: u32, to: u32) {
+        if from <= self.first && to > self.first {
+            self.unsampled -= 1;
+        }
+        if to < self.end {
+            self.ready.push(std::cmp::Reverse((to, tile)));
+        }
+    }
+
+    /// True once every pixel has at least one sample (what arms the time limit).
+    fn every_pixel_sampled(&self) -> bool {
+        self.unsampled == 0
+    }
 }
 
 /// Samples `[from, to)` of every pixel of `tile`.
@@ -591,6 +645,58 @@ mod tests {
         half.tile_samples.fill(0);
         let done = render(&scene, &options, Some(half)).unwrap();
         assert_eq!(done.outcome, Outcome::Complete);
+    }
+
+    #[test]
+    fn the_queue_hands_out_the_least_sampled_tile_first_and_counts_unsampled_tiles() {
+        // a resumed state: tile 2 is done, tile 1 at sample 3, tiles 0 and 3 not started (range 0..4)
+        let mut q = TileQueue::new(&[0, 3, 4, 0], 0, 4);
+        assert!(!q.every_pixel_sampled());
+        assert_eq!(q.pop(), Some((0, 0)));
+        assert_eq!(q.pop(), Some((3, 0)));
+        // tile 0's first pass ends while tile 3's is in flight: the time limit stays disarmed
+        q.finished(0, 0, 1);
+        assert!(!q.every_pixel_sampled());
+        assert_eq!(
+            q.pop(),
+            Some((0, 1)),
+            "sample 1 of tile 0 comes before sample 3 of tile 1"
+        );
+        q.finished(3, 0, 1);
+        assert!(q.every_pixel_sampled());
+        assert_eq!(q.pop(), Some((3, 1)));
+        assert_eq!(q.pop(), Some((1, 3)));
+        q.finished(1, 3, 4); // tile 1 is done and does not come back
+        assert_eq!(q.pop(), None);
+        q.finished(0, 1, 2);
+        assert_eq!(q.pop(), Some((0, 2)));
+        // a sample range that starts later: tiles at its first sample are the unsampled ones
+        let later = TileQueue::new(&[5, 6], 5, 8);
+        assert!(!later.every_pixel_sampled());
+        assert!(TileQueue::new(&[6, 6], 5, 8).every_pixel_sampled());
+    }
+
+    #[test]
+    fn any_thread_count_renders_the_same_film_and_counters() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell.toml");
+        let mut scene = crate::scene_file::load_scene(&path).unwrap();
+        scene.set_resolution(53, 37); // partial tiles on two edges
+        let run = |threads| {
+            let options = RenderOptions {
+                threads: Some(threads),
+                sample_range: Some((2, 9)), // passes of 2, 4 and 1 samples
+                ..RenderOptions::default()
+            };
+            let out = render(&scene, &options, None).unwrap();
+            assert_eq!(out.outcome, Outcome::Complete);
+            out.state
+        };
+        let one = run(1);
+        assert!(one.tile_samples.iter().all(|&s| s == 9));
+        assert!(one.counters.shadow > 0 && one.counters.refraction > 0);
+        for threads in [2, 3, 8] {
+            assert_eq!(run(threads), one, "{threads} threads");
+        }
     }
 
     #[test]
