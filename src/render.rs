@@ -2,11 +2,12 @@
 //! cancellation, time limits and checkpoints.
 //!
 //! The image is rendered progressively: each pass adds the next few samples to every tile, so a
-//! render stopped at any moment is a complete, noisier image. Each tile remembers how many samples
-//! it has finished ([`RenderState::tile_samples`]); a stopped render keeps every finished tile-pass
-//! and normalises each pixel by its own weight. Because every sample value depends only on
-//! (seed, pixel, sample index) and the film sums are exact integers, the result is bit-identical
-//! for any thread count, tile order, interruption and resumption.
+//! render stopped at any moment is a complete, noisier image. Threads take tile-passes from one
+//! queue, least-sampled tile first, without waiting for a pass to finish before the next begins.
+//! Each tile remembers how many samples it has finished ([`RenderState::tile_samples`]); a stopped
+//! render keeps every finished tile-pass and normalises each pixel by its own weight. Because every
+//! sample value depends only on (seed, pixel, sample index) and the film sums are exact integers,
+//! the result is bit-identical for any thread count, tile order, interruption and resumption.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
