@@ -19,6 +19,7 @@
 //! height = 4               # scene units covered by the image's height; width = height·aspect
 //! ```
 
+use crate::animation::CameraMotion;
 use crate::math::{Ray, Vec2, Vec3};
 use crate::sampling;
 
@@ -38,6 +39,8 @@ pub struct Camera {
     lens_radius: f32,
     focus_distance: f32,
     shutter: [f32; 2],
+    /// Keyframed motion within the frame (`None`: the camera stands still).
+    motion: Option<std::sync::Arc<CameraMotion>>,
 }
 
 /// How points are projected onto the film.
@@ -94,6 +97,21 @@ impl Default for CameraDescription {
 impl Camera {
     /// Builds a camera for an image of `width × height` pixels.
     pub fn new(description: &CameraDescription, width: u32, height: u32) -> Self {
+        Self::with_aspect(description, width as f32 / height as f32)
+    }
+
+    /// The same camera following keyframed `motion` over its shutter (see [`crate::animation`]).
+    pub fn with_motion(mut self, motion: Option<std::sync::Arc<CameraMotion>>) -> Self {
+        self.motion = motion;
+        self
+    }
+
+    /// The keyframed motion, if any.
+    pub fn motion(&self) -> Option<&CameraMotion> {
+        self.motion.as_deref()
+    }
+
+    fn with_aspect(description: &CameraDescription, aspect: f32) -> Self {
         let forward = (description.look_at - description.position).normalize();
         let right = forward.cross(description.up).normalize();
         let up = right.cross(forward);
@@ -107,7 +125,7 @@ impl Camera {
                 Projection::Perspective => None,
                 Projection::Orthographic { height } => Some(height * 0.5),
             },
-            aspect: width as f32 / height as f32,
+            aspect,
             lens_radius: match description.projection {
                 Projection::Perspective => description.aperture * 0.5,
                 Projection::Orthographic { .. } => 0.0,
@@ -116,6 +134,7 @@ impl Camera {
                 .focus_distance
                 .unwrap_or_else(|| (description.look_at - description.position).length()),
             shutter: description.shutter,
+            motion: None,
         }
     }
 
@@ -124,9 +143,10 @@ impl Camera {
         self.position
     }
 
-    /// Whether the lens sample of [`Camera::generate_ray`] matters (a thin lens, not a pinhole).
+    /// Whether the lens sample of [`Camera::generate_ray`] matters (a thin lens, not a pinhole,
+    /// or keyed aperture that may open during the shutter).
     pub fn uses_lens(&self) -> bool {
-        self.lens_radius > 0.0
+        self.lens_radius > 0.0 || self.motion.as_ref().is_some_and(|m| m.aperture.is_some())
     }
 
     /// Whether the time sample of [`Camera::generate_ray`] matters (the shutter is open for a
@@ -139,6 +159,12 @@ impl Camera {
     /// through lens position `lens` (`[0,1)²`, ignored for a pinhole) at shutter fraction `time`.
     #[inline]
     pub fn generate_ray(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
+        if let Some(motion) = &self.motion {
+            // the camera of this instant: the keys at frame + shutter time
+            let shutter_time = self.shutter[0] + (self.shutter[1] - self.shutter[0]) * time;
+            let now = motion.description_at(motion.frame + shutter_time);
+            return Camera::with_aspect(&now, self.aspect).generate_ray(film, lens, time);
+        }
         if let Some(half) = self.ortho_half_height {
             let x = (2.0 * film.x - 1.0) * half * self.aspect;
             let y = (1.0 - 2.0 * film.y) * half;

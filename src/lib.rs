@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod animation;
 pub mod bench;
 pub mod camera;
 pub mod checkpoint;

@@ -72,6 +72,13 @@ pub struct SceneBuilder {
     /// The environment light (`None`: rays leaving the scene see `settings.background` and
     /// nothing lights the scene from afar).
     pub environment: Option<crate::environment::Environment>,
+    /// The animation frame this scene shows (`None`: a still). It enters the content identity,
+    /// so parts and checkpoints of different frames never combine.
+    pub frame: Option<u32>,
+    /// The camera's keyframes around [`SceneBuilder::frame`] (see [`crate::animation`]).
+    pub camera_motion: Option<crate::animation::CameraMotion>,
+    /// Keyframed motions of top-level objects, by object index.
+    object_motions: Vec<Option<Box<crate::animation::ObjectMotion>>>,
     materials: Vec<Material>,
     lights: Vec<Light>,
     objects: Vec<Object>,
@@ -95,6 +102,9 @@ impl Default for SceneBuilder {
             mesh_bvh: MESH_BUILD_OPTIONS,
             warnings: Vec::new(),
             environment: None,
+            frame: None,
+            camera_motion: None,
+            object_motions: Vec::new(),
             materials: vec![grey],
             lights: Vec::new(),
             objects: Vec::new(),
@@ -116,6 +126,15 @@ impl SceneBuilder {
     pub fn add_object(&mut self, object: Object) -> usize {
         self.objects.push(object);
         self.objects.len() - 1
+    }
+
+    /// Gives top-level object `index` a keyframed motion (outside its own placement, evaluated
+    /// at each ray's time); an index that names no object is refused by [`SceneBuilder::build`].
+    pub fn set_object_motion(&mut self, index: usize, motion: crate::animation::ObjectMotion) {
+        if self.object_motions.len() <= index {
+            self.object_motions.resize(index + 1, None);
+        }
+        self.object_motions[index] = Some(Box::new(motion));
     }
 
     /// Adds a top-level shape with a material.
@@ -345,12 +364,27 @@ impl SceneBuilder {
                 .map_err(|(index, key, message)| {
                     error(SceneElement::Object(index), key, message)
                 })?;
-        let top = ObjectSet::new(self.objects, &geometries, shutter, &self.object_bvh);
+        if self.object_motions.len() > self.objects.len() {
+            return Err(error(
+                SceneElement::Object(self.object_motions.len() - 1),
+                "keyframes",
+                "a motion was given to an object that does not exist".into(),
+            ));
+        }
+        let top = ObjectSet::with_motions(
+            self.objects,
+            self.object_motions,
+            &geometries,
+            shutter,
+            &self.object_bvh,
+        );
+        let camera_motion = self.camera_motion.map(std::sync::Arc::new);
         let camera = Camera::new(
             &camera_description,
             self.settings.width,
             self.settings.height,
-        );
+        )
+        .with_motion(camera_motion);
         Ok(Scene {
             settings: self.settings,
             camera_description,
@@ -364,6 +398,7 @@ impl SceneBuilder {
             build_seconds: start.elapsed().as_secs_f64(),
             warnings: self.warnings,
             environment: self.environment,
+            frame: self.frame,
         })
     }
 

@@ -8,6 +8,7 @@
 use super::hit::{Hit, Leaf};
 use super::DEFAULT_MATERIAL;
 use crate::accel::{Aabb, BuildOptions, Bvh, MeshAccel};
+use crate::animation::ObjectMotion;
 use crate::color::Color;
 use crate::geometry::{Shape, TriangleMesh};
 use crate::instance::Transform;
@@ -86,6 +87,9 @@ impl Object {
 #[derive(Debug, Default)]
 pub struct ObjectSet {
     pub(super) objects: Vec<Object>,
+    /// Keyframed motions by object index: empty when nothing in the set is keyframed (the
+    /// common case costs one length check per object tested).
+    motions: Vec<Option<Box<ObjectMotion>>>,
     bounded: Vec<u32>,
     unbounded: Vec<u32>,
     bvh: Bvh,
@@ -128,12 +132,35 @@ impl ObjectSet {
         &self.objects
     }
 
+    /// The keyframed motion of object `index`, if any.
+    #[inline]
+    pub fn motion(&self, index: usize) -> Option<&ObjectMotion> {
+        self.motions.get(index).and_then(|m| m.as_deref())
+    }
+
     pub(super) fn new(
         objects: Vec<Object>,
         geometries: &[Geometry],
         shutter: [f32; 2],
         options: &BuildOptions,
     ) -> Self {
+        Self::with_motions(objects, Vec::new(), geometries, shutter, options)
+    }
+
+    /// [`ObjectSet::new`] with keyframed motions (`motions[i]` for `objects[i]`; shorter or
+    /// empty: the rest stand still). Their boxes enclose the whole sweep over the shutter.
+    pub(super) fn with_motions(
+        objects: Vec<Object>,
+        mut motions: Vec<Option<Box<ObjectMotion>>>,
+        geometries: &[Geometry],
+        shutter: [f32; 2],
+        options: &BuildOptions,
+    ) -> Self {
+        if motions.iter().all(Option::is_none) {
+            motions.clear();
+        } else {
+            motions.resize(objects.len(), None);
+        }
         let mut bounded = Vec::new();
         let mut unbounded = Vec::new();
         let mut boxes = Vec::new();
@@ -149,7 +176,9 @@ impl ObjectSet {
             };
             match local {
                 Some(b) => {
-                    let swept = if object.velocity == Vec3::ZERO {
+                    let swept = if let Some(m) = motions.get(i).and_then(|m| m.as_deref()) {
+                        m.swept_bounds(&b, object.velocity, shutter)
+                    } else if object.velocity == Vec3::ZERO {
                         b
                     } else {
                         let at = |t: f32| {
@@ -169,6 +198,7 @@ impl ObjectSet {
             .then(|| boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)));
         ObjectSet {
             objects,
+            motions,
             bounded,
             unbounded,
             bvh,
@@ -192,11 +222,13 @@ impl ObjectSet {
     ) -> f32 {
         let mut closest = t_max;
         for &index in &self.unbounded {
-            closest = self.objects[index as usize].intersect(scene, ray, closest, material, best);
+            let (object, motion) = (&self.objects[index as usize], self.motion(index as usize));
+            closest = object.intersect(scene, ray, closest, material, motion, best);
         }
         self.bvh.closest_hit(ray, closest, |prim, t_max| {
-            let object = &self.objects[self.bounded[prim as usize] as usize];
-            let t = object.intersect(scene, ray, t_max, material, best);
+            let index = self.bounded[prim as usize] as usize;
+            let (object, motion) = (&self.objects[index], self.motion(index));
+            let t = object.intersect(scene, ray, t_max, material, motion, best);
             (t < t_max).then_some(t)
         })
     }
@@ -204,12 +236,13 @@ impl ObjectSet {
     /// Any hit within `t_max`, ignoring the object with index `skip` (`u32::MAX`: none).
     #[inline]
     pub(super) fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32, skip: u32) -> bool {
-        self.unbounded
-            .iter()
-            .any(|&index| index != skip && self.objects[index as usize].occluded(scene, ray, t_max))
+        let test = |index: u32, t_max: f32| {
+            let i = index as usize;
+            index != skip && self.objects[i].occluded(scene, ray, t_max, self.motion(i))
+        };
+        self.unbounded.iter().any(|&index| test(index, t_max))
             || self.bvh.any_hit(ray, t_max, |prim, t_max| {
-                let index = self.bounded[prim as usize];
-                index != skip && self.objects[index as usize].occluded(scene, ray, t_max)
+                test(self.bounded[prim as usize], t_max)
             })
     }
 }
@@ -247,9 +280,15 @@ impl Object {
         ray: &Ray,
         t_max: f32,
         outer: Option<MaterialId>,
+        motion: Option<&ObjectMotion>,
         best: &mut Option<Hit<'a>>,
     ) -> f32 {
-        let local = self.unmoved_ray(ray);
+        let mut local = self.unmoved_ray(ray);
+        // the keyframed transform of this ray's instant, outside the object's own placement
+        let keyed = motion.map(|m| m.transform_at(ray.time));
+        if let Some(k) = &keyed {
+            local = k.ray_to_object(&local);
+        }
         let found = match &self.kind {
             ObjectKind::Shape(shape) => match shape.intersect(&local, t_max) {
                 Some(h) => {
@@ -293,6 +332,9 @@ impl Object {
                 t
             }
         };
+        if let (Some(k), Some(hit)) = (&keyed, best.as_mut()) {
+            hit.compose_outer(k);
+        }
         if self.velocity != Vec3::ZERO {
             if let Some(hit) = best.as_mut() {
                 hit.compose_outer(&self.motion(ray.time));
@@ -302,8 +344,17 @@ impl Object {
     }
 
     #[inline]
-    fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32) -> bool {
-        let local = self.unmoved_ray(ray);
+    fn occluded(
+        &self,
+        scene: &[Geometry],
+        ray: &Ray,
+        t_max: f32,
+        motion: Option<&ObjectMotion>,
+    ) -> bool {
+        let mut local = self.unmoved_ray(ray);
+        if let Some(m) = motion {
+            local = m.transform_at(ray.time).ray_to_object(&local);
+        }
         match &self.kind {
             ObjectKind::Shape(shape) => shape.intersect(&local, t_max).is_some(),
             ObjectKind::Mesh(g) => occluded_geometry(scene, *g, &local, t_max),

@@ -134,6 +134,8 @@ pub fn scene_hash(scene: &Scene) -> ContentHash {
         h.str("environment");
         environment.hash_content(&mut |bytes| h.bytes(bytes));
     }
+    // likewise nothing for a still: the frame and the keys only for an animated scene
+    crate::animation::hash_animation(&mut h, scene);
     h.finish()
 }
 
@@ -263,7 +265,7 @@ fn filter_name(f: FilterKind) -> &'static str {
     }
 }
 
-fn camera(h: &mut ContentHasher, c: &CameraDescription) {
+pub(crate) fn camera(h: &mut ContentHasher, c: &CameraDescription) {
     h.vec3(c.position);
     h.vec3(c.look_at);
     h.vec3(c.up);

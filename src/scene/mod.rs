@@ -57,6 +57,7 @@ pub struct Scene {
     build_seconds: f64,
     warnings: Vec<String>,
     environment: Option<crate::environment::Environment>,
+    frame: Option<u32>,
 }
 
 impl Scene {
@@ -64,6 +65,16 @@ impl Scene {
     #[inline]
     pub fn environment(&self) -> Option<&crate::environment::Environment> {
         self.environment.as_ref()
+    }
+
+    /// The animation frame this scene shows (`None`: a still).
+    pub fn frame(&self) -> Option<u32> {
+        self.frame
+    }
+
+    /// The keyframed motion of top-level object `index`, if any.
+    pub fn object_motion(&self, index: usize) -> Option<&crate::animation::ObjectMotion> {
+        self.top.motion(index)
     }
 
     /// Image and sampling settings.
@@ -115,7 +126,8 @@ impl Scene {
     pub fn set_resolution(&mut self, width: u32, height: u32) {
         self.settings.width = width;
         self.settings.height = height;
-        self.camera = Camera::new(&self.camera_description, width, height);
+        let motion = self.camera.motion().cloned().map(std::sync::Arc::new);
+        self.camera = Camera::new(&self.camera_description, width, height).with_motion(motion);
     }
 
     /// The closest hit along `ray` in `(0, t_max)`.

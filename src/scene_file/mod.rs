@@ -5,6 +5,7 @@
 //! zero-length normal, a non-finite number, a field of view outside (0°, 180°)) are errors that
 //! name the file, the line and column or the key path, and what is expected.
 
+mod animation;
 pub mod gltf;
 mod objects;
 mod references;
@@ -136,7 +137,19 @@ impl SceneDraft {
 }
 
 /// Like [`parse_scene`], but stops before the builder's checks and the acceleration structures.
+/// An animated file gives its first frame.
 pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
+    parse_scene_builder_at(source, path, None)
+}
+
+/// [`parse_scene_builder`] at animation frame `frame` (`None`: the first frame of an animated
+/// file, else a still). A frame outside the file's `[animation] frames` is an error; a still
+/// file may be given any frame, which then only enters the scene's identity.
+pub fn parse_scene_builder_at(
+    source: &str,
+    path: &Path,
+    frame: Option<u32>,
+) -> Result<SceneDraft> {
     // Strict: an array with more elements than the schema reads is an error, not truncated
     let file = toml::Deserializer::parse(source)
         .and_then(|document| SceneFile::deserialize(strict::Strict(document)));
@@ -149,6 +162,7 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
             message: e.message().trim_end().to_string(),
         }
     })?;
+    let mut file = file;
     let loader = Loader {
         path: path.to_path_buf(),
         source,
@@ -157,7 +171,9 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
         keys: Default::default(),
         images: Default::default(),
     };
-    let builder = loader.build(file)?;
+    let animation = loader.prepare_animation(&mut file, frame)?;
+    let mut builder = loader.build(file)?;
+    animation.attach(&mut builder, &loader.keys.borrow());
     Ok(SceneDraft {
         builder,
         path: path.to_path_buf(),

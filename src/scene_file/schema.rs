@@ -37,6 +37,9 @@ pub struct SceneFile {
     /// `[environment]`, typed later as [`EnvironmentTable`].
     #[serde(default)]
     pub environment: Option<RawTable>,
+    /// `[animation]`, read by `scene_file::animation`.
+    #[serde(default)]
+    pub animation: Option<RawTable>,
 }
 
 /// `[environment]`.

@@ -16,7 +16,7 @@ use crate::render_cmd::{RenderArgs, EXIT_INTERRUPTED};
 use crate::Failure;
 
 /// The part flags of `glint render`.
-#[derive(clap::Args, Debug, Default)]
+#[derive(clap::Args, Clone, Debug, Default)]
 pub struct PartArgs {
     /// Render only the pixel window [X0, X1) x [Y0, Y1); needs -o NAME.glpart.
     #[arg(long, value_name = "X0,Y0,X1,Y1")]

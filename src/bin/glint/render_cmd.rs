@@ -17,12 +17,12 @@ use glint::render::{
 };
 use glint::sampler::SamplerKind;
 use glint::scene::Scene;
-use glint::scene_file::{parse_scene_builder, Limits};
+use glint::scene_file::{parse_scene_builder_at, Limits};
 
 use crate::{advice, args, Failure};
 
 /// Arguments of `glint render`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct RenderArgs {
     /// The scene file: TOML, or a glTF file (.gltf/.glb) rendered on its own.
     pub scene: PathBuf,
@@ -83,6 +83,15 @@ pub struct RenderArgs {
     /// GLINT_MEMORY_LIMIT sets it too).
     #[arg(long, value_name = "SIZE")]
     pub memory_limit: Option<String>,
+    /// Render frame N of the scene's [animation] (default: its first frame). A still scene takes
+    /// any N; the frame enters the identity of checkpoints and parts. A run of # in -o (e.g.
+    /// shot_####.png) becomes N zero-padded to that many digits.
+    #[arg(long, value_name = "N", conflicts_with = "frames")]
+    pub frame: Option<u32>,
+    /// Render frames A to B-1 (or A..=B) one after the other, each to -o with its run of #
+    /// replaced by the zero-padded frame number: --frames 0..48 -o out/shot_####.png.
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
     /// Parts for a farm: --crop, --sample-range, --piece (see part_cmd).
     #[command(flatten)]
     pub part: crate::part_cmd::PartArgs,
@@ -156,8 +165,13 @@ fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure
                 args.scene.display()
             ))
         })?;
-        parse_scene_builder(&source, &args.scene).map_err(advice::scene_failure)?
+        parse_scene_builder_at(&source, &args.scene, args.frame)
+            .map_err(advice::scene_failure)?
     };
+    if args.frame.is_some() {
+        // a glTF file has no keyframes here; the frame still names the render
+        builder.frame = args.frame;
+    }
     timings.parse = started.elapsed().as_secs_f64();
     let limits = Limits::default();
     let s = &mut builder.settings;
@@ -374,8 +388,59 @@ fn check_outputs(output: &Path, checkpoint: &Path, stats: Option<&Path>) -> Resu
     Ok(())
 }
 
+/// `NAME` with its last run of `#` replaced by `frame`, zero-padded to the run's length (a
+/// shorter run still shows every digit); `None` when the file name has no `#`.
+pub fn frame_path(path: &Path, frame: u32) -> Option<PathBuf> {
+    let name = path.file_name()?.to_str()?;
+    let end = name.rfind('#')? + 1;
+    let start = name[..end].trim_end_matches('#').len();
+    let width = end - start;
+    let numbered = format!("{}{frame:0width$}{}", &name[..start], &name[end..]);
+    Some(path.with_file_name(numbered))
+}
+
+/// `--frames A..B`: every frame in turn, each exactly as `--frame N` renders it.
+fn run_frames(args: RenderArgs, range: &str) -> Result<(), Failure> {
+    let (first, end) = crate::part_cmd::parse_range("--frames", range)?;
+    let output = args.output.clone().unwrap_or_else(|| {
+        let stem = args
+            .scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "render".into());
+        PathBuf::from(format!("{stem}_####.png"))
+    });
+    if end - first > 1 && frame_path(&output, 0).is_none() {
+        return Err(Failure::usage(format!(
+            "{}: --frames writes one file per frame: put a run of # in the name for the frame              number (e.g. shot_####.png)",
+            output.display()
+        )));
+    }
+    if !args.part.piece.is_empty() {
+        return Err(Failure::usage(
+            "--piece names its own files: use --frame N once per frame with it".to_string(),
+        ));
+    }
+    for frame in first..end {
+        let mut one = args.clone();
+        one.frames = None;
+        one.frame = Some(frame);
+        one.output = Some(output.clone());
+        run(one)?;
+    }
+    Ok(())
+}
+
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
-pub fn run(args: RenderArgs) -> Result<(), Failure> {
+pub fn run(mut args: RenderArgs) -> Result<(), Failure> {
+    if let Some(range) = args.frames.take() {
+        return run_frames(args, &range);
+    }
+    if let (Some(frame), Some(output)) = (args.frame, &args.output) {
+        if let Some(numbered) = frame_path(output, frame) {
+            args.output = Some(numbered);
+        }
+    }
     if crate::part_cmd::wants_parts(&args) {
         return crate::part_cmd::run(args);
     }
