@@ -494,8 +494,10 @@ fn hash_track<T>(h: &mut ContentHasher, track: Option<&Track<T>>, value: impl Fn
 mod tests {
     use super::*;
 
+    /// The angle of the rotation from `a` to `b` (atan2: exact near 0, where acos is not).
     fn angle_between(a: Quat, b: Quat) -> f32 {
-        2.0 * a.dot(b).abs().clamp(-1.0, 1.0).acos()
+        let d = a.conjugate() * b;
+        2.0 * Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())
     }
 
     #[test]
@@ -629,15 +631,19 @@ mod tests {
                 Interpolation::Linear,
                 vec![
                     (0.0, Quat::IDENTITY),
-                    (1.0, Quat::from_rotation_z(std::f32::consts::PI)),
+                    (2.0, Quat::from_rotation_z(std::f32::consts::FRAC_PI_2)),
                 ],
             ),
             scale: Track::new(Interpolation::Linear, vec![(0.0, Vec3::splat(2.0))]),
         };
-        // at t = 0.5: x axis scaled by 2, turned 90° about z → (0, 2, 0), then moved by (1,0,0)
-        let p = track.affine_at(0.5).transform_point3(Vec3::X);
+        // at t = 2: x axis scaled by 2, turned 90° about z → (0, 2, 0), then moved by (1,0,0)
+        let p = track.affine_at(2.0).transform_point3(Vec3::X);
         assert!((p - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6, "{p}");
-        assert_eq!(track.key_times(), vec![0.0, 1.0]);
+        // at t = 1: turned 45°
+        let p = track.affine_at(1.0).transform_point3(Vec3::X);
+        let h = std::f32::consts::SQRT_2;
+        assert!((p - Vec3::new(1.0 + h, h, 0.0)).length() < 1e-5, "{p}");
+        assert_eq!(track.key_times(), vec![0.0, 2.0]);
     }
 
     #[test]

@@ -75,6 +75,12 @@ fn shutter_average(scene: &Scene, x: f32, y: f32, n: u32) -> f32 {
     (sum / n as f64) as f32
 }
 
+/// The radiance of a ray down −z through `(x, y)` at shutter time 0 (a closed shutter's rays).
+fn at_open(scene: &Scene, x: f32, y: f32) -> f32 {
+    let ray = Ray::with_time(Vec3::new(x, y, 5.0), -Vec3::Z, 0.0);
+    common::radiance(scene, ray).x
+}
+
 #[test]
 fn a_rotating_bar_blurs_along_its_arc_by_the_analytic_fraction_of_the_shutter() {
     let scene = frame_of(SPINNING_BAR, Some(0));
@@ -118,12 +124,13 @@ fn a_still_shutter_sees_the_keys_at_the_frame_and_linear_keys_interpolate() {
     // frame 5 of 0..10: 45°, so the bar covers the diagonal and not the axes
     let scene = frame_of(&toml, Some(5));
     let diagonal = std::f32::consts::FRAC_1_SQRT_2;
-    assert_eq!(shutter_average(&scene, diagonal, diagonal, 10), 1.0);
-    assert_eq!(shutter_average(&scene, 1.0, 0.0, 10), 0.0);
+    assert_eq!(at_open(&scene, diagonal, diagonal), 1.0);
+    assert_eq!(at_open(&scene, 1.0, 0.0), 0.0);
     // the default frame of an animated file is its first
     let first = frame_of(&toml, None);
     assert_eq!(first.frame(), Some(0));
-    assert_eq!(shutter_average(&first, 1.0, 0.0, 10), 1.0);
+    assert_eq!(at_open(&first, 1.0, 0.0), 1.0);
+    assert_eq!(at_open(&first, diagonal, diagonal), 0.0);
 }
 
 #[test]
