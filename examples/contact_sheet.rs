@@ -42,7 +42,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .state
             .film
             .to_rgb();
-        let (x0, y0) = (GAP + (k % COLUMNS) * (w + GAP), GAP + (k / COLUMNS) * (h + GAP));
+        let (x0, y0) = (
+            GAP + (k % COLUMNS) * (w + GAP),
+            GAP + (k / COLUMNS) * (h + GAP),
+        );
         for y in 0..h {
             for x in 0..w {
                 sheet[((y0 + y) * sheet_w + x0 + x) as usize] = pixels[(y * w + x) as usize];

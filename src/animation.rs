@@ -48,7 +48,10 @@ impl Interpolation {
 }
 
 /// A value that can be keyed: anything with vector-space arithmetic (scalars, vectors, colours).
-pub trait Keyable: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<f32, Output = Self> {}
+pub trait Keyable:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<f32, Output = Self>
+{
+}
 impl<T: Copy + Add<Output = T> + Sub<Output = T> + Mul<f32, Output = T>> Keyable for T {}
 
 /// Keyed values at strictly increasing times (frames).
@@ -410,7 +413,11 @@ impl CameraMotion {
             look_at: self.look_at.as_ref().map_or(b.look_at, |k| k.at(t)),
             up: self.up.as_ref().map_or(b.up, |k| k.at(t)),
             fov_degrees: self.fov.as_ref().map_or(b.fov_degrees, |k| k.at(t)),
-            aperture: self.aperture.as_ref().map_or(b.aperture, |k| k.at(t)).max(0.0),
+            aperture: self
+                .aperture
+                .as_ref()
+                .map_or(b.aperture, |k| k.at(t))
+                .max(0.0),
             focus_distance: self
                 .focus_distance
                 .as_ref()
@@ -476,7 +483,11 @@ pub(crate) fn hash_animation(h: &mut ContentHasher, scene: &Scene) {
     }
 }
 
-fn hash_track<T>(h: &mut ContentHasher, track: Option<&Track<T>>, value: impl Fn(&mut ContentHasher, &T)) {
+fn hash_track<T>(
+    h: &mut ContentHasher,
+    track: Option<&Track<T>>,
+    value: impl Fn(&mut ContentHasher, &T),
+) {
     let Some(track) = track else {
         h.u8(0);
         return;
@@ -605,7 +616,10 @@ mod tests {
             let time = k as f32 / 10.0;
             let q = smooth.at(time);
             assert!((q.length() - 1.0).abs() < 1e-5);
-            assert!(angle_between(q, Quat::from_rotation_z(time * 0.6)) < 1e-4, "{time}");
+            assert!(
+                angle_between(q, Quat::from_rotation_z(time * 0.6)) < 1e-4,
+                "{time}"
+            );
         }
         // uneven keys: still through every key and unit length
         let uneven: Vec<(f32, Quat)> = vec![

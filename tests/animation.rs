@@ -109,7 +109,10 @@ fn the_camera_sees_the_blur_through_render_and_later_frames_hold_the_last_key() 
     let out = glint::render(&scene, &glint::RenderOptions::default(), None).unwrap();
     let value = out.state.film.to_rgb()[0].x;
     let expected = 2.0 * 0.05f32.asin() / std::f32::consts::FRAC_PI_2;
-    assert!((value - expected).abs() < 0.05 * expected, "{value} vs {expected}");
+    assert!(
+        (value - expected).abs() < 0.05 * expected,
+        "{value} vs {expected}"
+    );
     // frame 5 is after the last key: the bar stands at 90°, along +y
     let later = frame_of(SPINNING_BAR, Some(5));
     assert_eq!(shutter_average(&later, 0.0, 1.0, 100), 1.0);
@@ -150,12 +153,18 @@ keyframes = [ { frame = 2, position = [0, 0, 5], fov = 30 }, { frame = 3, positi
     let camera = scene.camera();
     let at = |u: f32| camera.generate_ray(Vec2::splat(0.5), Vec2::ZERO, u).origin;
     assert!((at(0.0) - Vec3::new(0.0, 0.0, 5.0)).length() < 1e-6);
-    assert!((at(0.5) - Vec3::new(1.0, 0.0, 5.0)).length() < 1e-6, "{}", at(0.5));
+    assert!(
+        (at(0.5) - Vec3::new(1.0, 0.0, 5.0)).length() < 1e-6,
+        "{}",
+        at(0.5)
+    );
     assert!((at(0.25) - Vec3::new(0.5, 0.0, 5.0)).length() < 1e-6);
     // the frame's own camera (for summaries and projection) is the one at shutter open
     assert_eq!(scene.camera_description().fov_degrees, 30.0);
     // the top edge at mid-shutter is 20° up (fov 40 = the lerp of 30 and 50)
-    let top = camera.generate_ray(Vec2::new(0.5, 0.0), Vec2::ZERO, 0.5).direction;
+    let top = camera
+        .generate_ray(Vec2::new(0.5, 0.0), Vec2::ZERO, 0.5)
+        .direction;
     let looking = Vec3::new(-1.0, 0.0, -5.0).normalize();
     let angle = top.dot(looking).acos().to_degrees();
     assert!((angle - 20.0).abs() < 1e-3, "{angle}");
@@ -223,7 +232,10 @@ fn bad_keyframes_are_refused_with_file_line_and_key() {
         .position(|l| l.contains("frame = 0, rotate = { axis = [0, 0, 1], degrees = 90"))
         .unwrap()
         + 1;
-    assert!(e.starts_with(&format!("anim.toml:{line}:")), "line {line}: {e}");
+    assert!(
+        e.starts_with(&format!("anim.toml:{line}:")),
+        "line {line}: {e}"
+    );
 
     let outside = SPINNING_BAR.replace("frame = 1, rotate", "frame = 11, rotate");
     let e = error_of(&outside, Some(0));
@@ -233,9 +245,15 @@ fn bad_keyframes_are_refused_with_file_line_and_key() {
     let unknown = SPINNING_BAR.replace("keyframes = [", "interpolation = \"cubic\"\nkeyframes = [");
     let e = error_of(&unknown, Some(0));
     assert!(e.contains("objects[0].interpolation"), "{e}");
-    assert!(e.contains("unknown interpolation `cubic` (linear, smooth)"), "{e}");
+    assert!(
+        e.contains("unknown interpolation `cubic` (linear, smooth)"),
+        "{e}"
+    );
     let line = unknown.lines().position(|l| l.contains("cubic")).unwrap() + 1;
-    assert!(e.starts_with(&format!("anim.toml:{line}:")), "line {line}: {e}");
+    assert!(
+        e.starts_with(&format!("anim.toml:{line}:")),
+        "line {line}: {e}"
+    );
 
     let e = error_of(SPINNING_BAR, Some(11));
     assert!(e.contains("animation.frames: frame 11 is outside"), "{e}");
@@ -252,13 +270,20 @@ fn bad_keyframes_are_refused_with_file_line_and_key() {
                    keyframes = [ { frame = 0, fov = 200 } ]\n";
     let e = error_of(bad_fov, None);
     assert!(e.contains("anim.toml:4:"), "{e}");
-    assert!(e.contains("camera.keyframes[0].fov: must be in (0, 180)"), "{e}");
+    assert!(
+        e.contains("camera.keyframes[0].fov: must be in (0, 180)"),
+        "{e}"
+    );
 }
 
 // ---- through the binary ----
 
 fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(GLINT).args(args).current_dir(dir).output().unwrap()
+    Command::new(GLINT)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
 }
 
 #[track_caller]
@@ -285,20 +310,39 @@ fn a_frame_alone_in_a_range_and_from_merged_parts_has_the_same_bytes() {
     let scene = example();
     let scene = scene.to_str().unwrap();
     let with = |extra: &[&'static str]| [&["render", scene], &SMALL[..], extra].concat();
-    ok(glint(d, &with(&["--frames", "3..=5", "-o", "shot_####.png"])));
+    ok(glint(
+        d,
+        &with(&["--frames", "3..=5", "-o", "shot_####.png"]),
+    ));
     for n in 3..=5 {
         assert!(d.join(format!("shot_{n:04}.png")).exists());
     }
     ok(glint(d, &with(&["--frame", "4", "-o", "alone.png"])));
     let alone = std::fs::read(d.join("alone.png")).unwrap();
     assert_eq!(alone, std::fs::read(d.join("shot_0004.png")).unwrap());
-    assert_ne!(alone, std::fs::read(d.join("shot_0003.png")).unwrap(), "frames differ");
-    ok(glint(d, &with(&["--frame", "4", "--crop", "0,0,24,9", "-o", "a.glpart"])));
-    ok(glint(d, &with(&["--frame", "4", "--crop", "0,9,24,16", "-o", "b.glpart"])));
-    ok(glint(d, &["merge", "a.glpart", "b.glpart", "-o", "merged.png"]));
+    assert_ne!(
+        alone,
+        std::fs::read(d.join("shot_0003.png")).unwrap(),
+        "frames differ"
+    );
+    ok(glint(
+        d,
+        &with(&["--frame", "4", "--crop", "0,0,24,9", "-o", "a.glpart"]),
+    ));
+    ok(glint(
+        d,
+        &with(&["--frame", "4", "--crop", "0,9,24,16", "-o", "b.glpart"]),
+    ));
+    ok(glint(
+        d,
+        &["merge", "a.glpart", "b.glpart", "-o", "merged.png"],
+    ));
     assert_eq!(alone, std::fs::read(d.join("merged.png")).unwrap());
     // a part of another frame does not merge with them
-    ok(glint(d, &with(&["--frame", "5", "--crop", "0,9,24,16", "-o", "c.glpart"])));
+    ok(glint(
+        d,
+        &with(&["--frame", "5", "--crop", "0,9,24,16", "-o", "c.glpart"]),
+    ));
     let refused = glint(d, &["merge", "a.glpart", "c.glpart", "-o", "mixed.png"]);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("c.glpart"));
@@ -341,7 +385,11 @@ fn plan_frames_jobs_render_and_merge_to_each_frame() {
         let frame_text = frame.to_string();
         ok(glint(
             d,
-            &[&["render", scene, "--frame", &frame_text, "-o", &single], &SMALL[..]].concat(),
+            &[
+                &["render", scene, "--frame", &frame_text, "-o", &single],
+                &SMALL[..],
+            ]
+            .concat(),
         ));
         assert_eq!(
             std::fs::read(d.join(&out)).unwrap(),
@@ -357,12 +405,29 @@ fn frames_without_a_number_in_the_name_and_frames_outside_the_range_are_refused(
     let d = dir.path();
     let scene = example();
     let scene = scene.to_str().unwrap();
-    let out = glint(d, &[&["render", scene, "--frames", "0..2", "-o", "x.png"], &SMALL[..]].concat());
+    let out = glint(
+        d,
+        &[
+            &["render", scene, "--frames", "0..2", "-o", "x.png"],
+            &SMALL[..],
+        ]
+        .concat(),
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("run of #"));
-    let out = glint(d, &[&["render", scene, "--frame", "9999", "-o", "x.png"], &SMALL[..]].concat());
+    let out = glint(
+        d,
+        &[
+            &["render", scene, "--frame", "9999", "-o", "x.png"],
+            &SMALL[..],
+        ]
+        .concat(),
+    );
     assert_eq!(out.status.code(), Some(2));
     let message = String::from_utf8_lossy(&out.stderr);
-    assert!(message.contains("animation.toml:") && message.contains("animation.frames"), "{message}");
+    assert!(
+        message.contains("animation.toml:") && message.contains("animation.frames"),
+        "{message}"
+    );
     assert!(!d.join("x.png").exists());
 }

@@ -178,7 +178,8 @@ impl Loader<'_> {
         let shutter = shutter_of(file.camera.get_ref());
 
         let camera_spans = spans.camera.map(|c| c.keyframes).unwrap_or_default();
-        let camera = self.camera_keys(&mut file.camera, &camera_spans, &settings, f + shutter[0])?;
+        let camera =
+            self.camera_keys(&mut file.camera, &camera_spans, &settings, f + shutter[0])?;
         for (i, raw) in file.lights.iter_mut().enumerate() {
             let key_spans = spans.lights.get(i).map_or(&[][..], |t| &t.keyframes[..]);
             // lights do not blur: each frame sees them at the middle of its shutter
@@ -188,7 +189,9 @@ impl Loader<'_> {
         let mut objects = Vec::new();
         for (i, raw) in file.objects.iter_mut().enumerate() {
             let key_spans = spans.objects.get(i).map_or(&[][..], |t| &t.keyframes[..]);
-            if let Some(track) = self.object_keys(&format!("objects[{i}]"), raw, key_spans, &settings)? {
+            if let Some(track) =
+                self.object_keys(&format!("objects[{i}]"), raw, key_spans, &settings)?
+            {
                 objects.push((i, track));
             }
         }
@@ -199,7 +202,10 @@ impl Loader<'_> {
         })
     }
 
-    fn animation_settings(&self, table: Option<(AnimationTable, Range<usize>)>) -> Result<Settings> {
+    fn animation_settings(
+        &self,
+        table: Option<(AnimationTable, Range<usize>)>,
+    ) -> Result<Settings> {
         let Some((t, span)) = table else {
             return Ok(Settings {
                 range: None,
@@ -283,7 +289,11 @@ impl Loader<'_> {
         let interpolation = match interpolation {
             None => settings.interpolation,
             Some(toml::Value::String(name)) => self
-                .interpolation_name(table_span.clone(), &format!("{owner}.interpolation"), Some(&name))?
+                .interpolation_name(
+                    table_span.clone(),
+                    &format!("{owner}.interpolation"),
+                    Some(&name),
+                )?
                 .unwrap_or_default(),
             Some(other) => {
                 return Err(self.invalid(
@@ -338,10 +348,18 @@ impl Loader<'_> {
                     ))
                 }
                 (None, None) => {
-                    return Err(self.invalid(span, key, "missing field `frame` (or `time` in seconds)"))
+                    return Err(self.invalid(
+                        span,
+                        key,
+                        "missing field `frame` (or `time` in seconds)",
+                    ))
                 }
             };
-            let field = if time_of(&k).0.is_some() { "frame" } else { "time" };
+            let field = if time_of(&k).0.is_some() {
+                "frame"
+            } else {
+                "time"
+            };
             if !time.is_finite() {
                 return Err(self.invalid(
                     span,
@@ -462,7 +480,10 @@ impl Loader<'_> {
             })
         };
         for (t, _, key, span) in &keys {
-            let (p, l) = (eval(*t, &tracks.position, "position"), eval(*t, &tracks.look_at, "look_at"));
+            let (p, l) = (
+                eval(*t, &tracks.position, "position"),
+                eval(*t, &tracks.look_at, "look_at"),
+            );
             let u = eval(*t, &tracks.up, "up").unwrap_or(Vec3::Y);
             if let (Some(p), Some(l)) = (p, l) {
                 let forward = unit_vector(l - p);
@@ -493,7 +514,11 @@ impl Loader<'_> {
         else {
             return Ok(());
         };
-        let kind = raw.get_ref().get("type").and_then(|v| v.as_str()).unwrap_or("");
+        let kind = raw
+            .get_ref()
+            .get("type")
+            .and_then(|v| v.as_str())
+            .unwrap_or("");
         if !matches!(kind, "point" | "spot" | "directional") {
             return Err(self.invalid(
                 Some(raw.span()),
@@ -521,7 +546,10 @@ impl Loader<'_> {
                 let v = self.non_negative(span.clone(), &at("intensity"), v)?;
                 scalars.entry("intensity").or_default().push((*t, v));
             }
-            for (name, value) in [("inner_angle", k.inner_angle), ("outer_angle", k.outer_angle)] {
+            for (name, value) in [
+                ("inner_angle", k.inner_angle),
+                ("outer_angle", k.outer_angle),
+            ] {
                 if let Some(v) = value {
                     if kind != "spot" || !(v.is_finite() && (0.0..=180.0).contains(&v)) {
                         return Err(self.invalid(
@@ -546,7 +574,9 @@ impl Loader<'_> {
         }
         for (name, keys) in scalars {
             let track = Track::new(interpolation, keys).expect("times checked in order");
-            let v = track.at(time).clamp(0.0, if name == "intensity" { f32::MAX } else { 180.0 });
+            let v = track
+                .at(time)
+                .clamp(0.0, if name == "intensity" { f32::MAX } else { 180.0 });
             table.insert(name.into(), toml::Value::Float(v as f64));
         }
         Ok(())
@@ -567,7 +597,10 @@ impl Loader<'_> {
         let (mut translate, mut rotate, mut scale) = (Vec::new(), Vec::new(), Vec::new());
         for (t, k, key, span) in &keys {
             if let Some(v) = k.translate {
-                translate.push((*t, self.vector(span.clone(), &format!("{key}.translate"), v)?));
+                translate.push((
+                    *t,
+                    self.vector(span.clone(), &format!("{key}.translate"), v)?,
+                ));
             }
             if let Some(r) = &k.rotate {
                 let axis = self.direction(span.clone(), &format!("{key}.rotate.axis"), r.axis)?;
@@ -638,7 +671,12 @@ impl FrameAnimation {
 }
 
 fn triple(v: Vec3) -> toml::Value {
-    toml::Value::Array(v.to_array().iter().map(|&x| toml::Value::Float(x as f64)).collect())
+    toml::Value::Array(
+        v.to_array()
+            .iter()
+            .map(|&x| toml::Value::Float(x as f64))
+            .collect(),
+    )
 }
 
 /// The camera's shutter as written (the reader checks it later; a malformed one reads as closed).

@@ -145,11 +145,7 @@ pub fn parse_scene_builder(source: &str, path: &Path) -> Result<SceneDraft> {
 /// [`parse_scene_builder`] at animation frame `frame` (`None`: the first frame of an animated
 /// file, else a still). A frame outside the file's `[animation] frames` is an error; a still
 /// file may be given any frame, which then only enters the scene's identity.
-pub fn parse_scene_builder_at(
-    source: &str,
-    path: &Path,
-    frame: Option<u32>,
-) -> Result<SceneDraft> {
+pub fn parse_scene_builder_at(source: &str, path: &Path, frame: Option<u32>) -> Result<SceneDraft> {
     // Strict: an array with more elements than the schema reads is an error, not truncated
     let file = toml::Deserializer::parse(source)
         .and_then(|document| SceneFile::deserialize(strict::Strict(document)));

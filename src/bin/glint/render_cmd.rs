@@ -165,8 +165,7 @@ fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure
                 args.scene.display()
             ))
         })?;
-        parse_scene_builder_at(&source, &args.scene, args.frame)
-            .map_err(advice::scene_failure)?
+        parse_scene_builder_at(&source, &args.scene, args.frame).map_err(advice::scene_failure)?
     };
     if args.frame.is_some() {
         // a glTF file has no keyframes here; the frame still names the render
