@@ -134,6 +134,9 @@ struct Settings {
 
 type Span = Option<Range<usize>>;
 
+/// Typed keys with their frame, key path and span.
+type Keys<K> = Vec<(f32, K, String, Span)>;
+
 impl Loader<'_> {
     /// Reads `[animation]` and every `keyframes` list, writes the keyed values of `frame` (the
     /// first frame when `None` and the file is animated) into the camera's and lights' tables,
@@ -272,7 +275,7 @@ impl Loader<'_> {
         spans: &[Spanned<toml::Table>],
         settings: &Settings,
         time_of: impl Fn(&K) -> (Option<f32>, Option<f32>),
-    ) -> Result<Option<(Interpolation, Vec<(f32, K, String, Span)>)>> {
+    ) -> Result<Option<(Interpolation, Keys<K>)>> {
         let table_span = Some(raw.span());
         let table = raw.get_mut();
         let interpolation = table.remove("interpolation");
@@ -317,7 +320,7 @@ impl Loader<'_> {
                 "is empty: give at least one key",
             ));
         }
-        let mut keys: Vec<(f32, K, String, Span)> = Vec::with_capacity(list.len());
+        let mut keys: Keys<K> = Vec::with_capacity(list.len());
         for (j, value) in list.into_iter().enumerate() {
             let key = format!("{owner}.keyframes[{j}]");
             let span = spans
@@ -619,7 +622,7 @@ impl Loader<'_> {
                     ScaleValue::PerAxis(v) => Vec3::from_array(v),
                 };
                 // a spline between scales of one sign never reaches zero; mixed signs would
-                if !s.is_finite() || s.abs().min_element() < 1e-6 || !(s.cmpgt(Vec3::ZERO).all()) {
+                if !s.is_finite() || s.abs().min_element() < 1e-6 || !s.cmpgt(Vec3::ZERO).all() {
                     return Err(self.invalid(
                         span.clone(),
                         format!("{key}.scale"),
