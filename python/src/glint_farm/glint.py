@@ -154,6 +154,8 @@ def merge(
 ) -> None:
     """Run `glint merge PARTS -o OUTPUT`; glint writes OUTPUT atomically (temporary + rename)."""
     out = Path(output).resolve()
+    # `out/shot_####.png`: the frames' folder may not exist yet (as the Slurm merge task does)
+    out.parent.mkdir(parents=True, exist_ok=True)
     run_checked(glint, ["merge", *map(str, parts), "-o", str(out)], cwd=out.parent)
 
 
