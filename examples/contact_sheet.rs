@@ -5,8 +5,8 @@
 //! cargo run --release --example contact_sheet [-- OUT.png]
 //! ```
 //!
-//! Each tile is exactly the frame `glint render examples/animation.toml --frame N --width 160
-//! --height 106` writes (the same library path), only tiled.
+//! Each tile is exactly the frame `glint render examples/animation.toml --frame N --width 144
+//! --height 96` writes (the same library path), only tiled.
 
 use std::path::{Path, PathBuf};
 
@@ -16,7 +16,7 @@ use glint::{render, write_image, RenderOptions};
 
 const COLUMNS: u32 = 4;
 const ROWS: u32 = 3;
-const TILE: (u32, u32) = (160, 106);
+const TILE: (u32, u32) = (144, 96);
 const GAP: u32 = 2;
 const STEP: u32 = 4;
 
