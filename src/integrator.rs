@@ -137,26 +137,25 @@ impl<'a> Integrator<'a> {
             };
         };
         let material = scene.material(hit.material);
-        let surface = hit.surface_with(material.uses_uv());
+        let mut surface = hit.surface_with(material.uses_uv());
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
         if hit.emission != Color::ZERO {
             // one-sided emitters light their front only; spheres are seen from outside
             return if entering { hit.emission } else { Color::ZERO };
         }
+        // the per-hit coefficients (textures, vertex colour); a normal map bends the normal
+        let material = material.shade(&hit, &mut surface);
         let (n, ng) = if entering {
             (surface.shading_normal, surface.geometric_normal)
         } else {
             (-surface.shading_normal, -surface.geometric_normal)
         };
         let point = surface.point;
-        let mut color = material.ka.evaluate(surface.uv) * settings.ambient;
-        if material.emits() {
-            // emissive surfaces emit from both sides (see crate::emitters)
-            color += material.ke.evaluate(surface.uv);
-        }
+        // emissive surfaces emit from both sides (see crate::emitters); ke is zero otherwise
+        let mut color = material.ka * settings.ambient + material.ke;
 
-        let kd = material.kd.evaluate(surface.uv);
+        let kd = material.kd;
         if kd != Color::ZERO || material.ks != Color::ZERO {
             color += self.direct_light(
                 point,

@@ -36,6 +36,7 @@ pub mod optics;
 pub mod render;
 pub mod sampler;
 pub mod sampling;
+pub mod shading;
 pub mod scene;
 pub mod scene_file;
 pub mod texture;

@@ -13,7 +13,15 @@
 //!
 //! [materials.floor]
 //! kd = { type = "checker", even = [0.9, 0.9, 0.9], odd = [0.1, 0.1, 0.1], size = 1 }
+//! ks = { type = "image", file = "spec.png" }          # also km, kt (colour textures)
+//! gloss = { type = "image", file = "rough.png" }      # red channel, linear
+//! normal_map = { type = "image", file = "n.png", strength = 1.0 }
+//! alpha_mask = { type = "image", file = "leaf.png", cutoff = 0.5 }
 //! ```
+//!
+//! The constant fields are what a surface without texture lookups uses; the optional
+//! [`MaterialMaps`] vary coefficients per hit, and [`crate::shading`] resolves both into the
+//! per-hit values the integrator uses.
 
 use crate::color::Color;
 use crate::math::Vec2;
@@ -94,6 +102,74 @@ pub struct Material {
     pub emit_samples: u32,
     /// How a primitive of the emitting surfaces is picked for a shadow ray.
     pub emit_sampling: EmitSampling,
+    /// Per-hit textures beyond `ka`, `kd` and `ke` (`None`: the constant fields hold everywhere,
+    /// the fast path).
+    pub maps: Option<Box<MaterialMaps>>,
+}
+
+/// The textured inputs of a material other than `ka`, `kd` and `ke`. When a map is present it
+/// replaces the matching constant field at every hit (the constant field then holds the map's
+/// mean, for the few uses that need one value).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialMaps {
+    /// Specular highlight weight.
+    pub ks: Option<Texture>,
+    /// Mirror reflection weight.
+    pub km: Option<Texture>,
+    /// Transmission weight.
+    pub kt: Option<Texture>,
+    /// Lobe width: the red channel of a linear image, times the map's factor's red.
+    pub gloss: Option<ImageMap>,
+    /// Tangent-space normal map.
+    pub normal: Option<NormalMap>,
+    /// Per-texel cut-out.
+    pub alpha: Option<AlphaMask>,
+    /// glTF metallic–roughness inputs evaluated per hit (replaces every coefficient but `ke`).
+    pub pbr: Option<PbrMaps>,
+}
+
+/// A tangent-space normal map (linear data, `n = 2·texel − 1`, +x along the tangent, +y along
+/// the bitangent = image up, +z along the normal).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalMap {
+    /// The image (its factor is ignored).
+    pub map: ImageMap,
+    /// Multiplies the x and y components before normalising (glTF's `normalTexture.scale`).
+    pub strength: f32,
+}
+
+/// An alpha cut-out: a hit is kept where `texture alpha × factor × vertex alpha ≥ cutoff`, and
+/// camera, secondary and shadow rays pass straight through elsewhere.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlphaMask {
+    /// The image whose alpha channel is read (`None`: 1).
+    pub map: Option<ImageMap>,
+    /// Multiplies the alpha (glTF's `baseColorFactor` alpha).
+    pub factor: f32,
+    /// The threshold (glTF's `alphaCutoff`, 0.5 by default).
+    pub cutoff: f32,
+}
+
+/// glTF's metallic–roughness parameters with their textures, mapped per hit by
+/// [`crate::shading::pbr_coefficients`] (the formulas of docs/gltf.md).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PbrMaps {
+    /// baseColorTexture with `factor` = baseColorFactor's RGB (`None`: `base_color`).
+    pub base: Option<ImageMap>,
+    /// baseColorFactor's RGB when there is no texture.
+    pub base_color: Color,
+    /// metallicRoughnessTexture (linear; B = metal, G = roughness), if any.
+    pub metal_rough: Option<ImageMap>,
+    /// metallicFactor.
+    pub metallic: f32,
+    /// roughnessFactor.
+    pub roughness: f32,
+    /// `KHR_materials_transmission` factor.
+    pub transmission: f32,
+    /// `KHR_materials_ior`.
+    pub ior: f32,
+    /// BLEND's constant alpha (1 otherwise): the covered fraction.
+    pub coverage: f32,
 }
 
 /// How shadow rays choose among the primitives of an emissive material.
@@ -109,7 +185,19 @@ pub enum EmitSampling {
 impl Material {
     /// True when a texture of the material reads texture coordinates (so hits must compute them).
     pub fn uses_uv(&self) -> bool {
-        self.ka.uses_uv() || self.kd.uses_uv() || self.ke.uses_uv()
+        self.ka.uses_uv() || self.kd.uses_uv() || self.ke.uses_uv() || self.maps.is_some()
+    }
+
+    /// The alpha cut-out, if the material has one.
+    #[inline]
+    pub fn alpha_mask(&self) -> Option<&AlphaMask> {
+        self.maps.as_ref()?.alpha.as_ref()
+    }
+
+    /// The normal map, if the material has one.
+    #[inline]
+    pub fn normal_map(&self) -> Option<&NormalMap> {
+        self.maps.as_ref()?.normal.as_ref()
     }
 
     /// True when the material emits light (`ke` is not constant black).
@@ -134,6 +222,7 @@ impl Default for Material {
             ke: Texture::Constant(Color::ZERO),
             emit_samples: 16,
             emit_sampling: EmitSampling::Power,
+            maps: None,
         }
     }
 }

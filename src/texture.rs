@@ -69,6 +69,9 @@ pub struct ImageTexture {
     texels: Texels,
     /// Linear value of each 8-bit RGB code (sRGB or `/255`).
     decode: Box<[f32; 256]>,
+    /// Channels in the source file (1 grey, 2 grey + alpha, 3 RGB, 4 RGBA), for keys that need
+    /// colour or alpha data to mean anything (normal maps, alpha masks).
+    channels: u8,
 }
 
 /// How an image is looked up: wrap modes and filter (glTF's sampler). Kept apart from the
@@ -138,6 +141,10 @@ impl ImageTexture {
         }
         let decoded = image::load_from_memory_with_format(bytes, format)
             .map_err(|e| TextureError(format!("{name}: cannot decode the image: {e}")))?;
+        let channels = decoded.color().channel_count();
+        let with_channels = |t: Result<Self, TextureError>| {
+            t.map(|t| ImageTexture { channels, ..t })
+        };
         if matches!(format, F::OpenExr | F::Hdr) {
             let rgba = decoded.to_rgba32f();
             let (w, h) = rgba.dimensions();
@@ -146,11 +153,41 @@ impl ImageTexture {
                 .chunks_exact(4)
                 .map(|c| [c[0], c[1], c[2], c[3]])
                 .collect();
-            return Self::from_rgba32f(name, w, h, data);
+            return with_channels(Self::from_rgba32f(name, w, h, data));
         }
         let rgba = decoded.to_rgba8();
         let (w, h) = rgba.dimensions();
-        Self::from_rgba8(name, w, h, rgba.into_raw(), space)
+        with_channels(Self::from_rgba8(name, w, h, rgba.into_raw(), space))
+    }
+
+    /// Channels of the source image: 1 grey, 2 grey + alpha, 3 RGB, 4 RGBA (4 for images made
+    /// from RGBA data).
+    pub fn channels(&self) -> u8 {
+        self.channels
+    }
+
+    /// Why the image cannot serve as a normal map (which needs three channels), if it cannot.
+    pub fn normal_map_problem(&self) -> Option<String> {
+        (self.channels < 3).then(|| {
+            format!(
+                "{}: a normal map needs RGB data, but the image has {} channel{}",
+                self.name,
+                self.channels,
+                if self.channels == 1 { "" } else { "s" }
+            )
+        })
+    }
+
+    /// Why the image cannot serve as an alpha mask (which needs an alpha channel), if it cannot.
+    pub fn alpha_mask_problem(&self) -> Option<String> {
+        (self.channels != 2 && self.channels != 4).then(|| {
+            format!(
+                "{}: an alpha mask needs an alpha channel, but the image has none ({} channel{})",
+                self.name,
+                self.channels,
+                if self.channels == 1 { "" } else { "s" }
+            )
+        })
     }
 
     /// True when the texels are stored as floats (EXR, HDR): linear whatever the colour space.
@@ -183,6 +220,7 @@ impl ImageTexture {
             height,
             texels: Texels::Rgba8(texels),
             decode: decode_table(space),
+            channels: 4,
         })
     }
 
@@ -210,6 +248,7 @@ impl ImageTexture {
             height,
             texels: Texels::RgbaF32(data),
             decode: decode_table(ColorSpace::Linear),
+            channels: 4,
         })
     }
 
@@ -541,6 +580,17 @@ mod tests {
         );
         assert_eq!(t.sample(Vec2::new(0.5, 0.75), &s), [0.0, 0.0, 1.0, 1.0]);
         assert_eq!(t.memory_bytes(), 8);
+        assert_eq!(t.channels(), 4);
+        assert!(t.normal_map_problem().is_none() && t.alpha_mask_problem().is_none());
+        let mut grey = Vec::new();
+        image::GrayImage::from_raw(1, 1, vec![7])
+            .unwrap()
+            .write_to(&mut std::io::Cursor::new(&mut grey), image::ImageFormat::Png)
+            .unwrap();
+        let t = ImageTexture::decode(&grey, ColorSpace::Linear, "g.png").unwrap();
+        assert_eq!(t.channels(), 1);
+        assert!(t.normal_map_problem().unwrap().contains("1 channel"));
+        assert!(t.alpha_mask_problem().unwrap().contains("no"));
     }
 
     #[test]

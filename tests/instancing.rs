@@ -314,6 +314,8 @@ fn grid(n: u32) -> TriangleMesh {
         }
     }
     TriangleMesh {
+        colors: None,
+        tangents: None,
         positions,
         normals: None,
         uvs: None,

@@ -124,6 +124,27 @@ impl Shape {
         }
     }
 
+    /// The direction of increasing `u` and the handedness `w` of the bitangent `w·(n × t)`
+    /// pointing to decreasing `v` (the image's up), for shapes whose texture coordinates are
+    /// affine in the point (quads, planes); `None` for the others, whose normal maps use an
+    /// arbitrary fixed tangent ([`mesh::any_perpendicular`]).
+    pub fn uv_tangent(&self) -> Option<(Vec3, f32)> {
+        let (n, dpdu, dpdv) = match self {
+            Shape::Quad(q) => (q.normal(), q.edge1, q.edge2),
+            Shape::Plane(p) => {
+                let frame = crate::math::Frame::from_z(p.normal);
+                (p.normal, frame.x, frame.y)
+            }
+            _ => return None,
+        };
+        let w = if n.cross(dpdu).dot(-dpdv) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        Some((dpdu.normalize_or_zero(), w))
+    }
+
     /// Short name, as in the scene format.
     pub fn type_name(&self) -> &'static str {
         match self {

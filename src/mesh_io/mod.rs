@@ -432,6 +432,8 @@ fn finish_mesh(
 
     Ok(LoadedMesh {
         mesh: TriangleMesh {
+            colors: None,
+            tangents: None,
             positions: raw.positions,
             normals,
             uvs: raw.uvs,

@@ -208,13 +208,21 @@ impl SceneBuilder {
     /// this lets a caller refuse a scene that would not fit before allocating it.
     pub fn memory_estimate(&self) -> u64 {
         let per_object = std::mem::size_of::<Object>() as u64 + BVH_BYTES_PER_OBJECT;
+        let normal_mapped = self.materials.iter().any(|m| m.normal_map().is_some());
         let mut bytes = self.objects.len() as u64 * per_object;
         for geometry in &self.geometries {
             bytes += std::mem::size_of::<Geometry>() as u64;
             bytes += match geometry {
                 GeometryDraft::Shape(..) => 0,
                 GeometryDraft::Mesh(mesh, _) => {
+                    let tangents = if normal_mapped && mesh.tangents.is_none() && mesh.uvs.is_some()
+                    {
+                        mesh.positions.len() as u64 * 16
+                    } else {
+                        0
+                    };
                     mesh_data_bytes(mesh) as u64
+                        + tangents
                         + mesh.triangles.len() as u64 * ACCEL_BYTES_PER_TRIANGLE
                 }
                 GeometryDraft::Group(objects) => objects.len() as u64 * per_object,
@@ -223,13 +231,11 @@ impl SceneBuilder {
         // each decoded image once, however many materials share it
         let mut images: Vec<*const crate::texture::ImageTexture> = Vec::new();
         for material in &self.materials {
-            for texture in [&material.ka, &material.kd] {
-                if let Texture::Image(map) = texture {
-                    let p = std::sync::Arc::as_ptr(&map.image);
-                    if !images.contains(&p) {
-                        images.push(p);
-                        bytes += map.image.memory_bytes() as u64;
-                    }
+            for map in crate::shading::image_maps(material) {
+                let p = std::sync::Arc::as_ptr(&map.image);
+                if !images.contains(&p) {
+                    images.push(p);
+                    bytes += map.image.memory_bytes() as u64;
                 }
             }
         }
@@ -324,11 +330,17 @@ impl SceneBuilder {
         let start = std::time::Instant::now();
         let camera_description = self.camera.unwrap_or_default();
         let shutter = camera_description.shutter;
+        let alpha_masked = self.materials.iter().any(|m| m.alpha_mask().is_some());
+        let normal_mapped = self.materials.iter().any(|m| m.normal_map().is_some());
         let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
         for draft in self.geometries {
             let built = match draft {
                 GeometryDraft::Shape(s, m) => Geometry::Shape(s, m),
-                GeometryDraft::Mesh(data, m) => {
+                GeometryDraft::Mesh(mut data, m) => {
+                    if normal_mapped && data.tangents.is_none() {
+                        // any material may reach any mesh through instance overrides
+                        data.tangents = crate::geometry::mesh::generate_tangents(&data);
+                    }
                     Geometry::Mesh(Box::new(Mesh::with_options(data, &self.mesh_bvh)), m)
                 }
                 GeometryDraft::Group(objects) => Geometry::Group(ObjectSet::new(
@@ -364,6 +376,7 @@ impl SceneBuilder {
             build_seconds: start.elapsed().as_secs_f64(),
             warnings: self.warnings,
             environment: self.environment,
+            alpha_masked,
         })
     }
 
@@ -657,6 +670,8 @@ mod tests {
     #[test]
     fn mesh_indices_and_array_lengths_are_checked_before_the_bvh_indexes_them() {
         let mesh = |triangles: Vec<[u32; 3]>, normals: usize| TriangleMesh {
+            colors: None,
+            tangents: None,
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
             normals: (normals > 0).then(|| vec![Vec3::Z; normals]),
             uvs: None,

@@ -148,7 +148,25 @@ pub(super) fn check_material(m: &Material, limits: &Limits) -> Result<(), Proble
     check_color(m.kt).map_err(|e| ("kt", e))?;
     check_non_negative(m.shininess).map_err(|e| ("shininess", e))?;
     check_non_negative(m.gloss).map_err(|e| ("gloss", e))?;
-    check_positive(m.ior).map_err(|e| ("ior", e))
+    check_positive(m.ior).map_err(|e| ("ior", e))?;
+    if let Some(maps) = &m.maps {
+        for (key, t) in [("ks", &maps.ks), ("km", &maps.km), ("kt", &maps.kt)] {
+            if let Some(t) = t {
+                check_texture(key, t)?;
+            }
+        }
+        if let Some(n) = &maps.normal {
+            if !n.strength.is_finite() {
+                return Err(("normal_map.strength", "must be finite".into()));
+            }
+        }
+        if let Some(a) = &maps.alpha {
+            if !(a.factor.is_finite() && a.cutoff.is_finite()) {
+                return Err(("alpha_mask.cutoff", "must be finite".into()));
+            }
+        }
+    }
+    Ok(())
 }
 
 pub(super) fn check_light(light: &Light, limits: &Limits) -> Result<(), Problem> {
@@ -297,6 +315,16 @@ pub(super) fn check_mesh(mesh: &TriangleMesh) -> Result<(), Problem> {
         }
         if let Some(bad) = normals.iter().position(|v| !v.is_finite()) {
             return Err(("normals", format!("normal {bad} is not finite")));
+        }
+    }
+    for (key, values) in [("colors", &mesh.colors), ("tangents", &mesh.tangents)] {
+        if let Some(values) = values {
+            if values.len() != n {
+                return Err((key, format!("{} values for {n} positions", values.len())));
+            }
+            if let Some(bad) = values.iter().position(|v| !v.iter().all(|x| x.is_finite())) {
+                return Err((key, format!("value {bad} is not finite")));
+            }
         }
     }
     if let Some(uvs) = &mesh.uvs {

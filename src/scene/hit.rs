@@ -95,6 +95,42 @@ impl<'a> Hit<'a> {
         }
     }
 
+    /// The interpolated vertex colour (linear RGBA) at the hit, on meshes with colours.
+    #[inline]
+    pub fn vertex_color(&self) -> Option<[f32; 4]> {
+        match self.leaf {
+            Leaf::Mesh(mesh, h) => mesh.data.color_at(&h),
+            Leaf::Shape(..) => None,
+        }
+    }
+
+    /// The world-space tangent along `+u` (not yet orthogonal to the shading normal, not unit)
+    /// and the bitangent handedness at the hit (see [`crate::geometry::mesh`]); `None` where the
+    /// surface has no tangents. A mirroring transform flips the handedness, since normals and
+    /// tangents transform differently.
+    #[inline]
+    pub fn tangent(&self) -> Option<(crate::math::Vec3, f32)> {
+        let (t, w) = match self.leaf {
+            Leaf::Mesh(mesh, h) => mesh.data.tangent_at(&h)?,
+            Leaf::Shape(shape, _) => shape.uv_tangent()?,
+        };
+        match &self.transform {
+            Some(transform) if !transform.is_identity() => {
+                let m = transform.matrix();
+                let flip = if m.determinant() < 0.0 { -1.0 } else { 1.0 };
+                Some((m.transform_vector3(t), w * flip))
+            }
+            _ => Some((t, w)),
+        }
+    }
+
+    /// True when the hit lies on `shape` (the same object in memory), for shadow rays that must
+    /// not count the light they aim at as a blocker.
+    #[inline]
+    pub fn is_on_shape(&self, shape: &Shape) -> bool {
+        matches!(self.leaf, Leaf::Shape(s, _) if std::ptr::eq(s, shape))
+    }
+
     /// The name of the kind of surface hit (for diagnostics).
     pub fn surface_kind(&self) -> &'static str {
         match self.leaf {

@@ -316,6 +316,50 @@ fn material(h: &mut ContentHasher, m: &Material) {
     texture(h, &m.ke);
     h.u32(m.emit_samples);
     h.u8(m.emit_sampling as u8);
+    // hashed only when present, so that materials without maps keep the identities they had
+    // before maps existed (checkpoints and farm parts of such scenes stay valid)
+    if let Some(maps) = &m.maps {
+        h.str("maps");
+        material_maps(h, maps);
+    }
+}
+
+fn image_map(h: &mut ContentHasher, map: &crate::texture::ImageMap) {
+    texture(h, &Texture::Image(map.clone()));
+}
+
+fn optional<T>(h: &mut ContentHasher, v: &Option<T>, f: impl FnOnce(&mut ContentHasher, &T)) {
+    match v {
+        None => h.u8(0),
+        Some(v) => {
+            h.u8(1);
+            f(h, v);
+        }
+    }
+}
+
+fn material_maps(h: &mut ContentHasher, maps: &crate::material::MaterialMaps) {
+    for t in [&maps.ks, &maps.km, &maps.kt] {
+        optional(h, t, |h, t| texture(h, t));
+    }
+    optional(h, &maps.gloss, |h, m| image_map(h, m));
+    optional(h, &maps.normal, |h, n| {
+        image_map(h, &n.map);
+        h.f32(n.strength);
+    });
+    optional(h, &maps.alpha, |h, a| {
+        optional(h, &a.map, |h, m| image_map(h, m));
+        h.f32(a.factor);
+        h.f32(a.cutoff);
+    });
+    optional(h, &maps.pbr, |h, p| {
+        optional(h, &p.base, |h, m| image_map(h, m));
+        h.vec3(p.base_color);
+        optional(h, &p.metal_rough, |h, m| image_map(h, m));
+        for v in [p.metallic, p.roughness, p.transmission, p.ior, p.coverage] {
+            h.f32(v);
+        }
+    });
 }
 
 fn light(h: &mut ContentHasher, l: &Light) {
@@ -515,6 +559,16 @@ fn geometry(h: &mut ContentHasher, g: &Geometry) {
             for t in &data.triangles {
                 for &i in t {
                     h.u32(i);
+                }
+            }
+            // like material maps: only when present, so older meshes hash as before
+            for (tag, attribute) in [("colors", &data.colors), ("tangents", &data.tangents)] {
+                if let Some(values) = attribute {
+                    h.str(tag);
+                    h.len(values.len());
+                    for v in values.iter().flatten() {
+                        h.f32(*v);
+                    }
                 }
             }
         }

@@ -11,6 +11,7 @@
 //! [`SceneBuilder::build`] checks everything a renderable scene needs. A [`Scene`]'s fields are
 //! private: it can only be made by the builder, and changed only by [`Scene::set_resolution`].
 
+mod alpha;
 pub mod builder;
 mod checks;
 pub mod graph;
@@ -57,6 +58,10 @@ pub struct Scene {
     build_seconds: f64,
     warnings: Vec<String>,
     environment: Option<crate::environment::Environment>,
+    /// Whether a material has an alpha cut-out: only then do hits take the loop of
+    /// [`alpha`] past cut-away surfaces, and shadow rays the closest-hit loop instead of the
+    /// plain any-hit query.
+    alpha_masked: bool,
 }
 
 impl Scene {
@@ -118,19 +123,36 @@ impl Scene {
         self.camera = Camera::new(&self.camera_description, width, height);
     }
 
-    /// The closest hit along `ray` in `(0, t_max)`.
+    /// The closest hit along `ray` in `(0, t_max)`, passing through alpha cut-outs.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
+        let hit = self.intersect_surfaces(ray, t_max);
+        if self.alpha_masked {
+            self.past_cut_outs(ray, t_max, hit)
+        } else {
+            hit
+        }
+    }
+
+    /// The closest hit of any surface, alpha cut-outs included.
+    #[inline]
+    fn intersect_surfaces(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
         let mut best = None;
         self.top
             .intersect(&self.geometries, ray, t_max, None, &mut best);
         best
     }
 
-    /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays.
+    /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays
+    /// (cut-away parts of alpha-masked surfaces do not block).
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.top.occluded(&self.geometries, ray, t_max, u32::MAX)
+        let blocked = self.top.occluded(&self.geometries, ray, t_max, u32::MAX);
+        if blocked && self.alpha_masked {
+            self.occluded_past_cut_outs(ray, t_max, None)
+        } else {
+            blocked
+        }
     }
 
     /// Like [`Scene::occluded`], for a shadow ray towards light `light`: the light's own emitting
@@ -144,7 +166,16 @@ impl Scene {
             .copied()
             .flatten()
             .unwrap_or(u32::MAX);
-        self.top.occluded(&self.geometries, ray, t_max, skip)
+        let blocked = self.top.occluded(&self.geometries, ray, t_max, skip);
+        if blocked && self.alpha_masked {
+            let shape = match self.top.objects.get(skip as usize).map(|o| &o.kind) {
+                Some(ObjectKind::Shape(shape)) => Some(shape),
+                _ => None,
+            };
+            self.occluded_past_cut_outs(ray, t_max, shape)
+        } else {
+            blocked
+        }
     }
 
     /// The material of an id.

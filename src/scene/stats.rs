@@ -25,6 +25,7 @@ pub(super) fn mesh_data_bytes(m: &TriangleMesh) -> usize {
         + m.normals.as_ref().map_or(0, |n| n.len() * 12)
         + m.uvs.as_ref().map_or(0, |u| u.len() * 8)
         + m.triangles.len() * 12
+        + m.attribute_bytes()
 }
 
 /// What a mesh's acceleration structure takes per triangle, about: packs of four triangles that

@@ -6,6 +6,7 @@
 //! name the file, the line and column or the key path, and what is expected.
 
 pub mod gltf;
+mod materials;
 mod objects;
 mod references;
 mod schema;
@@ -547,9 +548,6 @@ impl Loader<'_> {
             Some(t) => self.color_or_texture(span.clone(), &key("ka"), t, ColorSpace::Srgb)?,
             None => kd.clone(),
         };
-        let opt_color = |k: &str, v: Option<Triple>| -> Result<Color> {
-            v.map_or(Ok(Color::ZERO), |c| self.color(span.clone(), &key(k), c))
-        };
         let ke = match &m.ke {
             Some(t) => self.color_or_texture(span.clone(), &key("ke"), t, ColorSpace::Srgb)?,
             None => Texture::Constant(Color::ZERO),
@@ -573,24 +571,24 @@ impl Loader<'_> {
                 format!("must be a positive index of refraction, got {ior}"),
             ));
         }
-        Ok(Material {
+        let mut material = Material {
             name: name.to_string(),
             ka,
             kd,
-            ks: opt_color("ks", m.ks)?,
             shininess: self.non_negative(
                 span.clone(),
                 &key("shininess"),
                 m.shininess.unwrap_or(32.0),
             )?,
-            km: opt_color("km", m.km)?,
-            kt: opt_color("kt", m.kt)?,
             ior,
-            gloss: self.non_negative(span.clone(), &key("gloss"), m.gloss.unwrap_or(0.0))?,
             ke,
             emit_samples: m.emit_samples.unwrap_or(16),
             emit_sampling,
-        })
+            ..Material::default()
+        };
+        // ks, km, kt, gloss, normal_map, alpha_mask (src/scene_file/materials.rs)
+        self.material_maps(name, m, span, &mut material)?;
+        Ok(material)
     }
 
     /// The value of a key that takes a colour or a texture (`kd`, `ka`; any future colour key

@@ -99,15 +99,81 @@ pub struct CameraTable {
 pub struct MaterialTable {
     pub ka: Option<TextureValue>,
     pub kd: Option<TextureValue>,
-    pub ks: Option<Triple>,
+    pub ks: Option<TextureValue>,
     pub shininess: Option<f32>,
-    pub km: Option<Triple>,
-    pub kt: Option<Triple>,
+    pub km: Option<TextureValue>,
+    pub kt: Option<TextureValue>,
     pub ior: Option<f32>,
-    pub gloss: Option<f32>,
+    pub gloss: Option<GlossValue>,
     pub ke: Option<TextureValue>,
+    /// `normal_map = { type = "image", file = "n.png", strength = 1 }`.
+    pub normal_map: Option<MapTable>,
+    /// `alpha_mask = { type = "image", file = "leaf.png", cutoff = 0.5 }`.
+    pub alpha_mask: Option<MapTable>,
     pub emit_samples: Option<u32>,
     pub emit_sampling: Option<String>,
+}
+
+/// An image table of a data key (`normal_map`, `alpha_mask`, `gloss`): the keys of
+/// [`ImageValue`] plus the key's own (`strength`, `cutoff`), checked by the reader.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapTable {
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub file: String,
+    pub scale: Option<ScaleUv>,
+    pub offset: Option<[f32; 2]>,
+    pub wrap: Option<WrapName>,
+    pub filter: Option<FilterName>,
+    pub strength: Option<f32>,
+    pub cutoff: Option<f32>,
+}
+
+impl MapTable {
+    /// The image keys.
+    pub fn image(&self) -> ImageValue {
+        ImageValue {
+            file: self.file.clone(),
+            scale: self.scale,
+            offset: self.offset,
+            wrap: self.wrap,
+            filter: self.filter,
+        }
+    }
+}
+
+/// `gloss = 0.2` or `gloss = { type = "image", file = "rough.png" }` (red channel, linear).
+#[derive(Debug, Clone)]
+pub enum GlossValue {
+    Number(f32),
+    Image(MapTable),
+}
+
+impl<'de> Deserialize<'de> for GlossValue {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct GlossVisitor;
+        impl<'de> Visitor<'de> for GlossVisitor {
+            type Value = GlossValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or { type = \"image\", file = \"rough.png\" }")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<GlossValue, E> {
+                Ok(GlossValue::Number(v as f32))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<GlossValue, E> {
+                Ok(GlossValue::Number(v as f32))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<GlossValue, E> {
+                Ok(GlossValue::Number(v as f32))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<GlossValue, A::Error> {
+                MapTable::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(GlossValue::Image)
+            }
+        }
+        deserializer.deserialize_any(GlossVisitor)
+    }
 }
 
 /// A colour, or a procedural texture table.

@@ -20,11 +20,16 @@
 //! receives E = πL, so its diffuse term is (1 − F0)·ρ/π·πL = (1 − F0)L, and its mirror term
 //! reflects F0·L: the sum is L, as it should be.
 //!
-//! A texture can only vary `kd` and `ka` (glint's other coefficients are constant colours), so
-//! `km`, `ks` and `kt` use the factor times the texture's mean colour.
+//! The same formulas run per hit ([`crate::shading::pbr_coefficients`]) when the material has a
+//! baseColor or metallicRoughness texture or the primitive has `COLOR_0`: ρ, m and r are then
+//! read at the hit's texture coordinates and vertex colour. The material's constant fields hold
+//! the values at the textures' means (for summaries and the few uses that need one value).
+//! `normalTexture` (with its `scale`) becomes a normal map; alphaMode MASK with a textured or
+//! vertex-coloured alpha becomes a per-texel cut-out ([`crate::material::AlphaMask`]).
 
 use crate::color::Color;
-use crate::material::{Material, Texture};
+use crate::material::{AlphaMask, Material, MaterialMaps, NormalMap, PbrMaps, Texture};
+use crate::shading::pbr_coefficients;
 use crate::texture::{Filter, ImageMap, Sampler, UvTransform, Wrap};
 
 use super::document::Document;
@@ -35,7 +40,7 @@ use super::GltfError;
 pub struct PbrParameters {
     /// Name for messages and summaries.
     pub name: String,
-    /// baseColorFactor's RGB × the mean vertex colour (linear).
+    /// baseColorFactor's RGB (linear).
     pub base_color: Color,
     /// baseColorFactor's alpha.
     pub alpha: f32,
@@ -55,20 +60,22 @@ pub struct PbrParameters {
     pub unlit: bool,
     /// alphaMode BLEND.
     pub blend: bool,
+    /// metallicRoughnessTexture (linear; B = metal, G = roughness), if any.
+    pub metal_rough: Option<ImageMap>,
+    /// normalTexture with its `scale`, if any.
+    pub normal: Option<NormalMap>,
+    /// alphaMode MASK's alphaCutoff (`None`: not MASK).
+    pub mask_cutoff: Option<f32>,
+    /// Whether the primitives using this material have `COLOR_0`.
+    pub vertex_colors: bool,
 }
 
 /// Highest Blinn–Phong exponent the mapping gives (roughness → 0 would give infinity).
-pub const MAX_SHININESS: f32 = 1.0e4;
+pub const MAX_SHININESS: f32 = crate::shading::MAX_SHININESS;
 
 /// The mapping of the module doc's table.
 pub fn map_material(p: &PbrParameters) -> Material {
     let pi = std::f32::consts::PI;
-    let m = p.metallic.clamp(0.0, 1.0);
-    let t = p.transmission.clamp(0.0, 1.0);
-    let eta = p.ior;
-    // glTF's ior 0 means "no refraction, treat as 1.5 for reflection" is not in the spec; the
-    // reader refuses it, so eta ≥ 1 here except by construction in tests
-    let f0 = ((eta - 1.0) / (eta + 1.0)).powi(2);
     let rho_mean = match &p.base_texture {
         Some(map) => {
             let [r, g, b, _] = map.image.mean();
@@ -76,13 +83,26 @@ pub fn map_material(p: &PbrParameters) -> Material {
         }
         None => p.base_color,
     };
+    let (m_mean, r_mean) = match &p.metal_rough {
+        Some(map) => {
+            let [_, g, b, _] = map.image.mean();
+            (p.metallic * b, p.roughness * g)
+        }
+        None => (p.metallic, p.roughness),
+    };
     // BLEND: the see-through part 1 − alpha passes straight on (kt with ior 1)
-    let (coverage, blend_pass) = if p.blend {
-        (p.alpha.clamp(0.0, 1.0), 1.0 - p.alpha.clamp(0.0, 1.0))
+    let coverage = if p.blend {
+        p.alpha.clamp(0.0, 1.0)
     } else {
-        (1.0, 0.0)
+        1.0
+    };
+    let mut maps = MaterialMaps {
+        normal: p.normal.clone(),
+        alpha: cut_out(p),
+        ..MaterialMaps::default()
     };
     if p.unlit {
+        let blend_pass = 1.0 - coverage;
         return Material {
             name: p.name.clone(),
             kd: scaled(p, coverage / pi),
@@ -92,36 +112,69 @@ pub fn map_material(p: &PbrParameters) -> Material {
             // shown by the rays that hit it, but not a light: unlit is a look, not a lamp
             ke: Texture::Constant(rho_mean),
             emit_samples: 0,
+            maps: boxed(maps),
             ..Material::default()
         };
     }
-    let diffuse = (1.0 - m) * (1.0 - t) * (1.0 - f0) * coverage;
-    let fresnel = (Color::splat((1.0 - m) * f0) + rho_mean * m) * coverage;
-    let alpha = p.roughness.clamp(0.0, 1.0).powi(2);
-    let shininess = if alpha > 0.0 {
-        (2.0 / (alpha * alpha) - 2.0).clamp(0.0, MAX_SHININESS)
-    } else {
-        MAX_SHININESS
-    };
-    let kt_glass = rho_mean * (t * (1.0 - m) * coverage);
-    let (kt, ior) = if blend_pass > 0.0 && t == 0.0 {
-        (Color::splat(blend_pass), 1.0)
-    } else {
-        (kt_glass + Color::splat(blend_pass), eta)
-    };
+    let c = pbr_coefficients(rho_mean, m_mean, r_mean, p.transmission, p.ior, coverage);
+    // kd and ka keep the base texture (an image map) with this scalar factor
+    let f0 = ((p.ior - 1.0) / (p.ior + 1.0)).powi(2);
+    let diffuse = (1.0 - m_mean.clamp(0.0, 1.0))
+        * (1.0 - p.transmission.clamp(0.0, 1.0))
+        * (1.0 - f0)
+        * coverage;
+    if p.base_texture.is_some() || p.metal_rough.is_some() || p.vertex_colors {
+        maps.pbr = Some(PbrMaps {
+            base: p.base_texture.as_ref().map(|map| ImageMap {
+                factor: p.base_color,
+                ..map.clone()
+            }),
+            base_color: p.base_color,
+            metal_rough: p.metal_rough.clone(),
+            metallic: p.metallic,
+            roughness: p.roughness,
+            transmission: p.transmission,
+            ior: p.ior,
+            coverage,
+        });
+    }
     Material {
         name: p.name.clone(),
         kd: scaled(p, diffuse / pi),
         ka: scaled(p, diffuse),
-        ks: fresnel * ((shininess + 8.0) / (8.0 * pi)),
-        shininess,
-        km: fresnel,
-        kt,
-        ior,
-        gloss: (2.0 * alpha).min(1.0),
+        ks: c.ks,
+        shininess: c.shininess,
+        km: c.km,
+        kt: c.kt,
+        ior: c.ior,
+        gloss: c.gloss,
         ke: Texture::Constant(p.emissive),
+        maps: boxed(maps),
         ..Material::default()
     }
+}
+
+fn boxed(maps: MaterialMaps) -> Option<Box<MaterialMaps>> {
+    (maps != MaterialMaps::default()).then(|| Box::new(maps))
+}
+
+/// The per-texel cut-out: MASK, or BLEND's texel × vertex alpha at 0.5, when the alpha can vary
+/// (a base-colour texture or vertex colours); a constant MASK is decided by the importer.
+fn cut_out(p: &PbrParameters) -> Option<AlphaMask> {
+    if p.base_texture.is_none() && !p.vertex_colors {
+        return None;
+    }
+    let (factor, cutoff) = match (p.mask_cutoff, p.blend) {
+        (Some(cutoff), _) => (p.alpha, cutoff),
+        // BLEND: the factor's alpha is the coverage already (kt); the varying part cuts at ½
+        (None, true) => (1.0, 0.5),
+        (None, false) => return None,
+    };
+    Some(AlphaMask {
+        map: p.base_texture.clone(),
+        factor,
+        cutoff,
+    })
 }
 
 /// `s × ρ` as a texture: the image times the factor, or a constant.
@@ -135,17 +188,17 @@ fn scaled(p: &PbrParameters, s: f32) -> Texture {
     }
 }
 
-/// Reads material `index` (`None`: glTF's default material) with the vertex-colour mean
-/// `vertex_color` folded into the base colour.
+/// Reads material `index` (`None`: glTF's default material) for primitives with
+/// (`vertex_colors`) or without `COLOR_0`.
 pub fn read_material(
     doc: &mut Document,
     index: Option<usize>,
-    vertex_color: Color,
+    vertex_colors: bool,
 ) -> Result<(PbrParameters, AlphaCut), GltfError> {
     let Some(index) = index else {
         let p = PbrParameters {
             name: "<gltf default>".into(),
-            base_color: vertex_color,
+            base_color: Color::ONE,
             alpha: 1.0,
             base_texture: None,
             metallic: 1.0,
@@ -155,6 +208,10 @@ pub fn read_material(
             emissive: Color::ZERO,
             unlit: false,
             blend: false,
+            metal_rough: None,
+            normal: None,
+            mask_cutoff: None,
+            vertex_colors,
         };
         return Ok((p, AlphaCut::Opaque));
     };
@@ -174,10 +231,10 @@ pub fn read_material(
         finite(r, "pbrMetallicRoughness.baseColorFactor")?,
         finite(g, "pbrMetallicRoughness.baseColorFactor")?,
         finite(b, "pbrMetallicRoughness.baseColorFactor")?,
-    ) * vertex_color;
+    );
     let alpha = finite(a, "pbrMetallicRoughness.baseColorFactor")?;
-    let mut metallic = finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?;
-    let mut roughness = finite(
+    let metallic = finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?;
+    let roughness = finite(
         pbr.roughness_factor(),
         "pbrMetallicRoughness.roughnessFactor",
     )?;
@@ -212,15 +269,31 @@ pub fn read_material(
         }
         None => emissive,
     };
-    // glint's gloss and km are one value per material: the texture's mean (B = metal,
-    // G = roughness, linear data) scales the factors, as docs/gltf.md says
-    if let Some(info) = pbr.metallic_roughness_texture() {
-        let tkey = format!("{key}.pbrMetallicRoughness.metallicRoughnessTexture");
-        let image = doc.image(info.texture().source().index(), false, &tkey)?;
-        let [_, g, b, _] = image.mean();
-        metallic *= b;
-        roughness *= g;
-    }
+    let metal_rough = match pbr.metallic_roughness_texture() {
+        Some(info) => {
+            let tkey = format!("{key}.pbrMetallicRoughness.metallicRoughnessTexture");
+            Some(texture_map(
+                doc,
+                &info.texture(),
+                info.texture_transform(),
+                &tkey,
+                false,
+            )?)
+        }
+        None => None,
+    };
+    let normal = match material.normal_texture() {
+        Some(info) => {
+            let tkey = format!("{key}.normalTexture");
+            let strength = finite(info.scale(), "normalTexture.scale")?;
+            let map = texture_map(doc, &info.texture(), None, &tkey, false)?;
+            if let Some(problem) = map.image.normal_map_problem() {
+                return Err(doc.error(tkey, problem));
+            }
+            Some(NormalMap { map, strength })
+        }
+        None => None,
+    };
     let base_texture = match pbr.base_color_texture() {
         Some(info) => {
             let tkey = format!("{key}.pbrMetallicRoughness.baseColorTexture");
@@ -229,16 +302,21 @@ pub fn read_material(
                 &info.texture(),
                 info.texture_transform(),
                 &tkey,
+                true,
             )?)
         }
         None => None,
     };
+    let varying_alpha = base_texture.is_some() || vertex_colors;
     let cut = match material.alpha_mode() {
         gltf::material::AlphaMode::Opaque => AlphaCut::Opaque,
         gltf::material::AlphaMode::Blend => AlphaCut::Blend,
         gltf::material::AlphaMode::Mask => {
             let cutoff = material.alpha_cutoff().unwrap_or(0.5);
-            if alpha < cutoff {
+            if varying_alpha {
+                // decided per texel (crate::material::AlphaMask)
+                AlphaCut::Opaque
+            } else if alpha < cutoff {
                 AlphaCut::Invisible
             } else {
                 AlphaCut::Opaque
@@ -261,6 +339,11 @@ pub fn read_material(
         emissive,
         unlit: material.unlit(),
         blend: cut == AlphaCut::Blend,
+        metal_rough,
+        normal,
+        mask_cutoff: (material.alpha_mode() == gltf::material::AlphaMode::Mask)
+            .then(|| material.alpha_cutoff().unwrap_or(0.5)),
+        vertex_colors,
     };
     Ok((p, cut))
 }
@@ -282,8 +365,9 @@ fn texture_map(
     texture: &gltf::Texture,
     transform: Option<gltf::texture::TextureTransform>,
     key: &str,
+    srgb: bool,
 ) -> Result<ImageMap, GltfError> {
-    let image = doc.image(texture.source().index(), true, key)?;
+    let image = doc.image(texture.source().index(), srgb, key)?;
     let s = texture.sampler();
     let wrap = |w: gltf::texture::WrappingMode| match w {
         gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
@@ -343,6 +427,10 @@ mod tests {
             emissive: Color::ZERO,
             unlit: false,
             blend: false,
+            metal_rough: None,
+            normal: None,
+            mask_cutoff: None,
+            vertex_colors: false,
         }
     }
 

@@ -53,7 +53,7 @@ pub fn traverse(
     scene_index: usize,
 ) -> Result<Traversal, GltfError> {
     let mut meshes: HashMap<usize, Option<MeshGeometry>> = HashMap::new();
-    let mut materials: HashMap<(Option<usize>, [u32; 3]), Option<MaterialId>> = HashMap::new();
+    let mut materials: HashMap<(Option<usize>, bool), Option<MaterialId>> = HashMap::new();
     let mut skipped: BTreeMap<&'static str, Vec<String>> = BTreeMap::new();
     let mut degenerate = 0usize;
     let mut out = Traversal {
@@ -220,7 +220,7 @@ fn mesh_geometry(
     doc: &mut Document,
     builder: &mut SceneBuilder,
     mesh: &gltf::Mesh,
-    materials: &mut HashMap<(Option<usize>, [u32; 3]), Option<MaterialId>>,
+    materials: &mut HashMap<(Option<usize>, bool), Option<MaterialId>>,
     skipped: &mut BTreeMap<&'static str, Vec<String>>,
     degenerate: &mut usize,
 ) -> Result<Option<MeshGeometry>, GltfError> {
@@ -239,8 +239,8 @@ fn mesh_geometry(
         if read.mesh.triangles.is_empty() {
             continue;
         }
-        let c = read.mean_color;
-        let cache_key = (primitive.material().index(), c.to_array().map(f32::to_bits));
+        let c = read.has_colors;
+        let cache_key = (primitive.material().index(), c);
         let material = match materials.get(&cache_key) {
             Some(m) => *m,
             None => {

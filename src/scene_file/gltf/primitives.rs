@@ -1,5 +1,6 @@
 //! Mesh primitives to [`TriangleMesh`]: triangles, strips and fans, indexed or not; positions,
-//! normals (area-weighted when absent), `TEXCOORD_0` and the mean of `COLOR_0`. Every accessor
+//! normals (area-weighted when absent), `TEXCOORD_0`, `TANGENT` and `COLOR_0` (float or
+//! normalised 8/16-bit, RGB or RGBA, kept per vertex as linear RGBA). Every accessor
 //! is checked for its component type, dimensions and count before the crate's readers touch it,
 //! every index against the vertex count and every position for finiteness.
 
@@ -8,7 +9,6 @@ use gltf::mesh::Mode;
 
 use super::document::Document;
 use super::GltfError;
-use crate::color::Color;
 use crate::geometry::mesh::TriangleMesh;
 use crate::math::{Vec2, Vec3};
 use crate::mesh_io::area_weighted_vertex_normals;
@@ -17,8 +17,8 @@ use crate::mesh_io::area_weighted_vertex_normals;
 pub struct ReadPrimitive {
     /// Its triangles (degenerate ones dropped).
     pub mesh: TriangleMesh,
-    /// The mean `COLOR_0` (white without one): glint's materials have no per-vertex colour.
-    pub mean_color: Color,
+    /// Whether the primitive has `COLOR_0` (in `mesh.colors`).
+    pub has_colors: bool,
     /// Triangles dropped because they had no area.
     pub degenerate: usize,
 }
@@ -152,7 +152,7 @@ pub fn read_primitive(
         }
         None => None,
     };
-    let mean_color = match primitive.get(&gltf::Semantic::Colors(0)) {
+    let colors = match primitive.get(&gltf::Semantic::Colors(0)) {
         Some(acc) => {
             check_type(
                 doc,
@@ -161,25 +161,42 @@ pub fn read_primitive(
                 &[Dimensions::Vec3, Dimensions::Vec4],
                 &[DataType::F32, DataType::U8, DataType::U16],
             )?;
-            let mut sum = [0.0f64; 3];
-            let mut count = 0usize;
-            for c in reader
+            // the crate turns normalised integers into [0, 1] and RGB into alpha 1
+            let v: Vec<[f32; 4]> = reader
                 .read_colors(0)
                 .ok_or_else(|| unreadable(attr("COLOR_0")))?
-                .into_rgb_f32()
-            {
-                if !c.iter().all(|v| v.is_finite()) {
-                    return Err(doc.error(attr("COLOR_0"), "has non-finite colours"));
-                }
-                for k in 0..3 {
-                    sum[k] += c[k] as f64;
-                }
-                count += 1;
+                .into_rgba_f32()
+                .collect();
+            if v.len() != n || v.iter().any(|c| !c.iter().all(|x| x.is_finite())) {
+                return Err(doc.error(attr("COLOR_0"), "has non-finite or missing colours"));
             }
-            let c = sum.map(|s| (s / count.max(1) as f64) as f32);
-            Color::new(c[0], c[1], c[2])
+            Some(v)
         }
-        None => Color::ONE,
+        None => None,
+    };
+    let tangents = match primitive.get(&gltf::Semantic::Tangents) {
+        Some(acc) => {
+            check_type(
+                doc,
+                &acc,
+                &attr("TANGENT"),
+                &[Dimensions::Vec4],
+                &[DataType::F32],
+            )?;
+            let v: Vec<[f32; 4]> = reader
+                .read_tangents()
+                .ok_or_else(|| unreadable(attr("TANGENT")))?
+                .map(|[x, y, z, w]| {
+                    let t = Vec3::new(x, y, z).normalize_or_zero();
+                    [t.x, t.y, t.z, if w < 0.0 { -1.0 } else { 1.0 }]
+                })
+                .collect();
+            if v.len() != n || v.iter().any(|c| !c.iter().all(|x| x.is_finite())) {
+                return Err(doc.error(attr("TANGENT"), "has non-finite or missing tangents"));
+            }
+            Some(v)
+        }
+        None => None,
     };
     let indices: Vec<u32> = match primitive.indices() {
         Some(acc) => {
@@ -214,14 +231,17 @@ pub fn read_primitive(
         .collect();
     let degenerate = before - triangles.len();
     let normals = normals.or_else(|| Some(area_weighted_vertex_normals(&positions, &triangles)));
+    let has_colors = colors.is_some();
     Ok(ReadPrimitive {
         mesh: TriangleMesh {
+            colors,
+            tangents,
             positions,
             normals,
             uvs,
             triangles,
         },
-        mean_color,
+        has_colors,
         degenerate,
     })
 }
