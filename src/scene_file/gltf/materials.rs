@@ -285,7 +285,13 @@ pub fn read_material(
     let normal = match material.normal_texture() {
         Some(info) => {
             let tkey = format!("{key}.normalTexture");
-            let strength = finite(info.scale(), "normalTexture.scale")?;
+            let strength = info.scale();
+            if !strength.is_finite() {
+                return Err(doc.error(
+                    format!("{tkey}.scale"),
+                    format!("must be finite, got {strength}"),
+                ));
+            }
             let map = texture_map(doc, &info.texture(), None, &tkey, false)?;
             if let Some(problem) = map.image.normal_map_problem() {
                 return Err(doc.error(tkey, problem));
