@@ -36,9 +36,9 @@ pub mod optics;
 pub mod render;
 pub mod sampler;
 pub mod sampling;
-pub mod shading;
 pub mod scene;
 pub mod scene_file;
+pub mod shading;
 pub mod texture;
 
 pub use checkpoint::{CheckpointError, CheckpointProblem};

@@ -16,9 +16,9 @@ use crate::color::Color;
 use crate::geometry::mesh::any_perpendicular;
 use crate::geometry::SurfaceHit;
 use crate::material::{AlphaMask, Material, MaterialMaps, PbrMaps, Texture};
-use crate::texture::ImageMap;
 use crate::math::{Vec2, Vec3};
 use crate::scene::Hit;
+use crate::texture::ImageMap;
 
 /// Highest Blinn–Phong exponent the metallic–roughness mapping gives (roughness → 0 would give
 /// infinity).
@@ -132,14 +132,7 @@ fn pbr_at(p: &PbrMaps, uv: Vec2, vertex: Color) -> Shading {
         }
         None => (p.metallic, p.roughness),
     };
-    pbr_coefficients(
-        rho,
-        metallic,
-        roughness,
-        p.transmission,
-        p.ior,
-        p.coverage,
-    )
+    pbr_coefficients(rho, metallic, roughness, p.transmission, p.ior, p.coverage)
 }
 
 /// glTF's metallic–roughness parameters onto the lecture's coefficients (the table of
@@ -296,9 +289,8 @@ mod tests {
 
     #[test]
     fn alpha_masks_multiply_texel_factor_and_vertex_alpha() {
-        let image =
-            ImageTexture::from_rgba8("a", 1, 1, vec![255, 255, 255, 153], ColorSpace::Srgb)
-                .unwrap();
+        let image = ImageTexture::from_rgba8("a", 1, 1, vec![255, 255, 255, 153], ColorSpace::Srgb)
+            .unwrap();
         let mask = AlphaMask {
             map: Some(ImageMap {
                 image: Arc::new(image),

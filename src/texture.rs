@@ -142,9 +142,8 @@ impl ImageTexture {
         let decoded = image::load_from_memory_with_format(bytes, format)
             .map_err(|e| TextureError(format!("{name}: cannot decode the image: {e}")))?;
         let channels = decoded.color().channel_count();
-        let with_channels = |t: Result<Self, TextureError>| {
-            t.map(|t| ImageTexture { channels, ..t })
-        };
+        let with_channels =
+            |t: Result<Self, TextureError>| t.map(|t| ImageTexture { channels, ..t });
         if matches!(format, F::OpenExr | F::Hdr) {
             let rgba = decoded.to_rgba32f();
             let (w, h) = rgba.dimensions();
@@ -585,7 +584,10 @@ mod tests {
         let mut grey = Vec::new();
         image::GrayImage::from_raw(1, 1, vec![7])
             .unwrap()
-            .write_to(&mut std::io::Cursor::new(&mut grey), image::ImageFormat::Png)
+            .write_to(
+                &mut std::io::Cursor::new(&mut grey),
+                image::ImageFormat::Png,
+            )
             .unwrap();
         let t = ImageTexture::decode(&grey, ColorSpace::Linear, "g.png").unwrap();
         assert_eq!(t.channels(), 1);

@@ -133,7 +133,8 @@ fn quad(
 }
 
 fn load(path: &Path) -> Scene {
-    let (builder, _) = glint::scene_file::gltf::load_standalone(path).unwrap_or_else(|e| panic!("{e}"));
+    let (builder, _) =
+        glint::scene_file::gltf::load_standalone(path).unwrap_or_else(|e| panic!("{e}"));
     builder.build().unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -182,9 +183,15 @@ fn color_0_multiplies_the_base_colour_per_vertex() {
     );
     let scene = load(&file);
     // the centroid of triangle (0, 1, 2) mixes its three colours equally
-    close(look(&scene, 1.0 / 3.0, -1.0 / 3.0), dielectric(Color::splat(1.0 / 3.0), 1.0));
+    close(
+        look(&scene, 1.0 / 3.0, -1.0 / 3.0),
+        dielectric(Color::splat(1.0 / 3.0), 1.0),
+    );
     // (0.9, −0.9) has barycentrics (0.05, 0.9, 0.05) on vertices 0, 1, 2
-    close(look(&scene, 0.9, -0.9), dielectric(Color::new(0.05, 0.9, 0.05), 1.0));
+    close(
+        look(&scene, 0.9, -0.9),
+        dielectric(Color::new(0.05, 0.9, 0.05), 1.0),
+    );
 
     // float RGB: one colour everywhere
     let bytes: Vec<u8> = [0.5f32, 0.25, 1.0]
@@ -224,11 +231,21 @@ fn mask_cuts_per_texel_and_blend_is_documented() {
     material["alphaMode"] = serde_json::json!("MASK");
     let file = quad(dir.path(), "m.gltf", material.clone(), &["a.png"], vec![]);
     let scene = load(&file);
-    assert_eq!(look(&scene, -0.5, 0.0), Color::ZERO, "cut away: the black background");
+    assert_eq!(
+        look(&scene, -0.5, 0.0),
+        Color::ZERO,
+        "cut away: the black background"
+    );
     close(look(&scene, 0.5, 0.0), dielectric(Color::ONE, 1.0));
     // a factor alpha of 0.4 takes the opaque texel below the cutoff too
     material["pbrMetallicRoughness"]["baseColorFactor"] = serde_json::json!([1, 1, 1, 0.4]);
-    let scene = load(&quad(dir.path(), "m2.gltf", material.clone(), &["a.png"], vec![]));
+    let scene = load(&quad(
+        dir.path(),
+        "m2.gltf",
+        material.clone(),
+        &["a.png"],
+        vec![],
+    ));
     assert_eq!(look(&scene, 0.5, 0.0), Color::ZERO);
     // BLEND: the texel alpha is cut at ½, and the factor's alpha is the covered fraction
     material["alphaMode"] = serde_json::json!("BLEND");
@@ -252,7 +269,10 @@ fn normal_texture_tilts_the_normal_with_generated_and_given_tangents() {
         let (sx, sy) = (x * scale, y * scale);
         let len = (sx * sx + sy * sy + z * z).sqrt();
         // the light shines down −Z: cosθ = n'·z
-        close(look(&load(&file), 0.3, 0.2), dielectric(Color::ONE, z / len));
+        close(
+            look(&load(&file), 0.3, 0.2),
+            dielectric(Color::ONE, z / len),
+        );
     }
     // a given TANGENT along +y: the map's +x tilts towards +y, which the light does not see
     // (n'·z is the same) but a light from +y does

@@ -94,14 +94,14 @@ fn a_checker_cut_out_casts_exactly_its_covered_fraction_of_shadow() {
             lit += (c.x > 0.5) as usize;
         }
     }
-    assert_eq!(lit, n * n / 2, "exactly half the floor under the quad is lit");
+    assert_eq!(
+        lit,
+        n * n / 2,
+        "exactly half the floor under the quad is lit"
+    );
     // outside the quad the floor is lit
     let p = Vec3::new(2.0, 0.0, 0.0);
-    assert_close(
-        radiance_between(&scene, p + Vec3::Y, p),
-        Color::ONE,
-        1e-6,
-    );
+    assert_close(radiance_between(&scene, p + Vec3::Y, p), Color::ONE, 1e-6);
 }
 
 #[test]
@@ -127,7 +127,13 @@ fn shadows_from_a_tilted_light_fall_through_the_holes_they_cross() {
     let text = CUT_OUT_SCENE.replace("direction = [0, -1, 0]", "direction = [1, -1, 0]");
     let scene = load(dir.path(), &text);
     let cos = std::f32::consts::FRAC_1_SQRT_2;
-    for (x, z) in [(0.2, -0.6), (0.7, -0.6), (0.45, 0.1), (1.9, 0.3), (-0.5, 0.5)] {
+    for (x, z) in [
+        (0.2, -0.6),
+        (0.7, -0.6),
+        (0.45, 0.1),
+        (1.9, 0.3),
+        (-0.5, 0.5),
+    ] {
         let p = Vec3::new(x, 0.0, z);
         let c = radiance_between(&scene, p + Vec3::new(0.0, 0.5, 0.05), p);
         let (qx, qz) = (x - 1.0, z);
@@ -143,12 +149,7 @@ fn shadows_from_a_tilted_light_fall_through_the_holes_they_cross() {
 /// leaving at a slant starts on the quad and hits it again; a pre-existing edge case of the
 /// offsets, noted for the coordinator.)
 fn normal_mapped(dir: &Path, rgb: [u8; 3], direction: &str, strength: f32) -> Scene {
-    write_png(
-        &dir.join("n.png"),
-        1,
-        1,
-        vec![rgb[0], rgb[1], rgb[2], 255],
-    );
+    write_png(&dir.join("n.png"), 1, 1, vec![rgb[0], rgb[1], rgb[2], 255]);
     load(
         dir,
         &format!(
@@ -241,7 +242,8 @@ material = "m"
             ),
         )
     };
-    let left = |s: &Scene| radiance_between(s, Vec3::new(-0.5, 0.0, 5.0), Vec3::new(-0.5, 0.0, 0.0));
+    let left =
+        |s: &Scene| radiance_between(s, Vec3::new(-0.5, 0.0, 5.0), Vec3::new(-0.5, 0.0, 0.0));
     let right = |s: &Scene| radiance_between(s, Vec3::new(0.5, 0.0, 5.0), Vec3::new(0.5, 0.0, 0.0));
     let background = Color::new(0.25, 0.5, 1.0);
     // km: the mirror sends the camera ray back to the background where the texel is white
@@ -282,7 +284,10 @@ fn material_maps_change_the_scene_identity() {
             "",
         ),
     );
-    let other_cutoff = load(dir.path(), &CUT_OUT_SCENE.replace("cutoff = 0.5", "cutoff = 0.25"));
+    let other_cutoff = load(
+        dir.path(),
+        &CUT_OUT_SCENE.replace("cutoff = 0.5", "cutoff = 0.25"),
+    );
     let h = glint::scene::identity::scene_hash;
     assert_ne!(h(&with), h(&without));
     assert_ne!(h(&with), h(&other_cutoff));
@@ -290,4 +295,3 @@ fn material_maps_change_the_scene_identity() {
     let ray = Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::Y);
     assert_eq!(common::radiance(&with, ray), Color::ZERO);
 }
-

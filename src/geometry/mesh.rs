@@ -241,7 +241,10 @@ mod tests {
         for tangent in generate_tangents(&mesh).unwrap() {
             // x minus its projection on (1, 0, 1)/√2 is (1, 0, −1)/2, normalised (1, 0, −1)/√2
             let t = Vec3::new(tangent[0], tangent[1], tangent[2]);
-            assert!((t - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6, "{t}");
+            assert!(
+                (t - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6,
+                "{t}"
+            );
             assert!(t.dot(tilted).abs() < 1e-6);
         }
         // no texture coordinates, no tangents

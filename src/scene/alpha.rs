@@ -52,7 +52,12 @@ impl Scene {
 
     /// Whether a shadow ray is blocked in a scene with cut-outs, once the any-hit query has found
     /// a blocker; hits on `skip` (the light aimed at) do not block.
-    pub(super) fn occluded_past_cut_outs(&self, ray: &Ray, t_max: f32, skip: Option<&Shape>) -> bool {
+    pub(super) fn occluded_past_cut_outs(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        skip: Option<&Shape>,
+    ) -> bool {
         let mut current = *ray;
         let mut travelled = 0.0f32;
         for _ in 0..MAX_CUT_OUT_LAYERS {
@@ -90,11 +95,5 @@ fn continue_past(ray: &Ray, surface: &crate::geometry::SurfaceHit) -> (Ray, f32)
         ray.direction,
     );
     let step = (origin - ray.origin).dot(ray.direction) / ray.direction.length_squared();
-    (
-        Ray {
-            origin,
-            ..*ray
-        },
-        step,
-    )
+    (Ray { origin, ..*ray }, step)
 }

@@ -104,8 +104,10 @@ impl Loader<'_> {
                 format!("must be \"image\", got \"{}\"", t.kind),
             ));
         }
-        for (extra, present) in [("strength", t.strength.is_some()), ("cutoff", t.cutoff.is_some())]
-        {
+        for (extra, present) in [
+            ("strength", t.strength.is_some()),
+            ("cutoff", t.cutoff.is_some()),
+        ] {
             if present && !allowed.contains(&extra) {
                 return Err(self.invalid(
                     span,
