@@ -332,3 +332,62 @@ fn metallic_roughness_texture_drives_the_mapping_per_texel() {
     // only the black background
     close(look(&scene, 0.5, 0.0), rho / PI);
 }
+
+fn external(path: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/assets-external")
+        .join(path);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is absent (scripts/fetch-test-assets.sh)", p.display());
+        None
+    }
+}
+
+/// Khronos' WaterBottle ships TANGENT, a normal map and a metallic–roughness texture; its
+/// materials get all three per hit, and it renders finite pixels where the bottle is.
+#[test]
+fn water_bottle_uses_its_tangents_normal_map_and_metal_roughness_per_texel() {
+    let Some(path) = external("scena/khronos/WaterBottle/WaterBottle.gltf") else {
+        return;
+    };
+    let scene = load(&path);
+    let m = scene
+        .materials()
+        .iter()
+        .find(|m| m.normal_map().is_some())
+        .expect("a normal-mapped material");
+    let pbr = m.maps.as_ref().unwrap().pbr.as_ref().expect("per-texel PBR");
+    assert!(pbr.metal_rough.is_some() && pbr.base.is_some());
+    for g in scene.geometries() {
+        if let glint::scene::Geometry::Mesh(mesh, _) = g {
+            assert!(mesh.data.tangents.is_some(), "the file's TANGENT is kept");
+        }
+    }
+    let ray = Ray::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
+    let s = scene.settings();
+    let sampler = Sampler::new(s.sampler, s.seed, s.spp);
+    let mut stream = sampler.pixel_sample(0, 0, 0);
+    let v = Integrator::new(&scene).camera_radiance(&ray, &mut stream, &mut RayCounters::default());
+    assert!(v.is_finite());
+}
+
+/// Khronos' AlphaBlendModeTest: its three MASK materials and its BLEND one, all textured,
+/// become per-texel cut-outs (BLEND's at ½, as docs/gltf.md says).
+#[test]
+fn alpha_blend_mode_test_gets_per_texel_cut_outs() {
+    let Some(path) = external("scena/khronos/AlphaBlendModeTest/AlphaBlendModeTest.gltf") else {
+        return;
+    };
+    let scene = load(&path);
+    let cutoffs: Vec<f32> = scene
+        .materials()
+        .iter()
+        .filter_map(|m| m.alpha_mask().map(|a| a.cutoff))
+        .collect();
+    let mut sorted = cutoffs.clone();
+    sorted.sort_by(f32::total_cmp);
+    // MatCutoff25, MatCutoffDefault, MatBlend (½), MatCutoff75
+    assert_eq!(sorted, vec![0.25, 0.5, 0.5, 0.75], "{cutoffs:?}");
+}

@@ -340,22 +340,22 @@ fn optional<T>(h: &mut ContentHasher, v: &Option<T>, f: impl FnOnce(&mut Content
 
 fn material_maps(h: &mut ContentHasher, maps: &crate::material::MaterialMaps) {
     for t in [&maps.ks, &maps.km, &maps.kt] {
-        optional(h, t, |h, t| texture(h, t));
+        optional(h, t, texture);
     }
-    optional(h, &maps.gloss, |h, m| image_map(h, m));
+    optional(h, &maps.gloss, image_map);
     optional(h, &maps.normal, |h, n| {
         image_map(h, &n.map);
         h.f32(n.strength);
     });
     optional(h, &maps.alpha, |h, a| {
-        optional(h, &a.map, |h, m| image_map(h, m));
+        optional(h, &a.map, image_map);
         h.f32(a.factor);
         h.f32(a.cutoff);
     });
     optional(h, &maps.pbr, |h, p| {
-        optional(h, &p.base, |h, m| image_map(h, m));
+        optional(h, &p.base, image_map);
         h.vec3(p.base_color);
-        optional(h, &p.metal_rough, |h, m| image_map(h, m));
+        optional(h, &p.metal_rough, image_map);
         for v in [p.metallic, p.roughness, p.transmission, p.ior, p.coverage] {
             h.f32(v);
         }
