@@ -340,7 +340,10 @@ fn external(path: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("skipped: {} is absent (scripts/fetch-test-assets.sh)", p.display());
+        eprintln!(
+            "skipped: {} is absent (scripts/fetch-test-assets.sh)",
+            p.display()
+        );
         None
     }
 }
@@ -358,7 +361,13 @@ fn water_bottle_uses_its_tangents_normal_map_and_metal_roughness_per_texel() {
         .iter()
         .find(|m| m.normal_map().is_some())
         .expect("a normal-mapped material");
-    let pbr = m.maps.as_ref().unwrap().pbr.as_ref().expect("per-texel PBR");
+    let pbr = m
+        .maps
+        .as_ref()
+        .unwrap()
+        .pbr
+        .as_ref()
+        .expect("per-texel PBR");
     assert!(pbr.metal_rough.is_some() && pbr.base.is_some());
     for g in scene.geometries() {
         if let glint::scene::Geometry::Mesh(mesh, _) = g {
