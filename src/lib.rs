@@ -39,6 +39,7 @@ pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod scene_file;
+pub mod shading;
 pub mod texture;
 
 pub use checkpoint::{CheckpointError, CheckpointProblem};
