@@ -27,6 +27,7 @@ const PARALLEL_BINNING_CHUNK: usize = 65_536;
 
 /// Most bins any build may ask for.
 pub(crate) const MAX_BINS: usize = 32;
+const _: () = assert!(MAX_BINS.is_power_of_two());
 
 /// A primitive as the builder sees it: its box and its index in the caller's list, in two SIMD
 /// vectors (the index rides in the `w` lane of the lower corner, as raw bits).
@@ -139,12 +140,6 @@ pub(crate) struct BuildNode {
 }
 
 impl BuildNode {
-    const HOLE: BuildNode = BuildNode {
-        bounds: Aabb::EMPTY,
-        right_or_first: 0,
-        count: 0,
-    };
-
     /// True for a leaf.
     #[inline]
     pub fn is_leaf(&self) -> bool {
@@ -172,7 +167,7 @@ pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> B
             prims,
         };
     }
-    let mut nodes = vec![BuildNode::HOLE; 2 * prims.len() - 1];
+    let mut nodes = zeroed_arena(2 * prims.len() - 1);
     let (bounds, centroid_bounds) = bounds_of(&prims);
     let task = Task {
         bounds,
@@ -180,8 +175,29 @@ pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> B
         depth: 0,
         first: 0,
     };
-    build_node(&options, &mut prims, &mut nodes, 0, task);
+    build_node(&options, &mut prims, &mut nodes, 0, task, &mut Bins::new());
     BinaryTree { nodes, prims }
+}
+
+/// `len` all-zero nodes (empty boxes at the origin; the holes are never read). Allocated zeroed, the
+/// arena's pages come from the system already cleared and are touched first by the tasks that
+/// write them, so the whole-arena fill of a `vec![HOLE; len]` — serial, and about a tenth of a large
+/// build — disappears.
+fn zeroed_arena(len: usize) -> Vec<BuildNode> {
+    const WORDS: usize = std::mem::size_of::<BuildNode>() / 4;
+    const _: () = assert!(
+        std::mem::size_of::<BuildNode>() == 4 * WORDS
+            && std::mem::align_of::<BuildNode>() == std::mem::align_of::<[u32; WORDS]>()
+    );
+    // `vec![0; n]` of plain integers is the one form that calls the zeroing allocator.
+    let words = vec![[0u32; WORDS]; len];
+    let mut words = std::mem::ManuallyDrop::new(words);
+    let (ptr, len, capacity) = (words.as_mut_ptr(), words.len(), words.capacity());
+    // SAFETY: `BuildNode` is two `Vec3`s and two `u32`s — all `f32`/`u32` fields, no padding, no
+    // invalid bit patterns — so zero bits are a valid value; size and alignment equal those of
+    // `[u32; WORDS]` (checked above), so the allocation is the one a `Vec<BuildNode>` of this
+    // capacity would own.
+    unsafe { Vec::from_raw_parts(ptr.cast::<BuildNode>(), len, capacity) }
 }
 
 /// What a node needs from its parent.
@@ -270,11 +286,23 @@ impl Bins {
         Box::new(Bins::EMPTY)
     }
 
+    /// Empties the first `bins` bins of every axis, the only ones a node with that many bins reads:
+    /// clearing all [`MAX_BINS`] for every node cost more than binning the small ones.
+    fn reset(&mut self, bins: usize) {
+        for axis in 0..3 {
+            self.bounds[axis][..bins].fill(Bounds::EMPTY);
+            self.counts[axis][..bins].fill(0);
+        }
+    }
+
     fn fill(&mut self, prims: &[PrimRef], binning: &Binning) {
         for p in prims {
             let (lo, hi) = (p.min(), p.max());
             let k = binning.bins(lo + hi);
             for (axis, &bin_index) in k.iter().enumerate() {
+                // The mask changes nothing (indices are clamped below `MAX_BINS`, a power of two)
+                // but lets the compiler drop the bounds checks of the two stores.
+                let bin_index = bin_index & (MAX_BINS - 1);
                 let bin = &mut self.bounds[axis][bin_index];
                 bin.min = bin.min.min(lo);
                 bin.max = bin.max.max(hi);
@@ -312,6 +340,7 @@ fn choose_split(
     options: &BuildOptions,
     prims: &[PrimRef],
     task: &Task,
+    scratch: &mut Bins,
 ) -> (Split, Binning, [Bounds; 2]) {
     let count = prims.len();
     let extent = (task.centroid_bounds.max - task.centroid_bounds.min).max(Vec3A::ZERO);
@@ -351,7 +380,6 @@ fn choose_split(
     }
 
     let parallel_bins;
-    let mut local_bins;
     let binned: &Bins = if count > 2 * PARALLEL_BINNING_CHUNK {
         parallel_bins = prims
             .par_chunks(PARALLEL_BINNING_CHUNK)
@@ -363,17 +391,15 @@ fn choose_split(
             .reduce(Bins::new, Bins::merge);
         &parallel_bins
     } else {
-        local_bins = Bins::EMPTY;
-        local_bins.fill(prims, &binning);
-        &local_bins
+        scratch.reset(bins);
+        scratch.fill(prims, &binning);
+        scratch
     };
 
     let mut best_cost = f32::INFINITY;
     let mut best = Split::Leaf;
-    let mut best_bounds = none;
     let mut right_area = [0.0f32; MAX_BINS];
     let mut right_count = [0usize; MAX_BINS];
-    let mut right_bounds = [Bounds::EMPTY; MAX_BINS];
     for axis in 0..3 {
         if extent[axis] <= 0.0 {
             continue;
@@ -384,7 +410,6 @@ fn choose_split(
             n += binned.counts[axis][k] as usize;
             right_area[k] = acc.surface_area();
             right_count[k] = n;
-            right_bounds[k] = acc;
         }
         let (mut acc, mut n) = (Bounds::EMPTY, 0);
         for k in 1..bins {
@@ -398,7 +423,6 @@ fn choose_split(
             if cost < best_cost {
                 best_cost = cost;
                 best = Split::Binned { axis, bin: k };
-                best_bounds = [acc, right_bounds[k]];
             }
         }
     }
@@ -418,7 +442,15 @@ fn choose_split(
         _ if count <= options.max_leaf_size && leaf_cost <= split_cost => {
             (Split::Leaf, binning, none)
         }
-        split => (split, binning, best_bounds),
+        split @ Split::Binned { axis, bin } => {
+            // The sides' boxes again, from the bins: cheaper than keeping every candidate's.
+            let mut sides = none;
+            for (k, bounds) in binned.bounds[axis][..bins].iter().enumerate() {
+                sides[usize::from(k >= bin)].union(bounds);
+            }
+            (split, binning, sides)
+        }
+        split => (split, binning, none),
     }
 }
 
@@ -433,18 +465,36 @@ fn partition(
     let depth = task.depth + 1;
     match split {
         Split::Binned { axis, bin } => {
+            // Hoare's scheme: each misplaced pair is swapped once (instead of every right-hand
+            // reference once), and every centroid is binned exactly once.
             let (mut i, mut j) = (0, prims.len());
             let (mut left_centroids, mut right_centroids) = (Bounds::EMPTY, Bounds::EMPTY);
-            while i < j {
-                let c = prims[i].doubled_centroid();
-                if binning.bin(c, axis) < bin {
+            loop {
+                while i < j {
+                    let c = prims[i].doubled_centroid();
+                    if binning.bin(c, axis) >= bin {
+                        break;
+                    }
                     left_centroids.grow(c);
                     i += 1;
-                } else {
+                }
+                while i < j {
+                    let c = prims[j - 1].doubled_centroid();
+                    if binning.bin(c, axis) < bin {
+                        break;
+                    }
                     right_centroids.grow(c);
                     j -= 1;
-                    prims.swap(i, j);
                 }
+                if i == j {
+                    break;
+                }
+                // prims[i] belongs right and prims[j − 1] left (j − 1 > i, as both scans stopped).
+                left_centroids.grow(prims[j - 1].doubled_centroid());
+                right_centroids.grow(prims[i].doubled_centroid());
+                prims.swap(i, j - 1);
+                i += 1;
+                j -= 1;
             }
             (
                 i,
@@ -498,8 +548,9 @@ fn build_node(
     nodes: &mut [BuildNode],
     index: usize,
     task: Task,
+    scratch: &mut Bins,
 ) {
-    let (split, binning, child_bounds) = choose_split(options, prims, &task);
+    let (split, binning, child_bounds) = choose_split(options, prims, &task, scratch);
     if let Split::Leaf = split {
         nodes[0] = BuildNode {
             bounds: task.bounds.aabb(),
@@ -520,12 +571,45 @@ fn build_node(
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
     if parallel {
         rayon::join(
-            || build_node(options, left_prims, left_nodes, index + 1, left_task),
-            || build_node(options, right_prims, right_nodes, right_index, right_task),
+            || {
+                build_node(
+                    options,
+                    left_prims,
+                    left_nodes,
+                    index + 1,
+                    left_task,
+                    scratch,
+                )
+            },
+            || {
+                let mut own = Bins::new();
+                build_node(
+                    options,
+                    right_prims,
+                    right_nodes,
+                    right_index,
+                    right_task,
+                    &mut own,
+                )
+            },
         );
     } else {
-        build_node(options, left_prims, left_nodes, index + 1, left_task);
-        build_node(options, right_prims, right_nodes, right_index, right_task);
+        build_node(
+            options,
+            left_prims,
+            left_nodes,
+            index + 1,
+            left_task,
+            scratch,
+        );
+        build_node(
+            options,
+            right_prims,
+            right_nodes,
+            right_index,
+            right_task,
+            scratch,
+        );
     }
 }
 

@@ -324,14 +324,32 @@ impl SceneBuilder {
         let start = std::time::Instant::now();
         let camera_description = self.camera.unwrap_or_default();
         let shutter = camera_description.shutter;
-        let mut geometries: Vec<Geometry> = Vec::with_capacity(self.geometries.len());
-        for draft in self.geometries {
+        // Meshes depend on nothing, so their BVHs are built side by side first (each build is also
+        // parallel inside, but a mesh below its parallel threshold would leave cores idle); groups
+        // need the geometry before them and follow in order. Every build is deterministic, so the
+        // scene is the same whatever the thread count.
+        let mesh_bvh = self.mesh_bvh;
+        let drafts: Vec<Result<Geometry, GeometryDraft>> = {
+            use rayon::prelude::*;
+            self.geometries
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|draft| match draft {
+                    GeometryDraft::Mesh(data, m) => Ok(Geometry::Mesh(
+                        Box::new(Mesh::with_options(data, &mesh_bvh)),
+                        m,
+                    )),
+                    other => Err(other),
+                })
+                .collect()
+        };
+        let mut geometries: Vec<Geometry> = Vec::with_capacity(drafts.len());
+        for draft in drafts {
             let built = match draft {
-                GeometryDraft::Shape(s, m) => Geometry::Shape(s, m),
-                GeometryDraft::Mesh(data, m) => {
-                    Geometry::Mesh(Box::new(Mesh::with_options(data, &self.mesh_bvh)), m)
-                }
-                GeometryDraft::Group(objects) => Geometry::Group(ObjectSet::new(
+                Ok(mesh) => mesh,
+                Err(GeometryDraft::Shape(s, m)) => Geometry::Shape(s, m),
+                Err(GeometryDraft::Mesh(..)) => unreachable!("meshes were built above"),
+                Err(GeometryDraft::Group(objects)) => Geometry::Group(ObjectSet::new(
                     objects,
                     &geometries,
                     shutter,

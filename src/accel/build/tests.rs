@@ -186,12 +186,11 @@ fn build_quality_stays_at_the_recorded_sah_cost() {
     let grid = crate::accel::test_util::grid_mesh(150, 0.0, |i, j| {
         ((i as f32 * 0.37).sin() + (j as f32 * 0.23).cos()) * 3.0
     });
-    let costs = [("soup", &soup, 95.07), ("grid", &grid, 28.82)]
-        .map(|(name, mesh, recorded)| {
-            let cost = sah_cost(&build_binary(triangle_refs(mesh), &MESH), &MESH);
-            eprintln!("{name}: SAH cost {cost:.4}");
-            (name, cost, recorded)
-        });
+    let costs = [("soup", &soup, 95.07), ("grid", &grid, 28.82)].map(|(name, mesh, recorded)| {
+        let cost = sah_cost(&build_binary(triangle_refs(mesh), &MESH), &MESH);
+        eprintln!("{name}: SAH cost {cost:.4}");
+        (name, cost, recorded)
+    });
     for (name, cost, recorded) in costs {
         assert!(
             cost <= recorded * 1.02,
@@ -250,9 +249,7 @@ fn dragon_phases() {
     };
     let (one, two) = (build(1), build(2));
     let refs = triangle_refs(&mesh);
-    let binary = in_pool(2, || {
-        time(&mut || drop(build_binary(refs.clone(), &MESH)))
-    });
+    let binary = in_pool(2, || time(&mut || drop(build_binary(refs.clone(), &MESH))));
     let cost = sah_cost(&build_binary(refs.clone(), &MESH), &MESH);
     eprintln!(
         "dragon {} triangles: read {read:.4} s, gunzip {gunzip:.4} s, parse {parse:.4} s, \
