@@ -168,7 +168,22 @@ pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> B
         };
     }
     let mut nodes = zeroed_arena(2 * prims.len() - 1);
-    let (bounds, centroid_bounds) = bounds_of(&prims);
+    // The root's bounds in parallel too (min and max are exact, so chunking cannot change them).
+    let (bounds, centroid_bounds) = if prims.len() > 2 * PARALLEL_BINNING_CHUNK {
+        prims
+            .par_chunks(PARALLEL_BINNING_CHUNK)
+            .map(bounds_of)
+            .reduce(
+                || (Bounds::EMPTY, Bounds::EMPTY),
+                |(mut b, mut c), (ob, oc)| {
+                    b.union(&ob);
+                    c.union(&oc);
+                    (b, c)
+                },
+            )
+    } else {
+        bounds_of(&prims)
+    };
     let task = Task {
         bounds,
         centroid_bounds,

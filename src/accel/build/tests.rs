@@ -258,3 +258,42 @@ fn dragon_phases() {
         mesh.triangles.len()
     );
 }
+
+/// FNV-1a over a value's `Debug` text: `f32`s print as their shortest round-trip form, so equal
+/// text means equal bits, and the hash avoids holding tens of megabytes of text.
+fn debug_hash(value: &impl std::fmt::Debug) -> u64 {
+    struct Fnv(u64);
+    impl std::fmt::Write for Fnv {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            for byte in s.bytes() {
+                self.0 = (self.0 ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+            }
+            Ok(())
+        }
+    }
+    let mut hasher = Fnv(0xcbf2_9ce4_8422_2325);
+    std::fmt::write(&mut hasher, format_args!("{value:?}")).unwrap();
+    hasher.0
+}
+
+/// The whole mesh structure (wide nodes and triangle packs, after collapse and packing) and the
+/// scene-level BVH are the same for any thread count, not only the binary tree.
+#[test]
+fn mesh_and_object_bvhs_are_the_same_for_any_thread_count() {
+    let mesh = big_soup();
+    let boxes: Vec<Aabb> = mesh
+        .triangles
+        .iter()
+        .take(50_000)
+        .map(|t| Aabb::from_points(t.map(|k| mesh.positions[k as usize])))
+        .collect();
+    let build = || {
+        (
+            debug_hash(&crate::accel::MeshAccel::build(&mesh)),
+            debug_hash(&crate::accel::Bvh::build(&boxes)),
+        )
+    };
+    let one = in_pool(1, build);
+    assert_eq!(in_pool(2, build), one);
+    assert_eq!(in_pool(5, build), one);
+}
