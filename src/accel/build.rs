@@ -195,9 +195,9 @@ pub(crate) fn build_binary(mut prims: Vec<PrimRef>, options: &BuildOptions) -> B
 }
 
 /// `len` all-zero nodes (empty boxes at the origin; the holes are never read). Allocated zeroed, the
-/// arena's pages come from the system already cleared and are touched first by the tasks that
-/// write them, so the whole-arena fill of a `vec![HOLE; len]` — serial, and about a tenth of a large
-/// build — disappears.
+/// arena's pages come from the system already cleared and are first touched by whichever task writes
+/// them, instead of all being faulted in and filled by one thread before the build starts (a serial
+/// 56 MB pass for the dragon).
 fn zeroed_arena(len: usize) -> Vec<BuildNode> {
     const WORDS: usize = std::mem::size_of::<BuildNode>() / 4;
     const _: () = assert!(
