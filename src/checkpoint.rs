@@ -33,6 +33,9 @@ use std::fs::File;
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
+use crate::encoding::{
+    push_varint, read_varint, unzigzag, zigzag, HashingWriter, MAX_VARINT_BYTES,
+};
 use crate::film::{Film, PixelSum};
 use crate::image_io::{write_atomically, WriteError};
 use crate::integrator::RayCounters;
@@ -126,15 +129,29 @@ impl RenderIdentity {
     /// What differs between a checkpoint's identity (`self`) and the current render's, as a
     /// human-readable list; empty when they agree.
     pub fn differences(&self, current: &RenderIdentity) -> Vec<String> {
+        self.compare(current)
+            .iter()
+            .map(|d| d.describe("checkpoint", "this render"))
+            .collect()
+    }
+
+    /// What differs between `self` and `other`, field by field; empty when they agree. Callers
+    /// word the list for their files with [`Difference::describe`].
+    pub fn compare(&self, other: &RenderIdentity) -> Vec<Difference> {
         let mut out = Vec::new();
-        if self.glint_version != current.glint_version {
-            out.push(format!(
-                "it was written by glint {}, this is glint {}",
-                self.glint_version, current.glint_version
-            ));
+        if self.glint_version != other.glint_version {
+            out.push(Difference {
+                field: IdentityField::GlintVersion,
+                this: self.glint_version.clone(),
+                other: other.glint_version.clone(),
+            });
         }
-        if self.scene_hash != current.scene_hash {
-            out.push("the scene's content differs (camera, materials, lights or objects)".into());
+        if self.scene_hash != other.scene_hash {
+            out.push(Difference {
+                field: IdentityField::SceneContent,
+                this: self.scene_hash.to_string(),
+                other: other.scene_hash.to_string(),
+            });
         }
         let value = |list: &[(String, String)], name: &str| {
             list.iter()
@@ -142,31 +159,84 @@ impl RenderIdentity {
                 .map_or("none".to_string(), |(_, v)| v.clone())
         };
         let mut names: Vec<&str> = self.settings.iter().map(|(n, _)| n.as_str()).collect();
-        for (name, _) in &current.settings {
+        for (name, _) in &other.settings {
             if !names.contains(&name.as_str()) {
                 names.push(name);
             }
         }
         for name in names {
-            let (theirs, ours) = (value(&self.settings, name), value(&current.settings, name));
+            let (this, that) = (value(&self.settings, name), value(&other.settings, name));
             // the sample range follows spp unless it was chosen explicitly
             let follows_spp = |list: &[(String, String)]| {
                 value(list, "sample range") == format!("[0, {})", value(list, "spp"))
             };
-            if name == "sample range"
-                && follows_spp(&self.settings)
-                && follows_spp(&current.settings)
+            if name == "sample range" && follows_spp(&self.settings) && follows_spp(&other.settings)
             {
                 continue;
             }
-            if theirs != ours {
-                out.push(format!("{name}: checkpoint {theirs}, this render {ours}"));
+            if this != that {
+                out.push(Difference {
+                    field: IdentityField::Setting(name.to_string()),
+                    this,
+                    other: that,
+                });
             }
         }
-        if out.is_empty() && self.settings_hash != current.settings_hash {
-            out.push("the render settings' hash differs".into());
+        if out.is_empty() && self.settings_hash != other.settings_hash {
+            out.push(Difference {
+                field: IdentityField::SettingsHash,
+                this: self.settings_hash.to_string(),
+                other: other.settings_hash.to_string(),
+            });
         }
         out
+    }
+}
+
+/// One way two [`RenderIdentity`]s differ: the field, and its value on each side as text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Difference {
+    /// What differs.
+    pub field: IdentityField,
+    /// Its value in the identity `compare` was called on.
+    pub this: String,
+    /// Its value in the identity it was compared with.
+    pub other: String,
+}
+
+/// The parts of a [`RenderIdentity`] that can differ.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum IdentityField {
+    /// The version of glint that made it.
+    GlintVersion,
+    /// The scene's canonical content hash (the values are the hashes, which mean nothing to a
+    /// reader: [`Difference::describe`] leaves them out).
+    SceneContent,
+    /// A render setting, by its name in [`RenderIdentity::settings`].
+    Setting(String),
+    /// The settings' hash, when no setting's text differs (the values are the hashes).
+    SettingsHash,
+}
+
+impl Difference {
+    /// The difference in words, naming the two sides `this` and `other` (e.g. "checkpoint" and
+    /// "this render"): `spp: checkpoint 16, this render 17`.
+    pub fn describe(&self, this: &str, other: &str) -> String {
+        match &self.field {
+            IdentityField::GlintVersion => {
+                format!(
+                    "glint version: {this} {}, {other} {}",
+                    self.this, self.other
+                )
+            }
+            IdentityField::SceneContent => {
+                "the scene's content differs (camera, materials, lights or objects)".into()
+            }
+            IdentityField::Setting(name) => {
+                format!("{name}: {this} {}, {other} {}", self.this, self.other)
+            }
+            IdentityField::SettingsHash => "the render settings' hash differs".into(),
+        }
     }
 }
 
@@ -258,7 +328,7 @@ pub fn save(
 ) -> Result<(), CheckpointError> {
     write_atomically(path, |temporary| {
         let file = File::create(temporary)?;
-        let mut writer = ChecksumWriter::new(BufWriter::with_capacity(1 << 20, file));
+        let mut writer = HashingWriter::new(BufWriter::with_capacity(1 << 20, file));
         encode(identity, state, &mut writer)?;
         let checksum = writer.checksum();
         let mut inner = writer.into_inner();
@@ -272,7 +342,7 @@ pub fn save(
 
 /// The complete checkpoint bytes (including the checksum) of `state`, for tests and tools.
 pub fn to_bytes(identity: &RenderIdentity, state: &RenderState) -> Vec<u8> {
-    let mut writer = ChecksumWriter::new(Vec::new());
+    let mut writer = HashingWriter::new(Vec::new());
     encode(identity, state, &mut writer).expect("writing to memory cannot fail");
     let checksum = writer.checksum();
     let mut bytes = writer.into_inner();
@@ -333,7 +403,7 @@ pub fn decode(bytes: &[u8], expected: &RenderIdentity) -> Result<RenderState, Ch
 fn maximum_size(expected: &RenderIdentity) -> u64 {
     let pixels = expected.width as u64 * expected.height as u64;
     let tiles = tiles(expected.width, expected.height, expected.crop).len() as u64;
-    4096 + tiles * 20 + pixels * (4 * MAX_I128_VARINT_BYTES as u64 + 5)
+    4096 + tiles * 20 + pixels * (4 * MAX_VARINT_BYTES as u64 + 5)
 }
 
 fn read_preamble<R: Read>(reader: &mut FieldReader<R>) -> Result<(), CheckpointProblem> {
@@ -598,7 +668,7 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
     }
     out.write_all(&state.film.width().to_le_bytes())?;
     out.write_all(&state.film.height().to_le_bytes())?;
-    let mut scratch = Vec::with_capacity(4 * MAX_I128_VARINT_BYTES + 5);
+    let mut scratch = Vec::with_capacity(4 * MAX_VARINT_BYTES + 5);
     for pixel in state.film.pixels() {
         scratch.clear();
         for v in [pixel.rgb[0], pixel.rgb[1], pixel.rgb[2], pixel.weight] {
@@ -608,30 +678,6 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
         out.write_all(&scratch)?;
     }
     Ok(())
-}
-
-/// Longest LEB128 encoding of a 128-bit value: ⌈128 / 7⌉ bytes.
-const MAX_I128_VARINT_BYTES: usize = 19;
-
-/// Maps signed to unsigned so that small magnitudes of either sign get short varints.
-fn zigzag(v: i128) -> u128 {
-    ((v << 1) ^ (v >> 127)) as u128
-}
-
-fn unzigzag(v: u128) -> i128 {
-    ((v >> 1) as i128) ^ -((v & 1) as i128)
-}
-
-fn push_varint(out: &mut Vec<u8>, mut v: u128) {
-    loop {
-        let byte = (v & 0x7f) as u8;
-        v >>= 7;
-        if v == 0 {
-            out.push(byte);
-            return;
-        }
-        out.push(byte | 0x80);
-    }
 }
 
 /// Reads fixed-size fields and varints, turning a short read into a "truncated" problem.
@@ -688,20 +734,8 @@ impl<R: Read> FieldReader<R> {
     }
 
     fn varint(&mut self) -> Result<u128, CheckpointProblem> {
-        let mut value = 0u128;
-        for i in 0..MAX_I128_VARINT_BYTES {
-            let byte = self.u8()?;
-            let bits = (byte & 0x7f) as u128;
-            // the 19th byte may only carry the top two bits of 128
-            if i == MAX_I128_VARINT_BYTES - 1 && bits > 0b11 {
-                break;
-            }
-            value |= bits << (7 * i);
-            if byte & 0x80 == 0 {
-                return Ok(value);
-            }
-        }
-        Err(CheckpointProblem::Corrupt("an over-long number".into()))
+        read_varint(|| self.u8())?
+            .ok_or_else(|| CheckpointProblem::Corrupt("an over-long number".into()))
     }
 
     fn i128(&mut self) -> Result<i128, CheckpointProblem> {
@@ -711,41 +745,6 @@ impl<R: Read> FieldReader<R> {
     fn varint_u32(&mut self) -> Result<u32, CheckpointProblem> {
         u32::try_from(self.varint()?)
             .map_err(|_| CheckpointProblem::Corrupt("a sample count out of range".into()))
-    }
-}
-
-/// A writer that computes the CRC-32 of everything written through it.
-struct ChecksumWriter<W> {
-    inner: W,
-    hasher: crc32fast::Hasher,
-}
-
-impl<W: Write> ChecksumWriter<W> {
-    fn new(inner: W) -> Self {
-        ChecksumWriter {
-            inner,
-            hasher: crc32fast::Hasher::new(),
-        }
-    }
-
-    fn checksum(&self) -> u32 {
-        self.hasher.clone().finalize()
-    }
-
-    fn into_inner(self) -> W {
-        self.inner
-    }
-}
-
-impl<W: Write> Write for ChecksumWriter<W> {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let n = self.inner.write(buf)?;
-        self.hasher.update(&buf[..n]);
-        Ok(n)
-    }
-
-    fn flush(&mut self) -> io::Result<()> {
-        self.inner.flush()
     }
 }
 
@@ -840,7 +839,7 @@ mod tests {
         ] {
             let mut bytes = Vec::new();
             push_varint(&mut bytes, zigzag(v));
-            assert!(bytes.len() <= MAX_I128_VARINT_BYTES);
+            assert!(bytes.len() <= MAX_VARINT_BYTES);
             let mut reader = FieldReader::new(bytes.as_slice());
             assert_eq!(reader.i128().unwrap(), v);
         }
@@ -900,6 +899,14 @@ mod tests {
         let more_samples = scene(&SCENE.replace("spp = 3", "spp = 4"));
         assert!(refused(&RenderIdentity::of(&more_samples, None, None))
             .contains("spp: checkpoint 3, this render 4"));
+        assert_eq!(
+            identity.compare(&RenderIdentity::of(&more_samples, None, None)),
+            vec![Difference {
+                field: IdentityField::Setting("spp".into()),
+                this: "3".into(),
+                other: "4".into(),
+            }]
+        );
         let other_sampler = scene(&SCENE.replace("spp = 3", "spp = 3\nsampler = \"independent\""));
         assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
             .contains("sampler: checkpoint sobol, this render independent"));

@@ -18,6 +18,7 @@ pub mod camera;
 pub mod checkpoint;
 pub mod color;
 pub mod emitters;
+pub(crate) mod encoding;
 
 pub mod environment;
 pub mod error;

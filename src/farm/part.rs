@@ -29,7 +29,10 @@ use std::fs::File;
 use std::io::{self, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
-use crate::checkpoint::RenderIdentity;
+use crate::checkpoint::{Difference, IdentityField, RenderIdentity};
+use crate::encoding::{
+    push_varint, read_varint, unzigzag, zigzag, HashingWriter, MAX_VARINT_BYTES,
+};
 use crate::film::{Film, PixelSum};
 use crate::image_io::write_atomically;
 use crate::render::Crop;
@@ -50,9 +53,6 @@ pub const MAX_VERSION_BYTES: usize = 256;
 
 /// Longest render identity a part may record (a guard against allocating for garbage).
 pub const MAX_IDENTITY_BYTES: usize = 1 << 20;
-
-/// Longest LEB128 encoding of a 128-bit value: ⌈128 / 7⌉ bytes.
-const MAX_VARINT_BYTES: usize = 19;
 
 /// True when `path` names a part file (extension `.glpart`, any case).
 pub fn is_part_path(path: &Path) -> bool {
@@ -103,22 +103,35 @@ impl PartHeader {
             && (self.width, self.height, self.spp) == (other.width, other.height, other.spp)
     }
 
-    /// Why `other` does not belong to the same render as `self`, as a human-readable list.
-    pub fn differences(&self, other: &PartHeader) -> Vec<String> {
+    /// Why `other` does not belong to the same render as `self`, field by field.
+    pub fn compare(&self, other: &PartHeader) -> Vec<Difference> {
         let mut out = Vec::new();
         if self.glint_version != other.glint_version {
-            out.push(format!(
-                "glint {} against glint {}",
-                other.glint_version, self.glint_version
-            ));
+            out.push(Difference {
+                field: IdentityField::GlintVersion,
+                this: self.glint_version.clone(),
+                other: other.glint_version.clone(),
+            });
         }
         if let (Some(ours), Some(theirs)) = (self.render_identity(), other.render_identity()) {
-            // the identity words its differences for checkpoints against a render
-            out.extend(ours.differences(&theirs).into_iter().map(|d| {
-                d.replace("checkpoint ", "the first part ")
-                    .replace("this render ", "this part ")
-            }));
+            for difference in ours.compare(&theirs) {
+                // the identity records the glint version too
+                if !out.contains(&difference) {
+                    out.push(difference);
+                }
+            }
         }
+        out
+    }
+
+    /// Why `other` (a part given after `self`) does not belong to the same render as `self`, as
+    /// a human-readable list.
+    pub fn differences(&self, other: &PartHeader) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .compare(other)
+            .iter()
+            .map(|d| d.describe("the first part", "this part"))
+            .collect();
         if out.is_empty() && !self.same_render(other) {
             out.push("their render identities differ".into());
         }
@@ -200,15 +213,15 @@ impl PartProblem {
     }
 }
 
-/// Writes the part `header` with the sums of `film` (the whole render's film) to `path`
-/// atomically. Every pixel in the coverage must hold exactly its `b − a` samples.
+/// Writes the part `header` with the sums of `film` (the whole render's film, or any film that
+/// holds the part's crop) to `path` atomically. Every pixel in the coverage must hold exactly its `b − a` samples.
 pub fn write(path: &Path, header: &PartHeader, film: &Film) -> Result<(), PartError> {
     check_film(header, film).map_err(|p| p.at(path))?;
     write_atomically(path, |temporary| {
         let file = File::create(temporary)?;
         let mut out = HashingWriter::new(BufWriter::with_capacity(1 << 20, file));
         encode(header, film, &mut out)?;
-        let file = out.inner.into_inner().map_err(|e| e.into_error())?;
+        let file = out.into_inner().into_inner().map_err(|e| e.into_error())?;
         // on disk before the rename, so that a power loss cannot leave an empty part
         Ok(file.sync_all()?)
     })
@@ -220,21 +233,25 @@ pub fn to_bytes(header: &PartHeader, film: &Film) -> Result<Vec<u8>, PartProblem
     check_film(header, film)?;
     let mut out = HashingWriter::new(Vec::new());
     encode(header, film, &mut out).expect("writing to memory cannot fail");
-    Ok(out.inner)
+    Ok(out.into_inner())
 }
 
 fn check_film(header: &PartHeader, film: &Film) -> Result<(), PartProblem> {
     header.validate()?;
-    if (film.width(), film.height()) != (header.width, header.height) {
+    let c = header.coverage.crop;
+    // the whole image's film, or one of the crop's window (see `RenderState::for_crop`)
+    if !(film.contains(c.x0, c.y0) && film.contains(c.x1 - 1, c.y1 - 1)) {
+        let (x0, y0) = film.origin();
         return Err(PartProblem::Incomplete(format!(
-            "the film is {}x{}, the render {}x{}",
-            film.width(),
-            film.height(),
-            header.width,
-            header.height
+            "the film holds {x0},{y0},{},{}, not the part's crop {},{},{},{}",
+            x0 + film.width(),
+            y0 + film.height(),
+            c.x0,
+            c.y0,
+            c.x1,
+            c.y1
         )));
     }
-    let c = header.coverage.crop;
     let (a, b) = header.coverage.samples;
     for y in c.y0..c.y1 {
         for x in c.x0..c.x1 {
@@ -437,58 +454,6 @@ fn read_header<R: Read>(input: &mut Input<R>) -> Result<PartHeader, PartProblem>
     Ok(header)
 }
 
-/// Maps signed to unsigned so that small magnitudes of either sign get short varints.
-fn zigzag(v: i128) -> u128 {
-    ((v << 1) ^ (v >> 127)) as u128
-}
-
-fn unzigzag(v: u128) -> i128 {
-    ((v >> 1) as i128) ^ -((v & 1) as i128)
-}
-
-fn push_varint(out: &mut Vec<u8>, mut v: u128) {
-    loop {
-        let byte = (v & 0x7f) as u8;
-        v >>= 7;
-        if v == 0 {
-            out.push(byte);
-            return;
-        }
-        out.push(byte | 0x80);
-    }
-}
-
-/// A writer that computes the CRC-32 of everything written through it.
-struct HashingWriter<W> {
-    inner: W,
-    hasher: crc32fast::Hasher,
-}
-
-impl<W: Write> HashingWriter<W> {
-    fn new(inner: W) -> Self {
-        HashingWriter {
-            inner,
-            hasher: crc32fast::Hasher::new(),
-        }
-    }
-
-    fn checksum(&self) -> u32 {
-        self.hasher.clone().finalize()
-    }
-}
-
-impl<W: Write> Write for HashingWriter<W> {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let n = self.inner.write(buf)?;
-        self.hasher.update(&buf[..n]);
-        Ok(n)
-    }
-
-    fn flush(&mut self) -> io::Result<()> {
-        self.inner.flush()
-    }
-}
-
 /// A buffered reader that hashes the bytes it hands out (not those it has only buffered), so
 /// that a checksum can be compared at any point of the stream.
 struct Input<R> {
@@ -580,20 +545,9 @@ impl<R: Read> Input<R> {
 
     #[inline]
     fn i128(&mut self) -> Result<i128, PartProblem> {
-        let mut value = 0u128;
-        for i in 0..MAX_VARINT_BYTES {
-            let byte = self.byte()?;
-            let bits = (byte & 0x7f) as u128;
-            // the 19th byte may only carry the top two bits of 128
-            if i == MAX_VARINT_BYTES - 1 && bits > 0b11 {
-                break;
-            }
-            value |= bits << (7 * i);
-            if byte & 0x80 == 0 {
-                return Ok(unzigzag(value));
-            }
-        }
-        Err(PartProblem::Corrupt("an over-long number".into()))
+        read_varint(|| self.byte())?
+            .map(unzigzag)
+            .ok_or_else(|| PartProblem::Corrupt("an over-long number".into()))
     }
 
     /// CRC-32 of every byte handed out so far.
@@ -661,6 +615,20 @@ mod tests {
         let bytes = to_bytes(&header, &film).unwrap();
         assert_eq!(&bytes[..8], b"GLINTPRT");
         assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 1);
+        // a film of the crop alone writes the same bytes; one that misses a corner is refused
+        let c = header.coverage.crop;
+        let mut window = Film::window(c.x0, c.y0, c.x1 - c.x0, c.y1 - c.y0);
+        for y in c.y0..c.y1 {
+            for x in c.x0..c.x1 {
+                *window.pixel_mut(x, y) = *film.pixel(x, y);
+            }
+        }
+        assert_eq!(to_bytes(&header, &window).unwrap(), bytes);
+        let short = Film::window(c.x0, c.y0, c.x1 - c.x0 - 1, c.y1 - c.y0);
+        assert!(matches!(
+            to_bytes(&header, &short),
+            Err(PartProblem::Incomplete(m)) if m.contains("holds 3,2,19,9, not the part's crop 3,2,20,9")
+        ));
         let (back, decoded) = decode(&bytes).unwrap();
         assert_eq!(back, header);
         assert_eq!(decoded, film, "covered pixels exact, all others empty");
@@ -758,7 +726,7 @@ mod tests {
             // the header alone, without the writer's own checks
             let mut out = HashingWriter::new(Vec::new());
             encode_header(&header, &mut out).unwrap();
-            match PartReader::new(out.inner.as_slice()) {
+            match PartReader::new(out.into_inner().as_slice()) {
                 Err(PartProblem::Corrupt(m)) => assert!(m.contains(what), "{m}"),
                 Err(other) => panic!("{other:?}"),
                 Ok(_) => panic!("accepted {cov:?}"),
@@ -790,7 +758,24 @@ mod tests {
         assert!(!a.same_render(&moved));
         assert!(a.differences(&moved).iter().any(|d| d.contains("scene")));
         let more = PartHeader::new(&identity(&SCENE.replace("spp = 6", "spp = 8")), a.coverage);
-        assert!(a.differences(&more).iter().any(|d| d.contains("spp")));
+        assert!(a
+            .differences(&more)
+            .contains(&"spp: the first part 6, this part 8".to_string()));
+        let spp = Difference {
+            field: IdentityField::Setting("spp".into()),
+            this: "6".into(),
+            other: "8".into(),
+        };
+        assert!(a.compare(&more).contains(&spp));
+        let mut newer = a.clone();
+        newer.glint_version = "9.9.9".into();
+        assert_eq!(
+            a.differences(&newer),
+            vec![format!(
+                "glint version: the first part {}, this part 9.9.9",
+                env!("CARGO_PKG_VERSION")
+            )]
+        );
         let other_crop = PartHeader::new(&identity(SCENE), coverage(0, 0, 1, 1, 0, 1));
         assert!(a.same_render(&other_crop), "coverage is not identity");
         assert!(is_part_path(Path::new("x/p.GLPART")) && !is_part_path(Path::new("p.png")));
