@@ -85,9 +85,13 @@ impl PixelSum {
     }
 }
 
-/// A width × height grid of [`PixelSum`]s.
+/// A width × height grid of [`PixelSum`]s: the whole image, or a window of it whose top-left
+/// pixel is the film's origin (a farm part holds only its crop). Pixels are addressed in image
+/// coordinates either way.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Film {
+    x0: u32,
+    y0: u32,
     width: u32,
     height: u32,
     pixels: Vec<PixelSum>,
@@ -99,13 +103,32 @@ impl Film {
         (width as u64 * height as u64).saturating_mul(std::mem::size_of::<PixelSum>() as u64)
     }
 
-    /// An empty film.
+    /// An empty film of the whole image.
     pub fn new(width: u32, height: u32) -> Self {
+        Film::window(0, 0, width, height)
+    }
+
+    /// An empty film of the `width × height` window of an image whose top-left pixel is
+    /// `(x0, y0)`.
+    pub fn window(x0: u32, y0: u32, width: u32, height: u32) -> Self {
         Film {
+            x0,
+            y0,
             width,
             height,
             pixels: vec![PixelSum::default(); width as usize * height as usize],
         }
+    }
+
+    /// The image coordinates of the film's top-left pixel (`(0, 0)` for a whole image).
+    pub fn origin(&self) -> (u32, u32) {
+        (self.x0, self.y0)
+    }
+
+    /// True when the film holds pixel `(x, y)` of the image.
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        (self.x0..self.x0 + self.width).contains(&x)
+            && (self.y0..self.y0 + self.height).contains(&y)
     }
 
     /// Width in pixels.
@@ -118,17 +141,23 @@ impl Film {
         self.height
     }
 
-    /// The sums of pixel `(x, y)`.
+    /// The sums of pixel `(x, y)` of the image, which the film must hold.
     pub fn pixel(&self, x: u32, y: u32) -> &PixelSum {
-        &self.pixels[(y * self.width + x) as usize]
+        &self.pixels[self.index(x, y)]
     }
 
-    /// Mutable sums of pixel `(x, y)`.
+    /// Mutable sums of pixel `(x, y)` of the image, which the film must hold.
     pub fn pixel_mut(&mut self, x: u32, y: u32) -> &mut PixelSum {
-        &mut self.pixels[(y * self.width + x) as usize]
+        let i = self.index(x, y);
+        &mut self.pixels[i]
     }
 
-    /// All pixel sums in row-major order.
+    fn index(&self, x: u32, y: u32) -> usize {
+        debug_assert!(self.contains(x, y), "pixel ({x}, {y}) outside the film");
+        (y - self.y0) as usize * self.width as usize + (x - self.x0) as usize
+    }
+
+    /// All pixel sums of the film's window in row-major order.
     pub fn pixels(&self) -> &[PixelSum] {
         &self.pixels
     }
@@ -138,7 +167,7 @@ impl Film {
         &mut self.pixels
     }
 
-    /// Adds a rectangle of sums (row-major, `w × h`) at `(x0, y0)`.
+    /// Adds a rectangle of sums (row-major, `w × h`) at `(x0, y0)` in image coordinates.
     pub fn merge_block(&mut self, x0: u32, y0: u32, w: u32, h: u32, block: &[PixelSum]) {
         for y in 0..h {
             for x in 0..w {
@@ -148,19 +177,19 @@ impl Film {
         }
     }
 
-    /// Adds another film of the same size.
+    /// Adds another film of the same size and origin.
     pub fn merge(&mut self, other: &Film) {
         assert_eq!(
-            (self.width, self.height),
-            (other.width, other.height),
-            "films must have the same size"
+            (self.x0, self.y0, self.width, self.height),
+            (other.x0, other.y0, other.width, other.height),
+            "films must have the same size and origin"
         );
         for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
             a.merge(b);
         }
     }
 
-    /// The image: linear RGB per pixel, row-major from the top-left.
+    /// The image (of the film's window): linear RGB per pixel, row-major from the top-left.
     pub fn to_rgb(&self) -> Vec<Color> {
         self.pixels.iter().map(PixelSum::value).collect()
     }
@@ -258,5 +287,28 @@ mod tests {
         let mut negative = PixelSum::default();
         negative.add_sample(Color::splat(-f32::MAX), 1.0);
         assert!(negative.value().x < 0.0 && negative.value().x.is_finite());
+    }
+
+    #[test]
+    fn a_window_film_is_addressed_in_image_coordinates() {
+        let mut window = Film::window(16, 32, 3, 2);
+        assert_eq!(
+            (window.origin(), window.width(), window.height()),
+            ((16, 32), 3, 2)
+        );
+        assert!(window.contains(16, 32) && window.contains(18, 33));
+        assert!(!window.contains(15, 32) && !window.contains(19, 33) && !window.contains(16, 34));
+        window.pixel_mut(18, 33).add_sample(Color::splat(1.0), 1.0);
+        // the last pixel of the window's row-major storage
+        assert_eq!(window.pixels()[5].count, 1);
+        assert_eq!(window.pixels()[..5].iter().map(|p| p.count).sum::<u32>(), 0);
+        // a block merged at image coordinates lands where the whole image's film has it
+        let block = vec![window.pixels()[5]; 2];
+        let mut whole = Film::new(40, 40);
+        whole.merge_block(17, 33, 2, 1, &block);
+        window.merge_block(17, 33, 2, 1, &block);
+        assert_eq!(window.pixel(18, 33).count, 2);
+        assert_eq!(window.pixel(17, 33), whole.pixel(17, 33));
+        assert_eq!(Film::new(3, 2).origin(), (0, 0));
     }
 }

@@ -91,13 +91,34 @@ impl RenderState {
     /// A fresh state for `scene` over `crop`, starting at sample `first_sample`.
     pub fn new(scene: &Scene, crop: Option<Crop>, first_sample: u32) -> Self {
         let s = &scene.settings();
+        RenderState::with_film(scene, crop, first_sample, Film::new(s.width, s.height))
+    }
+
+    fn with_film(scene: &Scene, crop: Option<Crop>, first_sample: u32, film: Film) -> Self {
+        let s = &scene.settings();
         let tiles = tiles(s.width, s.height, crop);
         RenderState {
-            film: Film::new(s.width, s.height),
+            film,
             tile_samples: vec![first_sample; tiles.len()],
             tiles,
             counters: RayCounters::default(),
         }
+    }
+
+    /// A fresh state for `scene` over `crop` whose film holds only the crop window (a farm part's
+    /// memory is then its crop's, not the whole image's); give it to [`render`] as the state to
+    /// continue. Such a state cannot be saved as a checkpoint, which stores whole-image films.
+    pub fn for_crop(scene: &Scene, crop: Crop, first_sample: u32) -> Self {
+        let (w, h) = (
+            crop.x1.saturating_sub(crop.x0),
+            crop.y1.saturating_sub(crop.y0),
+        );
+        RenderState::with_film(
+            scene,
+            Some(crop),
+            first_sample,
+            Film::window(crop.x0, crop.y0, w, h),
+        )
     }
 
     /// Samples finished, summed over pixels.
@@ -149,7 +170,8 @@ pub type CheckpointFn<'a> = &'a (dyn Fn(&RenderState) + Sync);
 pub struct RenderOptions<'a> {
     /// Worker threads (`None`: one per core).
     pub threads: Option<usize>,
-    /// Render only this window (the film keeps the full size; other pixels stay empty).
+    /// Render only this window (the film keeps the full size, other pixels staying empty, unless
+    /// the state to continue is a [`RenderState::for_crop`]).
     pub crop: Option<Crop>,
     /// Render only samples `[start, end)` of each pixel (`None`: `[0, spp)`).
     pub sample_range: Option<(u32, u32)>,
@@ -260,7 +282,14 @@ fn check_render(
         }
     }
     let Some(state) = resume else { return Ok(()) };
-    if (state.film.width(), state.film.height()) != (width, height) {
+    // the whole image's film, or (for a crop) a film of exactly the crop window
+    let whole = state.film.origin() == (0, 0)
+        && (state.film.width(), state.film.height()) == (width, height);
+    let window = options.crop.is_some_and(|c| {
+        state.film.origin() == (c.x0, c.y0)
+            && (state.film.width(), state.film.height()) == (c.x1 - c.x0, c.y1 - c.y0)
+    });
+    if !(whole || window) {
         return Err(RenderError::ResumeFilm {
             film_width: state.film.width(),
             film_height: state.film.height(),
@@ -519,6 +548,43 @@ mod tests {
         b.settings.height = height;
         b.settings.spp = 4;
         b.build().unwrap()
+    }
+
+    #[test]
+    fn a_crop_rendered_into_its_own_film_has_the_sums_of_the_whole_images_film() {
+        let scene = small_scene(40, 20);
+        let crop = Crop {
+            x0: 5,
+            y0: 3,
+            x1: 30,
+            y1: 17,
+        };
+        let options = RenderOptions {
+            crop: Some(crop),
+            sample_range: Some((1, 3)),
+            ..RenderOptions::default()
+        };
+        let whole = render(&scene, &options, None).unwrap().state.film;
+        let state = RenderState::for_crop(&scene, crop, 1);
+        assert_eq!((state.film.width(), state.film.height()), (25, 14));
+        let window = render(&scene, &options, Some(state)).unwrap().state.film;
+        assert_eq!(window.origin(), (5, 3));
+        for y in crop.y0..crop.y1 {
+            for x in crop.x0..crop.x1 {
+                assert_eq!(window.pixel(x, y), whole.pixel(x, y), "({x}, {y})");
+                assert_eq!(window.pixel(x, y).count, 2);
+            }
+        }
+        // a window film is only good for its own crop
+        let other = RenderOptions {
+            crop: Some(Crop { x0: 6, ..crop }),
+            ..RenderOptions::default()
+        };
+        let state = RenderState::for_crop(&scene, crop, 0);
+        assert!(matches!(
+            render(&scene, &other, Some(state)),
+            Err(RenderError::ResumeFilm { .. })
+        ));
     }
 
     #[test]

@@ -2,10 +2,12 @@
 //! for bad flags, outputs checked before rendering, `--stats` timings, `check`'s lighting
 //! warnings, and the hint to fetch missing assets.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+use std::path::Path;
+use std::process::Output;
+
+use common::glint;
 
 /// A small, quick scene: a lit sphere on a floor.
 const SCENE: &str = r#"
@@ -38,14 +40,6 @@ center = [0, 0.5, 0]
 radius = 0.5
 material = "white"
 "#;
-
-fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(GLINT)
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()

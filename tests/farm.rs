@@ -3,24 +3,18 @@
 //! boundaries that are not the progressive passes') and both, rendered with different thread
 //! counts, merge to exactly the bytes of a one-machine render; bad sets of parts are refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+use common::{glint, GLINT};
 
 /// The Cornell box (area light, mirror, glass, rough metal) made small.
 const SIZE: [&str; 6] = ["--width", "40", "--height", "36", "--spp", "7"];
 
 fn cornell() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell.toml")
-}
-
-fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(GLINT)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
 }
 
 #[track_caller]
@@ -209,6 +203,103 @@ fn plans_by_tiles_and_by_samples_merge_exactly_and_list_their_inputs() {
         for input in inputs {
             std::fs::remove_file(dir.join(input)).unwrap();
         }
+    }
+}
+
+#[test]
+fn auto_gives_processes_several_pieces_when_parts_are_too_small_and_they_merge_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let scene = cornell();
+    let scene = scene.to_str().unwrap();
+    // 64² at 1 spp: 16 one-tile parts would be mostly fixed cost (about 2 ms each against well
+    // under 1 ms of samples)
+    let size = ["--width", "64", "--height", "64", "--spp", "1"];
+    let mut args = vec!["plan", scene, "--parts", "16"];
+    args.extend(size);
+    let plan: serde_json::Value = serde_json::from_slice(&ok(glint(dir, &args)).stdout).unwrap();
+    assert_eq!(plan["by"], "tiles");
+    assert_eq!(
+        (&plan["parts"], &plan["requested_parts"]),
+        (&16.into(), &16.into())
+    );
+    let jobs = plan["jobs"].as_array().unwrap();
+    assert!(jobs.len() > 1 && jobs.len() < 16, "{plan}");
+    let reason = plan["reason"].as_str().unwrap();
+    assert!(reason.starts_with("16 parts would spend"), "{reason}");
+    assert!(
+        reason.contains("tile pieces each, taken across the image"),
+        "{reason}"
+    );
+    assert!(plan["estimated_fixed_seconds"].as_f64().unwrap() > 0.0);
+    let mut outputs = Vec::new();
+    for job in jobs {
+        let job_args: Vec<&str> = job["args"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_str().unwrap())
+            .collect();
+        assert!(
+            job_args.contains(&"--piece") && !job_args.contains(&"-o"),
+            "{job}"
+        );
+        let mut with = job_args.clone();
+        with.extend(["--quiet", "--threads", "1"]);
+        ok(glint(dir, &with));
+        for output in job["outputs"].as_array().unwrap() {
+            outputs.push(output.as_str().unwrap().to_string());
+        }
+    }
+    // piece j of job k is every jobs-th piece: job 0 renders pieces 0, jobs, 2·jobs, …
+    assert_eq!(
+        jobs[0]["outputs"][1],
+        format!("part-f0000-j{:04}.glpart", jobs.len())
+    );
+    let merge_inputs: Vec<&str> = plan["merges"][0]["inputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    outputs.sort();
+    assert_eq!(outputs, merge_inputs);
+    let mut reference = vec!["render", scene, "-o", "reference.png", "--quiet"];
+    reference.extend(size);
+    ok(glint(dir, &reference));
+    let mut merge = vec!["merge"];
+    merge.extend(&merge_inputs);
+    merge.extend(["-o", "merged.png", "--quiet"]);
+    ok(glint(dir, &merge));
+    assert!(
+        std::fs::read(dir.join("merged.png")).unwrap()
+            == std::fs::read(dir.join("reference.png")).unwrap(),
+        "the merged pieces differ from the one-machine render"
+    );
+    // asked for explicitly, tiles stay one process per part, with a note on stderr
+    let mut args = vec!["plan", scene, "--parts", "16", "--by", "tiles"];
+    args.extend(size);
+    let out = ok(glint(dir, &args));
+    let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(plan["jobs"].as_array().unwrap().len(), 16);
+    assert_eq!(plan["reason"], "tiles as asked, one process per part");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`--by auto` plans that"));
+}
+
+#[test]
+fn plan_size_flags_use_the_render_commands_ranges() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cornell();
+    let scene = scene.to_str().unwrap();
+    for (flag, value, range) in [
+        ("--width", "0", "from 1 to 32768"),
+        ("--height", "-5", "from 1 to 32768"),
+        ("--spp", "99999999", "from 1 to 1048576"),
+    ] {
+        refused(
+            glint(dir.path(), &["plan", scene, "--parts", "2", flag, value]),
+            &[flag, range, &format!("got `{value}`")],
+        );
     }
 }
 

@@ -8,6 +8,8 @@
 //! - every deliberately broken file fails with exit status 2 and one message naming the file and
 //!   the problem, leaving no image.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -17,7 +19,7 @@ use glint::math::{Ray, Vec3};
 use glint::sampler::Sampler;
 use glint::scene::Scene;
 
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+use common::GLINT;
 
 fn external() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets-external")
@@ -50,16 +52,7 @@ fn render(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 }
 
 fn render_exr(file: &Path) -> (u32, u32, Vec<Color>) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out.exr");
-    let output = render(file, &out, &[]);
-    assert!(
-        output.status.success(),
-        "{}: {}",
-        file.display(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    glint::image_io::read_exr(&out).unwrap()
+    common::render_file_exr(file, &["--width", "64", "--height", "48"])
 }
 
 const VALID: &[&str] = &[
@@ -395,19 +388,7 @@ fn white_quad_under_one_lux_renders_one_over_pi() {
         (scene.settings().width, scene.settings().height),
         (480, 480)
     );
-    let out = dir.path().join("quad.exr");
-    let output = Command::new(GLINT)
-        .args(["render", "--quiet", "--width", "30", "--height", "30", "-o"])
-        .arg(&out)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let (w, _, pixels) = glint::image_io::read_exr(&out).unwrap();
+    let (w, _, pixels) = common::render_file_exr(&file, &["--width", "30", "--height", "30"]);
     // the quad spans x ∈ [−1, 1] of the 3-unit view: pixels 5..25 of 30
     let row = &pixels[15 * w as usize..16 * w as usize];
     assert_eq!(row[2], Color::ZERO);
@@ -505,19 +486,7 @@ geometry = "quad"
 "#;
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, toml).unwrap();
-    let out = dir.path().join("o.exr");
-    let output = Command::new(GLINT)
-        .args(["render", "--quiet", "-o"])
-        .arg(&out)
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let (w, h, pixels) = glint::image_io::read_exr(&out).unwrap();
+    let (w, h, pixels) = common::render_file_exr(&path, &[]);
     assert_eq!((w, h), (40, 20));
     // 8 × 4 units over 40 × 20 pixels: the 2 × 2 quad covers columns 15..25 and rows 5..15
     let lit = |x: usize, y: usize| pixels[y * w as usize + x].x > 0.1;

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{assert_close, radiance_between, render_exr, scene};
+use common::{assert_close, pixel, radiance_between, render_exr, render_to, scene};
 use glint::color::Color;
 use glint::math::Vec3;
 
@@ -48,7 +48,7 @@ fn lambert_plane_under_a_point_light() {
 fn lambert_plane_through_the_binary() {
     // the centre pixel of an odd-sized image looks at the origin: 0.5·8·1/4 + 0.05 = 1.05
     let (w, h, pixels) = render_exr(LAMBERT, &["--width", "33", "--height", "33", "--spp", "16"]);
-    let centre = pixels[(h / 2 * w + w / 2) as usize];
+    let centre = pixel(&pixels, w, w / 2, h / 2);
     // the pixel footprint spans ±0.005 rad around the centre, where the value varies by < 0.2%
     assert_close(centre, Color::splat(1.05), 3e-3);
 }
@@ -339,24 +339,8 @@ fn one_thread_and_two_threads_give_identical_bytes() {
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("w{threads}.png"));
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-            .args([
-                "render",
-                scene.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-                "--quiet",
-                "--width",
-                "96",
-                "--height",
-                "72",
-                "--spp",
-                "3",
-            ])
-            .args(["--threads", threads])
-            .status()
-            .unwrap();
-        assert!(status.success());
+        let size = ["--width", "96", "--height", "72", "--spp", "3"];
+        render_to(&scene, &out, &[&size[..], &["--threads", threads]].concat());
         outputs.push(std::fs::read(out).unwrap());
     }
     assert_eq!(outputs[0], outputs[1]);

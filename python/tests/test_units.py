@@ -1,4 +1,4 @@
-"""Pieces of glint-farm that need no cluster: output names, work accounting, the blob cache."""
+"""Pieces of glint-farm that need no cluster: output names, work accounting, progress, the blob cache."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 
 from glint_farm import bundle
 from glint_farm import glint as g
-from glint_farm.progress import job_work
+from glint_farm.progress import Progress, job_work
 
 PLAN = {"width": 100, "height": 50, "spp": 16}
 
@@ -86,3 +86,30 @@ def test_absolute_inputs_are_refused_without_a_shared_file_system(tmp_path):
     mesh.write_text("mesh")
     with pytest.raises(g.SceneError, match="absolute path"):
         bundle.collect(scene, ["a.toml", str(mesh)])
+
+
+def test_progress_shows_parts_done_an_eta_and_per_worker_throughput(capsys):
+    progress = Progress(total=4)
+    # two parts of 1 Msample each in 0.5 s of glint on one worker, one of 3 Msamples in 1 s
+    progress.done("tcp://127.0.0.1:4001", 1_000_000, 0.5)
+    progress.done("tcp://127.0.0.1:4001", 1_000_000, 0.5)
+    progress.done("tcp://127.0.0.1:4002", 3_000_000, 1.0)
+    assert progress.throughput() == "127.0.0.1:4001 2p 2.00M/s, 127.0.0.1:4002 1p 3.00M/s"
+    progress.close()
+    err = capsys.readouterr().err
+    assert "3/4" in err  # parts done of the total
+    assert "<" in err  # tqdm's remaining time: elapsed<eta
+    assert "glint-farm: 4 parts in" in err
+    assert "  tcp://127.0.0.1:4001: 2 parts, 1.0 s of glint, 2.00 Msamples/s" in err
+    assert "  tcp://127.0.0.1:4002: 1 parts, 1.0 s of glint, 3.00 Msamples/s" in err
+
+
+def test_quiet_progress_keeps_the_statistics_and_prints_only_notes(capsys):
+    progress = Progress(total=2, quiet=True)
+    progress.done("w", 500, 0.25)
+    progress.done("w", 500, 0.25)
+    progress.close()
+    assert capsys.readouterr().err == ""
+    assert (progress.workers["w"].parts, progress.workers["w"].rate()) == (2, 2000.0)
+    progress.note("glint-farm: warning: retried a part")
+    assert capsys.readouterr().err == "glint-farm: warning: retried a part\n"

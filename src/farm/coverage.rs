@@ -80,63 +80,52 @@ impl Coverage {
         }
         let mut out = Vec::new();
         let mut rest = *self;
-        // slabs left and right of the cut, then above and below it, then the samples before and
-        // after it: each removed from `rest` as it is emitted
-        if rest.crop.x0 < cut.crop.x0 {
-            out.push(Coverage {
-                crop: Crop {
-                    x1: cut.crop.x0,
-                    ..rest.crop
-                },
-                ..rest
-            });
-            rest.crop.x0 = cut.crop.x0;
+        // along x, then y, then the samples: the slabs of `rest` before and after the cut, each
+        // removed from `rest` as it is emitted
+        for axis in AXES {
+            let ((lo, hi), (cut_lo, cut_hi)) = (rest.axis(axis), cut.axis(axis));
+            if lo < cut_lo {
+                out.push(rest.with_axis(axis, (lo, cut_lo)));
+            }
+            if cut_hi < hi {
+                out.push(rest.with_axis(axis, (cut_hi, hi)));
+            }
+            rest = rest.with_axis(axis, (cut_lo, cut_hi));
         }
-        if cut.crop.x1 < rest.crop.x1 {
-            out.push(Coverage {
-                crop: Crop {
-                    x0: cut.crop.x1,
-                    ..rest.crop
-                },
-                ..rest
-            });
-            rest.crop.x1 = cut.crop.x1;
+        out
+    }
+
+    /// The half-open extent along `axis`.
+    fn axis(&self, axis: Axis) -> (u32, u32) {
+        let c = &self.crop;
+        match axis {
+            Axis::X => (c.x0, c.x1),
+            Axis::Y => (c.y0, c.y1),
+            Axis::Samples => self.samples,
         }
-        if rest.crop.y0 < cut.crop.y0 {
-            out.push(Coverage {
-                crop: Crop {
-                    y1: cut.crop.y0,
-                    ..rest.crop
-                },
-                ..rest
-            });
-            rest.crop.y0 = cut.crop.y0;
-        }
-        if cut.crop.y1 < rest.crop.y1 {
-            out.push(Coverage {
-                crop: Crop {
-                    y0: cut.crop.y1,
-                    ..rest.crop
-                },
-                ..rest
-            });
-            rest.crop.y1 = cut.crop.y1;
-        }
-        if rest.samples.0 < cut.samples.0 {
-            out.push(Coverage {
-                samples: (rest.samples.0, cut.samples.0),
-                ..rest
-            });
-        }
-        if cut.samples.1 < rest.samples.1 {
-            out.push(Coverage {
-                samples: (cut.samples.1, rest.samples.1),
-                ..rest
-            });
+    }
+
+    /// A copy with the extent along `axis` replaced.
+    fn with_axis(&self, axis: Axis, (lo, hi): (u32, u32)) -> Coverage {
+        let mut out = *self;
+        match axis {
+            Axis::X => (out.crop.x0, out.crop.x1) = (lo, hi),
+            Axis::Y => (out.crop.y0, out.crop.y1) = (lo, hi),
+            Axis::Samples => out.samples = (lo, hi),
         }
         out
     }
 }
+
+/// The three extents of a coverage: a box in (x, y, sample index).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Axis {
+    X,
+    Y,
+    Samples,
+}
+
+const AXES: [Axis; 3] = [Axis::X, Axis::Y, Axis::Samples];
 
 /// `X0,Y0,X1,Y1:A..B`, the syntax of `glint render --piece` (without the file name).
 impl fmt::Display for Coverage {
@@ -212,29 +201,14 @@ fn coalesce(mut boxes: Vec<Coverage>) -> Vec<Coverage> {
 
 /// `a ∪ b` when it is a box with `a` first along the joined axis.
 fn join(a: &Coverage, b: &Coverage) -> Option<Coverage> {
-    let (p, q) = (&a.crop, &b.crop);
-    let same_x = p.x0 == q.x0 && p.x1 == q.x1;
-    let same_y = p.y0 == q.y0 && p.y1 == q.y1;
-    let same_s = a.samples == b.samples;
-    if same_y && same_s && p.x1 == q.x0 {
-        return Some(Coverage {
-            crop: Crop { x1: q.x1, ..*p },
-            ..*a
-        });
-    }
-    if same_x && same_s && p.y1 == q.y0 {
-        return Some(Coverage {
-            crop: Crop { y1: q.y1, ..*p },
-            ..*a
-        });
-    }
-    if same_x && same_y && a.samples.1 == b.samples.0 {
-        return Some(Coverage {
-            samples: (a.samples.0, b.samples.1),
-            ..*a
-        });
-    }
-    None
+    AXES.into_iter().find_map(|axis| {
+        let others_agree = AXES
+            .into_iter()
+            .filter(|&other| other != axis)
+            .all(|other| a.axis(other) == b.axis(other));
+        let ((lo, touch), (from, hi)) = (a.axis(axis), b.axis(axis));
+        (others_agree && touch == from).then(|| a.with_axis(axis, (lo, hi)))
+    })
 }
 
 #[cfg(test)]
@@ -284,6 +258,42 @@ mod tests {
             "{holes:?}"
         );
         assert_eq!(holes[0].to_string(), "0,0,32,16:0..16");
+    }
+
+    #[test]
+    fn a_box_minus_its_centre_is_six_slabs_in_axis_order_and_joins_back() {
+        let outer = cov(0, 0, 9, 9, 0, 9);
+        let slabs = outer.minus(&cov(3, 3, 6, 6, 3, 6));
+        assert_eq!(
+            slabs,
+            vec![
+                cov(0, 0, 3, 9, 0, 9),
+                cov(6, 0, 9, 9, 0, 9),
+                cov(3, 0, 6, 3, 0, 9),
+                cov(3, 6, 6, 9, 0, 9),
+                cov(3, 3, 6, 6, 0, 3),
+                cov(3, 3, 6, 6, 6, 9),
+            ]
+        );
+        let volume: u128 = slabs.iter().map(Coverage::volume).sum();
+        assert_eq!(volume, 9 * 9 * 9 - 3 * 3 * 3);
+        assert_eq!(outer.minus(&cov(20, 0, 30, 9, 0, 9)), vec![outer]);
+        // join: along each axis when the other two agree and the ends touch, never otherwise
+        assert_eq!(
+            join(&slabs[4], &cov(3, 3, 6, 6, 3, 6)),
+            Some(cov(3, 3, 6, 6, 0, 6))
+        );
+        assert_eq!(
+            join(&cov(0, 0, 3, 9, 0, 9), &cov(3, 0, 6, 9, 0, 9)),
+            Some(cov(0, 0, 6, 9, 0, 9))
+        );
+        assert_eq!(
+            join(&cov(3, 0, 6, 3, 0, 9), &cov(3, 3, 6, 9, 0, 9)),
+            Some(cov(3, 0, 6, 9, 0, 9))
+        );
+        assert_eq!(join(&slabs[0], &slabs[1]), None, "a gap between them");
+        assert_eq!(join(&slabs[1], &slabs[0]), None, "b before a");
+        assert_eq!(join(&slabs[2], &slabs[4]), None, "two extents differ");
     }
 
     #[test]

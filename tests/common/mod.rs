@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::Path;
+use std::process::{Command, Output};
 
 use glint::color::Color;
 use glint::integrator::{Integrator, RayCounters};
@@ -54,23 +55,61 @@ pub fn assert_close(actual: Color, expected: Color, relative: f32) {
     );
 }
 
-/// Renders through the binary and returns the linear pixels of the EXR it wrote.
+/// The glint binary built for these tests.
+pub const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+
+/// Runs the glint binary with `args` in the folder `dir`.
+pub fn glint(dir: &Path, args: &[&str]) -> Output {
+    Command::new(GLINT)
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// `glint render SCENE -o OUT --quiet EXTRA…`, asserting success (with glint's stderr if not).
+#[track_caller]
+pub fn render_to(scene: &Path, out: &Path, extra: &[&str]) {
+    let output = Command::new(GLINT)
+        .arg("render")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "glint render {} failed ({}): {}",
+        scene.display(),
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// Renders the scene file `scene` to an EXR in a temporary folder and returns its width, height
+/// and linear pixels (row-major; see [`pixel`]).
+#[track_caller]
+pub fn render_file_exr(scene: &Path, extra: &[&str]) -> (u32, u32, Vec<Color>) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.exr");
+    render_to(scene, &out, extra);
+    glint::image_io::read_exr(&out).unwrap()
+}
+
+/// Renders scene text through the binary and returns the linear pixels of the EXR it wrote.
+#[track_caller]
 pub fn render_exr(scene_toml: &str, extra_args: &[&str]) -> (u32, u32, Vec<Color>) {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, scene_toml).unwrap();
-    let out = dir.path().join("out.exr");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-        .arg("render")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .arg("--quiet")
-        .args(extra_args)
-        .status()
-        .unwrap();
-    assert!(status.success(), "glint render failed: {status}");
-    glint::image_io::read_exr(&out).unwrap()
+    render_file_exr(&scene, extra_args)
+}
+
+/// Pixel `(x, y)` of a row-major image `width` pixels wide.
+pub fn pixel(pixels: &[Color], width: u32, x: u32, y: u32) -> Color {
+    pixels[(y * width + x) as usize]
 }
 
 /// Mean radiance along one ray over pixel samples `0..count` (so area lights and glossy lobes are

@@ -10,7 +10,7 @@ use glint::checkpoint::RenderIdentity;
 use glint::farm::coverage::Coverage;
 use glint::farm::part::{self, is_part_path, PartHeader};
 use glint::image_io::temporary_path_for;
-use glint::render::{render, Crop, Outcome, RenderOptions};
+use glint::render::{render, Crop, Outcome, RenderOptions, RenderState};
 
 use crate::render_cmd::{RenderArgs, EXIT_INTERRUPTED};
 use crate::Failure;
@@ -101,7 +101,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             progress: Some(&count_passes),
             ..RenderOptions::default()
         };
-        let result = render(&scene, &options, None).map_err(Failure::usage)?;
+        // the film of the crop alone: a 4K part of a few tiles need not hold 4K of sums
+        let state = RenderState::for_crop(&scene, coverage.crop, coverage.samples.0);
+        let result = render(&scene, &options, Some(state)).map_err(Failure::usage)?;
         if result.outcome != Outcome::Complete || cancel.load(Ordering::SeqCst) {
             return Err(Failure {
                 status: EXIT_INTERRUPTED,

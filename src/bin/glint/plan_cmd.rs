@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glint::farm::plan::{split, CostModel, SplitBy};
+use glint::farm::plan::{pieces_of_job, split, CostModel, SplitBy, MAX_FIXED_SHARE};
 use glint::scene_file::{parse_scene_builder, referenced_files};
 
 use crate::Failure;
@@ -25,13 +25,13 @@ pub struct PlanArgs {
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
     /// Image width (overrides [render] width; passed on to every job).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::resolution, allow_hyphen_values = true)]
     pub width: Option<u32>,
     /// Image height (overrides [render] height; passed on to every job).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::resolution, allow_hyphen_values = true)]
     pub height: Option<u32>,
     /// Samples per pixel (overrides [render] spp; passed on to every job).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::spp, allow_hyphen_values = true)]
     pub spp: Option<u32>,
 }
 
@@ -74,30 +74,15 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         let source = read_scene(&args.scene)?;
         parse_scene_builder(&source, &args.scene).map_err(Failure::usage)?
     };
-    let limits = glint::scene_file::Limits::default();
+    // the values were range-checked by the command line's parsers (`crate::args`)
     let mut overrides: Vec<String> = Vec::new();
     let settings = &mut builder.settings;
-    for (flag, value, slot, max) in [
-        (
-            "width",
-            args.width,
-            &mut settings.width,
-            limits.max_resolution,
-        ),
-        (
-            "height",
-            args.height,
-            &mut settings.height,
-            limits.max_resolution,
-        ),
-        ("spp", args.spp, &mut settings.spp, limits.max_spp),
+    for (flag, value, slot) in [
+        ("width", args.width, &mut settings.width),
+        ("height", args.height, &mut settings.height),
+        ("spp", args.spp, &mut settings.spp),
     ] {
         if let Some(v) = value {
-            if v == 0 || v > max {
-                return Err(Failure::usage(format!(
-                    "--{flag} must be between 1 and {max}, got {v}"
-                )));
-            }
             *slot = v;
             overrides.extend([format!("--{flag}"), v.to_string()]);
         }
@@ -110,17 +95,25 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         .transpose()?;
     let s = &builder.settings;
     let (width, height, spp) = (s.width, s.height, s.spp);
-    let model = CostModel::measured(builder.memory_estimate());
-    let (by, parts) = split(width, height, spp, args.parts, args.by, &model)
-        .map_err(|e| Failure::usage(format!("--parts {}: {e}", args.parts)))?;
-    let (part_seconds, merge_seconds) = model.estimate(width, height, spp, args.parts, by);
-    let fixed_share = model.fixed_share(width, height, spp, args.parts, by);
-    if fixed_share > 0.5 {
+    let triangles = triangle_count(&builder);
+    let model = CostModel::measured(triangles);
+    let parts_error = |e: String| Failure::usage(format!("--parts {}: {e}", args.parts));
+    let decision = model
+        .plan(width, height, spp, args.parts, args.by)
+        .map_err(parts_error)?;
+    let (by, parts) =
+        split(width, height, spp, decision.pieces, decision.by, &model).map_err(parts_error)?;
+    if decision.fixed_share > MAX_FIXED_SHARE {
+        let advice = if args.by == SplitBy::Auto {
+            "the whole render costs less than that, so one process renders it"
+        } else {
+            "fewer parts, or several pieces per process (--piece), would waste less; `--by auto` \
+             plans that"
+        };
         eprintln!(
             "glint: note: each part would spend about {:.0}% of its time on fixed costs (start, \
-             parse, BVH build: ~{:.2} s); fewer parts, or several pieces per process \
-             (--piece), would waste less",
-            fixed_share * 100.0,
+             parse, mesh load, BVH build: ~{:.2} s); {advice}",
+            decision.fixed_share * 100.0,
             model.fixed_seconds
         );
     }
@@ -139,32 +132,43 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let mut jobs = Vec::new();
     let mut merges = Vec::new();
     for frame in &frame_list {
-        let mut outputs = Vec::new();
-        for (j, coverage) in parts.iter().enumerate() {
-            let name = format!("part-f{:04}-j{j:04}.glpart", frame.unwrap_or(0));
-            let c = coverage.crop;
-            let mut job_args = vec![
-                "render".to_string(),
-                scene_name.clone(),
-                "--crop".into(),
-                format!("{},{},{},{}", c.x0, c.y0, c.x1, c.y1),
-                "--sample-range".into(),
-                format!("{}..{}", coverage.samples.0, coverage.samples.1),
-            ];
+        let name = |j: usize| format!("part-f{:04}-j{j:04}.glpart", frame.unwrap_or(0));
+        for job in 0..decision.jobs {
+            let pieces: Vec<usize> = pieces_of_job(job, decision.jobs, decision.pieces)
+                .map(|j| j as usize)
+                .collect();
+            let mut job_args = vec!["render".to_string(), scene_name.clone()];
+            if let [j] = pieces[..] {
+                let c = parts[j].crop;
+                job_args.extend([
+                    "--crop".into(),
+                    format!("{},{},{},{}", c.x0, c.y0, c.x1, c.y1),
+                    "--sample-range".into(),
+                    format!("{}..{}", parts[j].samples.0, parts[j].samples.1),
+                ]);
+            } else {
+                // one process, several pieces: the fixed cost is paid once
+                for &j in &pieces {
+                    job_args.extend(["--piece".to_string(), format!("{}:{}", parts[j], name(j))]);
+                }
+            }
             job_args.extend(overrides.iter().cloned());
             if let Some(f) = frame {
                 job_args.extend(["--frame".to_string(), f.to_string()]);
             }
-            job_args.extend(["-o".to_string(), name.clone()]);
+            if let [j] = pieces[..] {
+                job_args.extend(["-o".to_string(), name(j)]);
+            }
+            let outputs: Vec<String> = pieces.iter().map(|&j| name(j)).collect();
             jobs.push(serde_json::json!({
                 "id": jobs.len(),
                 "frame": frame,
                 "args": job_args,
-                "outputs": [name],
+                "outputs": outputs,
             }));
-            outputs.push(name);
         }
-        merges.push(serde_json::json!({ "frame": frame, "inputs": outputs }));
+        let inputs: Vec<String> = (0..parts.len()).map(name).collect();
+        merges.push(serde_json::json!({ "frame": frame, "inputs": inputs }));
     }
     let plan = serde_json::json!({
         "glint_version": env!("CARGO_PKG_VERSION"),
@@ -175,10 +179,16 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         "by": by.name(),
         "frames": frames.map(|(a, b)| [a, b]),
         "inputs": inputs,
+        "parts": decision.pieces,
+        "requested_parts": args.parts,
+        "reason": decision.reason,
+        "estimated_fixed_seconds": model.fixed_seconds,
         "estimate": {
             "fixed_seconds": model.fixed_seconds,
-            "part_seconds": part_seconds,
-            "merge_seconds": merge_seconds,
+            "part_seconds": decision.job_seconds,
+            "merge_seconds": decision.merge_seconds,
+            "fixed_share": decision.fixed_share,
+            "triangles": triangles,
         },
         "jobs": jobs,
         "merges": merges,
@@ -195,4 +205,16 @@ fn portable(path: &Path) -> String {
         .collect::<Vec<_>>()
         .join("/")
         .replacen("//", "/", 1)
+}
+
+/// Mesh triangles the scene loads and builds BVHs for: each mesh once, however often instanced.
+fn triangle_count(builder: &glint::scene_file::SceneDraft) -> u64 {
+    builder
+        .geometries()
+        .iter()
+        .map(|g| match g {
+            glint::scene::GeometryDraft::Mesh(mesh, _) => mesh.triangles.len() as u64,
+            _ => 0,
+        })
+        .sum()
 }
