@@ -119,7 +119,8 @@ def test_failed_part_cancels_the_merge_and_wait_reports_glints_message(slurm, gl
 
     scene = write_scene(tmp_path, width=32, height=32, spp=2)
     out, work = tmp_path / "farm.png", tmp_path / "job"
-    written = farm_slurm.write_job(scene, out, work, parts=2)
+    # by tiles: `auto` would plan this tiny render as one process (its parts are mostly fixed cost)
+    written = farm_slurm.write_job(scene, out, work, parts=2, by="tiles")
     # the second part's arguments go bad after planning (as if the plan were edited by hand)
     plan = json.loads((work / "plan.json").read_text())
     plan["jobs"][1]["args"][plan["jobs"][1]["args"].index("--crop") + 1] = "0,0,999,999"

@@ -1,4 +1,4 @@
-"""Pieces of glint-farm that need no cluster: output names, work accounting, progress, the blob cache."""
+"""Pieces of glint-farm that need no cluster: output names, work, progress, the blob cache."""
 
 from __future__ import annotations
 
