@@ -825,29 +825,22 @@ mod tests {
     }
 
     #[test]
-    fn varints_round_trip_at_the_extremes() {
-        for v in [
-            0i128,
-            1,
-            -1,
-            63,
-            -64,
-            64,
-            i64::MAX as i128,
-            i128::MAX,
-            i128::MIN,
-        ] {
-            let mut bytes = Vec::new();
+    fn the_field_reader_reads_varints_and_refuses_over_long_ones() {
+        // the encoding itself is tested in `crate::encoding`; here, the reader's use of it
+        let mut bytes = Vec::new();
+        for v in [i128::MIN, -1, 300] {
             push_varint(&mut bytes, zigzag(v));
-            assert!(bytes.len() <= MAX_VARINT_BYTES);
-            let mut reader = FieldReader::new(bytes.as_slice());
-            assert_eq!(reader.i128().unwrap(), v);
         }
+        let mut reader = FieldReader::new(bytes.as_slice());
+        assert_eq!(reader.i128().unwrap(), i128::MIN);
+        assert_eq!(reader.i128().unwrap(), -1);
+        assert_eq!(reader.i128().unwrap(), 300);
+        assert!(matches!(reader.i128(), Err(CheckpointProblem::Corrupt(m)) if m == "truncated"));
         // 19 bytes of continuation are over-long
         let mut reader = FieldReader::new([0xffu8; 20].as_slice());
         assert!(matches!(
             reader.varint(),
-            Err(CheckpointProblem::Corrupt(_))
+            Err(CheckpointProblem::Corrupt(m)) if m.contains("over-long")
         ));
     }
 
