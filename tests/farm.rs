@@ -228,7 +228,7 @@ fn auto_gives_processes_several_pieces_when_parts_are_too_small_and_they_merge_e
     let reason = plan["reason"].as_str().unwrap();
     assert!(reason.starts_with("16 parts would spend"), "{reason}");
     assert!(
-        reason.contains("tile pieces each, taken across the image"),
+        reason.contains("tile pieces taken across the image, keep it at"),
         "{reason}"
     );
     assert!(plan["estimated_fixed_seconds"].as_f64().unwrap() > 0.0);

@@ -367,7 +367,7 @@ impl CostModel {
                 format!("{fewest} or {most}")
             };
             format!(
-                "{} processes of {each} tile pieces each, taken across the image",
+                "{} processes, each with {each} tile pieces taken across the image,",
                 plan.jobs
             )
         } else {
@@ -570,12 +570,16 @@ mod tests {
         assert!((d.job_seconds - 2.0).abs() < 1e-9 && (d.merge_seconds - 1.0).abs() < 1e-9);
         assert!(
             d.reason
-                .contains("16 processes of 4 tile pieces each, taken across the image"),
+                .contains("16 processes, each with 4 tile pieces taken across the image, keep"),
             "{}",
             d.reason
         );
         let d = round(1e-6).plan(1000, 1000, 16, 66, SplitBy::Auto).unwrap();
-        assert!(d.reason.contains("of 4 or 5 tile pieces"), "{}", d.reason);
+        assert!(
+            d.reason.contains("each with 4 or 5 tile pieces"),
+            "{}",
+            d.reason
+        );
         // process 1 of 16 renders pieces 1, 17, 33, 49: one from each quarter of the frame
         assert_eq!(
             pieces_of_job(1, 16, 64).collect::<Vec<_>>(),
