@@ -24,6 +24,7 @@
 //! Gzip is recognised by its magic bytes, so `.gz` files and mislabelled ones both work; line numbers
 //! and byte offsets then refer to the decompressed data.
 
+pub mod mtl;
 mod obj;
 mod ply;
 
@@ -55,6 +56,81 @@ pub struct LoadedMesh {
     pub degenerate_triangles_skipped: usize,
     /// Human-readable notes about repaired or ignored input, each naming the file.
     pub warnings: Vec<String>,
+    /// The OBJ file's `mtllib` and `usemtl` statements, when it has any (`None` for PLY).
+    pub materials: Option<MaterialUse>,
+}
+
+/// Which materials an OBJ file's faces use, as its `mtllib` and `usemtl` statements say; the
+/// libraries themselves are read by [`mtl`] when a scene wants the materials.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct MaterialUse {
+    /// `mtllib` file names as written (relative to the OBJ file's folder), with their line.
+    pub libraries: Vec<(String, usize)>,
+    /// `usemtl` names in order of first use, with the line of that first use.
+    pub names: Vec<(String, usize)>,
+    /// Per triangle of the loaded mesh: an index into `names`, or `u32::MAX` for faces before the
+    /// first `usemtl`. Empty when the file has no `usemtl`.
+    pub triangle_material: Vec<u32>,
+}
+
+impl LoadedMesh {
+    /// The mesh split by `usemtl` material: one mesh per material used (in order of first use;
+    /// `None` for faces before the first `usemtl`), each with only the vertices it uses. A mesh
+    /// without `usemtl` gives itself, whole, with `None`.
+    pub fn split_by_material(self) -> Vec<(Option<usize>, TriangleMesh)> {
+        let groups = match &self.materials {
+            Some(use_) if !use_.triangle_material.is_empty() => &use_.triangle_material,
+            _ => return vec![(None, self.mesh)],
+        };
+        let mesh = &self.mesh;
+        let mut order: Vec<u32> = Vec::new();
+        let mut part_of: std::collections::HashMap<u32, usize> = Default::default();
+        for &group in groups {
+            part_of.entry(group).or_insert_with(|| {
+                order.push(group);
+                order.len() - 1
+            });
+        }
+        if order.len() == 1 {
+            let group = order[0];
+            return vec![((group != u32::MAX).then_some(group as usize), self.mesh)];
+        }
+        let mut parts: Vec<TriangleMesh> = order
+            .iter()
+            .map(|_| TriangleMesh {
+                positions: Vec::new(),
+                normals: mesh.normals.as_ref().map(|_| Vec::new()),
+                uvs: mesh.uvs.as_ref().map(|_| Vec::new()),
+                triangles: Vec::new(),
+            })
+            .collect();
+        // Renumbering per part: `local[v]` is vertex v's index in the part that last took it.
+        let mut local = vec![(usize::MAX, 0u32); mesh.positions.len()];
+        for (triangle, group) in mesh.triangles.iter().zip(groups) {
+            let index = part_of[group];
+            let part = &mut parts[index];
+            let renumbered = triangle.map(|vertex| {
+                let slot = &mut local[vertex as usize];
+                if slot.0 != index {
+                    *slot = (index, part.positions.len() as u32);
+                    part.positions.push(mesh.positions[vertex as usize]);
+                    if let (Some(out), Some(all)) = (&mut part.normals, &mesh.normals) {
+                        out.push(all[vertex as usize]);
+                    }
+                    if let (Some(out), Some(all)) = (&mut part.uvs, &mesh.uvs) {
+                        out.push(all[vertex as usize]);
+                    }
+                }
+                slot.1
+            });
+            part.triangles.push(renumbered);
+        }
+        order
+            .into_iter()
+            .map(|group| (group != u32::MAX).then_some(group as usize))
+            .zip(parts)
+            .collect()
+    }
 }
 
 /// The file formats [`parse_mesh`] understands.
@@ -314,6 +390,8 @@ struct RawMesh {
     uvs: Option<Vec<Vec2>>,
     triangles: Vec<[u32; 3]>,
     warnings: Vec<String>,
+    /// OBJ `mtllib`/`usemtl`; `triangle_material` runs beside `triangles`.
+    materials: Option<MaterialUse>,
 }
 
 fn is_gzip(bytes: &[u8]) -> bool {
@@ -380,8 +458,27 @@ fn finish_mesh(
 ) -> Result<LoadedMesh, MeshError> {
     let triangles_in_file = raw.triangles.len();
     let positions = &raw.positions;
-    raw.triangles
-        .retain(|triangle| !is_degenerate(positions, triangle));
+    if let Some(materials) = raw
+        .materials
+        .as_mut()
+        .filter(|m| !m.triangle_material.is_empty())
+    {
+        let keep: Vec<bool> = raw
+            .triangles
+            .iter()
+            .map(|triangle| !is_degenerate(positions, triangle))
+            .collect();
+        let mut flags = keep.iter();
+        materials
+            .triangle_material
+            .retain(|_| *flags.next().expect("one flag per triangle"));
+        let mut flags = keep.iter();
+        raw.triangles
+            .retain(|_| *flags.next().expect("one flag per triangle"));
+    } else {
+        raw.triangles
+            .retain(|triangle| !is_degenerate(positions, triangle));
+    }
     let degenerate_triangles_skipped = triangles_in_file - raw.triangles.len();
     if raw.triangles.is_empty() {
         let reason = if triangles_in_file == 0 {
@@ -439,6 +536,7 @@ fn finish_mesh(
         },
         degenerate_triangles_skipped,
         warnings: raw.warnings,
+        materials: raw.materials,
     })
 }
 

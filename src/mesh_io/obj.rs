@@ -1,30 +1,28 @@
-//! Wavefront OBJ through the `tobj` crate, behind a validating pass of our own.
+//! Wavefront OBJ, read in one pass by a parser of our own.
 //!
-//! On its own, `tobj` reports errors without line numbers; silently accepts NaN and infinite
-//! coordinates; treats a texture-coordinate or normal index 0 as "absent"; parses `l` statements
-//! as faces (a three-vertex line becomes a triangle); rejects trailing comments, `\` line
-//! continuations and one-component `vt`; and computes `vt * 2 + 1` on unchecked relative indices,
-//! which overflows (a panic in debug builds). So a first pass here checks every statement with line
-//! numbers and resolves every index (negative ones relative to the data defined so far, positive
-//! ones against the final counts); a second pass writes a canonical OBJ — only `v`, `vt`, `vn` and
-//! `f`, no groups (they are merged), no comments or continuations — that `tobj` then assembles into
-//! one indexed, triangulated mesh (fan triangulation, one vertex per distinct `v/vt/vn` triple).
+//! Each statement is checked as it is read, with its line number: numbers must parse, coordinates
+//! must be finite, face indices must resolve (negative ones relative to the data defined so far;
+//! positive ones are checked against the final counts, since OBJ lets faces come before the
+//! vertices they use). Faces are stored as resolved corners; once the file is read, one vertex is
+//! made per distinct `v/vt/vn` triple in order of first use, and polygons are fan-triangulated.
+//! `usemtl` and `mtllib` are recorded ([`MaterialUse`]) so that a scene can split the mesh per
+//! material (`super::mtl` reads the libraries); everything else that carries nothing glint
+//! renders (groups, smoothing groups, free-form geometry) is accepted and ignored.
 
-use std::io::{Cursor, Write};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::path::Path;
 
-use super::{MeshError, MeshLocation, RawMesh};
+use super::{MaterialUse, MeshError, MeshLocation, RawMesh};
 use crate::math::{Vec2, Vec3};
 
-/// Statements that are valid OBJ but carry nothing glint renders (grouping, materials, smoothing
-/// groups, free-form geometry and its parameters, display attributes).
+/// Statements that are valid OBJ but carry nothing glint renders (grouping, smoothing groups,
+/// free-form geometry and its parameters, display attributes).
 const IGNORED_STATEMENTS: &[&[u8]] = &[
     b"o",
     b"g",
     b"s",
     b"mg",
-    b"mtllib",
-    b"usemtl",
     b"usemap",
     b"maplib",
     b"vp",
@@ -54,16 +52,11 @@ const IGNORED_STATEMENTS: &[&[u8]] = &[
     b"csh",
 ];
 
-/// Counts of the three kinds of vertex data, as defined so far or in the whole file.
-#[derive(Clone, Copy, Debug, Default)]
-struct DataCounts {
-    positions: u64,
-    texcoords: u64,
-    normals: u64,
-}
+/// A corner's attribute index meaning "not given".
+const ABSENT: u32 = u32::MAX;
 
 /// The largest positive index used for one kind of data and the first line that used it, checked
-/// once the file's final counts are known (OBJ allows faces before the vertices they use).
+/// once the file's final counts are known.
 #[derive(Clone, Copy, Debug, Default)]
 struct LargestIndex {
     index: i64,
@@ -78,120 +71,348 @@ impl LargestIndex {
     }
 }
 
-/// What the validating pass learned about the file.
-#[derive(Debug, Default)]
-struct Survey {
-    counts: DataCounts,
+/// Everything the pass over the text collects.
+#[derive(Default)]
+struct Reader {
+    positions: Vec<Vec3>,
+    texcoords: Vec<Vec2>,
+    normals: Vec<Vec3>,
+    /// Resolved 0-based `[v, vt, vn]` of every corner of every kept face (`ABSENT`: not given).
+    corners: Vec<[u32; 3]>,
+    /// Per kept face: its corner count and its material (index into `materials.names`, or
+    /// `ABSENT` before the first `usemtl`).
+    faces: Vec<(u32, u32)>,
     largest: [LargestIndex; 3],
-    face_vertices: u64,
-    face_vertices_with_texcoord: u64,
-    face_vertices_with_normal: u64,
+    corners_with_texcoord: u64,
+    corners_with_normal: u64,
     faces_with_too_few_vertices: u64,
     lines_and_points: u64,
-}
-
-/// The three slots of a face vertex `v/vt/vn`, each possibly absent.
-#[derive(Clone, Copy, Debug)]
-struct FaceVertex<'a> {
-    position: &'a [u8],
-    texcoord: Option<&'a [u8]>,
-    normal: Option<&'a [u8]>,
+    materials: MaterialUse,
+    current_material: u32,
+    material_index: HashMap<String, u32>,
 }
 
 pub(super) fn parse_obj(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError> {
-    let survey = survey(bytes, path)?;
-    let keep_texcoords = survey.face_vertices_with_texcoord == survey.face_vertices;
-    let keep_normals = survey.face_vertices_with_normal == survey.face_vertices;
-    let mut warnings = Vec::new();
-    if !keep_texcoords && survey.face_vertices_with_texcoord > 0 {
-        warnings.push(format!(
-            "{}: only some face vertices have texture coordinates; all were ignored",
-            path.display()
-        ));
-    }
-    if !keep_normals && survey.face_vertices_with_normal > 0 {
-        warnings.push(format!(
-            "{}: only some face vertices have normals; the file's normals were ignored",
-            path.display()
-        ));
-    }
-    if survey.faces_with_too_few_vertices > 0 {
-        warnings.push(format!(
-            "{}: skipped {} faces with fewer than three vertices",
-            path.display(),
-            survey.faces_with_too_few_vertices
-        ));
-    }
-    if survey.lines_and_points > 0 {
-        warnings.push(format!(
-            "{}: ignored {} line and point statements (only faces are rendered)",
-            path.display(),
-            survey.lines_and_points
-        ));
-    }
-
-    let canonical = canonical_obj(bytes, path, keep_texcoords, keep_normals)?;
-    let tobj_options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
+    let mut reader = Reader {
+        current_material: ABSENT,
+        ..Reader::default()
     };
-    // The canonical text has been validated, so tobj should neither fail nor panic; should it do
-    // either anyway, the user gets an error rather than a crash.
-    let parsed = std::panic::catch_unwind(|| {
-        tobj::load_obj_buf(&mut Cursor::new(&canonical[..]), &tobj_options, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        })
-    });
-    let models = match parsed {
-        Ok(Ok((models, _materials))) => models,
-        Ok(Err(error)) => return Err(internal_error(path, &error.to_string())),
-        Err(_) => return Err(internal_error(path, "the OBJ parser panicked")),
-    };
-
-    let mut raw = RawMesh {
-        warnings,
-        ..RawMesh::default()
-    };
-    let mut normals = Vec::new();
-    let mut uvs = Vec::new();
-    for model in &models {
-        let mesh = &model.mesh;
-        let vertex_count = mesh.positions.len() / 3;
-        if (!mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len())
-            || (!mesh.texcoords.is_empty() && mesh.texcoords.len() / 2 != vertex_count)
-        {
-            return Err(internal_error(path, "vertex attribute counts disagree"));
-        }
-        let base = u32::try_from(raw.positions.len())
-            .map_err(|_| internal_error(path, "more than 2^32 vertices"))?;
-        raw.positions
-            .extend(mesh.positions.chunks_exact(3).map(Vec3::from_slice));
-        normals.extend(mesh.normals.chunks_exact(3).map(Vec3::from_slice));
-        uvs.extend(mesh.texcoords.chunks_exact(2).map(Vec2::from_slice));
-        for triangle in mesh.indices.chunks_exact(3) {
-            let shifted =
-                [triangle[0], triangle[1], triangle[2]].map(|index| index.checked_add(base));
-            match shifted {
-                [Some(a), Some(b), Some(c)] => raw.triangles.push([a, b, c]),
-                _ => return Err(internal_error(path, "more than 2^32 vertices")),
-            }
-        }
-    }
-    if normals.len() == raw.positions.len() && !normals.is_empty() {
-        raw.normals = Some(normals);
-    }
-    if uvs.len() == raw.positions.len() && !uvs.is_empty() {
-        raw.uvs = Some(uvs);
-    }
-    Ok(raw)
+    // A face corner takes at least two bytes ("1 "), so this bounds the allocation by the input.
+    reader.corners.reserve(bytes.len() / 64);
+    for_each_statement(bytes, |line, keyword, arguments| {
+        reader.statement(path, line, keyword, arguments)
+    })?;
+    reader.finish(path)
 }
 
-fn internal_error(path: &Path, what: &str) -> MeshError {
-    MeshError::Invalid {
-        path: path.to_path_buf(),
-        message: format!("internal OBJ parser error ({what}); please report this file"),
+impl Reader {
+    fn statement(
+        &mut self,
+        path: &Path,
+        line: usize,
+        keyword: &[u8],
+        arguments: &[&[u8]],
+    ) -> Result<(), MeshError> {
+        match keyword {
+            b"v" => {
+                // x y z, optionally w (a homogeneous divisor) or an r g b vertex colour.
+                let (values, count) = parse_numbers::<6>(path, line, "v", arguments, 3)?;
+                if count == 5 {
+                    return Err(malformed(
+                        path,
+                        line,
+                        "'v' needs 3 numbers, 4 (with w) or 6 (with a colour), found 5".into(),
+                    ));
+                }
+                let [x, y, z, w, ..] = values;
+                if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                    return Err(non_finite(path, line, "vertex position", &arguments[..3]));
+                }
+                let mut position = Vec3::new(x, y, z);
+                if count == 4 {
+                    position /= w;
+                    if w == 0.0 || !position.is_finite() {
+                        return Err(non_finite(
+                            path,
+                            line,
+                            "vertex position divided by w",
+                            arguments,
+                        ));
+                    }
+                }
+                self.positions.push(position);
+            }
+            b"vt" => {
+                let (values, count) = parse_numbers::<3>(path, line, "vt", arguments, 1)?;
+                if !values[..count].iter().all(|value| value.is_finite()) {
+                    return Err(non_finite(path, line, "texture coordinate", arguments));
+                }
+                self.texcoords.push(Vec2::new(values[0], values[1]));
+            }
+            b"vn" => {
+                // Non-finite normals are not an error: the shared post-processing recomputes them.
+                let (values, _) = parse_numbers::<3>(path, line, "vn", arguments, 3)?;
+                self.normals.push(Vec3::from_array(values));
+            }
+            b"f" => self.face(path, line, arguments)?,
+            b"l" | b"p" => self.lines_and_points += 1,
+            b"usemtl" => {
+                let name = statement_text(path, line, "usemtl", "a material name", arguments)?;
+                let next = self.materials.names.len() as u32;
+                let index = *self.material_index.entry(name.clone()).or_insert(next);
+                if index == next {
+                    self.materials.names.push((name, line));
+                }
+                self.current_material = index;
+            }
+            b"mtllib" => {
+                if arguments.is_empty() {
+                    return Err(malformed(
+                        path,
+                        line,
+                        "'mtllib' needs a file name".into(),
+                    ));
+                }
+                for file in arguments {
+                    let file = String::from_utf8_lossy(file).into_owned();
+                    self.materials.libraries.push((file, line));
+                }
+            }
+            other if IGNORED_STATEMENTS.contains(&other) => {}
+            other => {
+                return Err(malformed(
+                    path,
+                    line,
+                    format!("unknown statement '{}'", shown(other)),
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    fn face(&mut self, path: &Path, line: usize, arguments: &[&[u8]]) -> Result<(), MeshError> {
+        let keep = arguments.len() >= 3;
+        if !keep {
+            self.faces_with_too_few_vertices += 1;
+        }
+        let defined = [
+            self.positions.len() as u64,
+            self.texcoords.len() as u64,
+            self.normals.len() as u64,
+        ];
+        for token in arguments {
+            let vertex = split_face_vertex(path, line, token)?;
+            let [largest_position, largest_texcoord, largest_normal] = &mut self.largest;
+            let mut corner = [ABSENT; 3];
+            corner[0] = resolve_index(
+                path,
+                line,
+                vertex[0].expect("a position is always given"),
+                "vertex",
+                defined[0],
+                largest_position,
+            )?;
+            if let Some(texcoord) = vertex[1] {
+                corner[1] = resolve_index(
+                    path,
+                    line,
+                    texcoord,
+                    "texture coordinate",
+                    defined[1],
+                    largest_texcoord,
+                )?;
+            }
+            if let Some(normal) = vertex[2] {
+                corner[2] =
+                    resolve_index(path, line, normal, "normal", defined[2], largest_normal)?;
+            }
+            if keep {
+                self.corners_with_texcoord += u64::from(corner[1] != ABSENT);
+                self.corners_with_normal += u64::from(corner[2] != ABSENT);
+                self.corners.push(corner);
+            }
+        }
+        if keep {
+            let count = u32::try_from(arguments.len()).map_err(|_| {
+                malformed(path, line, "a face with more than 2^32 vertices".into())
+            })?;
+            self.faces.push((count, self.current_material));
+        }
+        Ok(())
+    }
+
+    /// After the pass: forward references checked, vertices made per distinct triple, faces
+    /// fan-triangulated.
+    fn finish(self, path: &Path) -> Result<RawMesh, MeshError> {
+        let kinds = [
+            ("vertex", self.positions.len() as u64),
+            ("texture coordinate", self.texcoords.len() as u64),
+            ("normal", self.normals.len() as u64),
+        ];
+        for ((kind, count), largest) in kinds.into_iter().zip(self.largest) {
+            if largest.index as u64 > count {
+                return Err(MeshError::IndexOutOfRange {
+                    path: path.to_path_buf(),
+                    location: MeshLocation::Line(largest.line),
+                    kind,
+                    index: largest.index,
+                    count,
+                });
+            }
+        }
+        if self.positions.len() as u64 > u64::from(u32::MAX) {
+            return Err(MeshError::Invalid {
+                path: path.to_path_buf(),
+                message: "more than 2^32 vertices (indices are 32-bit)".into(),
+            });
+        }
+
+        let corner_count = self.corners.len() as u64;
+        let keep_texcoords = corner_count > 0 && self.corners_with_texcoord == corner_count;
+        let keep_normals = corner_count > 0 && self.corners_with_normal == corner_count;
+        let mut warnings = Vec::new();
+        if !keep_texcoords && self.corners_with_texcoord > 0 {
+            warnings.push(format!(
+                "{}: only some face vertices have texture coordinates; all were ignored",
+                path.display()
+            ));
+        }
+        if !keep_normals && self.corners_with_normal > 0 {
+            warnings.push(format!(
+                "{}: only some face vertices have normals; the file's normals were ignored",
+                path.display()
+            ));
+        }
+        if self.faces_with_too_few_vertices > 0 {
+            warnings.push(format!(
+                "{}: skipped {} faces with fewer than three vertices",
+                path.display(),
+                self.faces_with_too_few_vertices
+            ));
+        }
+        if self.lines_and_points > 0 {
+            warnings.push(format!(
+                "{}: ignored {} line and point statements (only faces are rendered)",
+                path.display(),
+                self.lines_and_points
+            ));
+        }
+
+        // One output vertex per distinct triple, numbered in order of first use. With positions
+        // only (the common case for scans) a flat table replaces the hash map.
+        let mut raw = RawMesh {
+            warnings,
+            ..RawMesh::default()
+        };
+        let mut normals = Vec::new();
+        let mut uvs = Vec::new();
+        let mut by_position = if keep_texcoords || keep_normals {
+            Vec::new()
+        } else {
+            vec![ABSENT; self.positions.len()]
+        };
+        let mut by_triple: HashMap<[u32; 3], u32, BuildHasherDefault<CornerHasher>> =
+            HashMap::default();
+        let mut vertex_of = |corner: [u32; 3]| -> Result<u32, MeshError> {
+            let key = [
+                corner[0],
+                if keep_texcoords { corner[1] } else { ABSENT },
+                if keep_normals { corner[2] } else { ABSENT },
+            ];
+            let next = raw.positions.len() as u32;
+            let slot = if by_position.is_empty() {
+                by_triple.entry(key).or_insert(ABSENT)
+            } else {
+                &mut by_position[key[0] as usize]
+            };
+            if *slot == ABSENT {
+                if next == ABSENT {
+                    return Err(MeshError::Invalid {
+                        path: path.to_path_buf(),
+                        message: "more than 2^32 - 1 distinct face vertices (indices are 32-bit)"
+                            .into(),
+                    });
+                }
+                *slot = next;
+                raw.positions.push(self.positions[key[0] as usize]);
+                if keep_texcoords {
+                    uvs.push(self.texcoords[key[1] as usize]);
+                }
+                if keep_normals {
+                    normals.push(self.normals[key[2] as usize]);
+                }
+            }
+            Ok(*slot)
+        };
+        let triangle_count: usize = self
+            .faces
+            .iter()
+            .map(|&(count, _)| count as usize - 2)
+            .sum();
+        raw.triangles.reserve_exact(triangle_count);
+        let any_material = !self.materials.names.is_empty();
+        let mut triangle_material = Vec::new();
+        if any_material {
+            triangle_material.reserve_exact(triangle_count);
+        }
+        let mut start = 0;
+        for &(count, material) in &self.faces {
+            let face = &self.corners[start..start + count as usize];
+            start += count as usize;
+            let first = vertex_of(face[0])?;
+            let mut previous = vertex_of(face[1])?;
+            for &corner in &face[2..] {
+                let current = vertex_of(corner)?;
+                raw.triangles.push([first, previous, current]);
+                previous = current;
+            }
+            if any_material {
+                triangle_material.extend(std::iter::repeat_n(material, count as usize - 2));
+            }
+        }
+        if keep_normals {
+            raw.normals = Some(normals);
+        }
+        if keep_texcoords {
+            raw.uvs = Some(uvs);
+        }
+        if any_material || !self.materials.libraries.is_empty() {
+            raw.materials = Some(MaterialUse {
+                triangle_material,
+                ..self.materials
+            });
+        }
+        Ok(raw)
+    }
+}
+
+/// A multiply–xor hasher for corner triples: the keys are small integers chosen by the file, and
+/// SipHash's protection against chosen keys costs more than a slow map could (the map's size is
+/// bounded by the file's size either way).
+#[derive(Default)]
+struct CornerHasher(u64);
+
+impl Hasher for CornerHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.write_u64(u64::from(byte));
+        }
+    }
+
+    fn write_u32(&mut self, value: u32) {
+        self.write_u64(u64::from(value));
+    }
+
+    fn write_u64(&mut self, value: u64) {
+        self.0 = (self.0.rotate_left(5) ^ value).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+
+    fn write_usize(&mut self, value: usize) {
+        self.write_u64(value as u64);
     }
 }
 
@@ -236,7 +457,7 @@ fn for_each_statement<'a>(
     Ok(())
 }
 
-fn malformed(path: &Path, line: usize, message: String) -> MeshError {
+pub(super) fn malformed(path: &Path, line: usize, message: String) -> MeshError {
     MeshError::Malformed {
         path: path.to_path_buf(),
         location: MeshLocation::Line(line),
@@ -245,7 +466,7 @@ fn malformed(path: &Path, line: usize, message: String) -> MeshError {
 }
 
 /// Text of a token for messages, shortened so a binary blob does not flood the terminal.
-fn shown(token: &[u8]) -> String {
+pub(super) fn shown(token: &[u8]) -> String {
     let text = String::from_utf8_lossy(token);
     if text.chars().count() > 40 {
         format!("{}…", text.chars().take(40).collect::<String>())
@@ -254,8 +475,24 @@ fn shown(token: &[u8]) -> String {
     }
 }
 
-/// Parses the numbers of a `v`, `vt` or `vn` statement.
-fn parse_numbers<const MAX: usize>(
+/// The arguments of a statement that names one thing (`usemtl`, `newmtl`), joined by single spaces
+/// (names with spaces exist in the wild).
+pub(super) fn statement_text(
+    path: &Path,
+    line: usize,
+    keyword: &str,
+    what: &str,
+    arguments: &[&[u8]],
+) -> Result<String, MeshError> {
+    if arguments.is_empty() {
+        return Err(malformed(path, line, format!("'{keyword}' needs {what}")));
+    }
+    let parts: Vec<_> = arguments.iter().map(|a| String::from_utf8_lossy(a)).collect();
+    Ok(parts.join(" "))
+}
+
+/// Parses the numbers of a `v`, `vt` or `vn` statement (and of MTL colour and scalar statements).
+pub(super) fn parse_numbers<const MAX: usize>(
     path: &Path,
     line: usize,
     keyword: &str,
@@ -310,11 +547,12 @@ fn non_finite(path: &Path, line: usize, what: &str, arguments: &[&[u8]]) -> Mesh
     }
 }
 
+/// The three slots of a face vertex `v/vt/vn`; the first is always present.
 fn split_face_vertex<'a>(
     path: &Path,
     line: usize,
     token: &'a [u8],
-) -> Result<FaceVertex<'a>, MeshError> {
+) -> Result<[Option<&'a [u8]>; 3], MeshError> {
     let mut parts = token.split(|&byte| byte == b'/');
     let position = parts.next().unwrap_or_default();
     let texcoord = parts.next().filter(|part| !part.is_empty());
@@ -329,22 +567,20 @@ fn split_face_vertex<'a>(
             ),
         ));
     }
-    Ok(FaceVertex {
-        position,
-        texcoord,
-        normal,
-    })
+    Ok([Some(position), texcoord, normal])
 }
 
-/// Checks one index of a face vertex; negative indices count back from the data defined so far.
-fn check_index(
+/// Resolves one index of a face vertex to a 0-based index; negative indices count back from the
+/// data defined so far, positive ones are recorded for the check against the final count (and
+/// saturate at `ABSENT - 1`, which that check then refuses).
+fn resolve_index(
     path: &Path,
     line: usize,
     token: &[u8],
     kind: &'static str,
     defined_so_far: u64,
     largest: &mut LargestIndex,
-) -> Result<(), MeshError> {
+) -> Result<u32, MeshError> {
     let index: i64 = std::str::from_utf8(token)
         .ok()
         .and_then(|text| text.parse().ok())
@@ -365,200 +601,18 @@ fn check_index(
     if index == 0 {
         return Err(out_of_range());
     }
-    if index < 0 {
+    let resolved = if index < 0 {
         // defined_so_far is at most the file size, so the i128 sum cannot overflow.
-        if defined_so_far as i128 + (index as i128) < 0 {
+        let resolved = defined_so_far as i128 + index as i128;
+        if resolved < 0 {
             return Err(out_of_range());
         }
+        resolved as u64
     } else {
         largest.record(index, line);
-    }
-    Ok(())
-}
-
-/// The validating pass: every statement checked, every index resolved.
-fn survey(bytes: &[u8], path: &Path) -> Result<Survey, MeshError> {
-    let mut survey = Survey::default();
-    for_each_statement(bytes, |line, keyword, arguments| {
-        match keyword {
-            b"v" => {
-                // x y z, optionally w (a homogeneous divisor) or an r g b vertex colour.
-                let (values, count) = parse_numbers::<6>(path, line, "v", arguments, 3)?;
-                if count == 5 {
-                    return Err(malformed(
-                        path,
-                        line,
-                        "'v' needs 3 numbers, 4 (with w) or 6 (with a colour), found 5".into(),
-                    ));
-                }
-                let [x, y, z, w, ..] = values;
-                if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                    return Err(non_finite(path, line, "vertex position", &arguments[..3]));
-                }
-                if count == 4 {
-                    let divided = Vec3::new(x, y, z) / w;
-                    if w == 0.0 || !divided.is_finite() {
-                        return Err(non_finite(
-                            path,
-                            line,
-                            "vertex position divided by w",
-                            arguments,
-                        ));
-                    }
-                }
-                survey.counts.positions += 1;
-            }
-            b"vt" => {
-                let (values, count) = parse_numbers::<3>(path, line, "vt", arguments, 1)?;
-                if !values[..count].iter().all(|value| value.is_finite()) {
-                    return Err(non_finite(path, line, "texture coordinate", arguments));
-                }
-                survey.counts.texcoords += 1;
-            }
-            b"vn" => {
-                // Non-finite normals are not an error: the shared post-processing recomputes them.
-                parse_numbers::<3>(path, line, "vn", arguments, 3)?;
-                survey.counts.normals += 1;
-            }
-            b"f" => {
-                if arguments.len() < 3 {
-                    survey.faces_with_too_few_vertices += 1;
-                }
-                let counts = survey.counts;
-                for token in arguments {
-                    let vertex = split_face_vertex(path, line, token)?;
-                    let [largest_position, largest_texcoord, largest_normal] = &mut survey.largest;
-                    check_index(
-                        path,
-                        line,
-                        vertex.position,
-                        "vertex",
-                        counts.positions,
-                        largest_position,
-                    )?;
-                    if let Some(texcoord) = vertex.texcoord {
-                        check_index(
-                            path,
-                            line,
-                            texcoord,
-                            "texture coordinate",
-                            counts.texcoords,
-                            largest_texcoord,
-                        )?;
-                    }
-                    if let Some(normal) = vertex.normal {
-                        check_index(path, line, normal, "normal", counts.normals, largest_normal)?;
-                    }
-                    if arguments.len() >= 3 {
-                        survey.face_vertices += 1;
-                        survey.face_vertices_with_texcoord += u64::from(vertex.texcoord.is_some());
-                        survey.face_vertices_with_normal += u64::from(vertex.normal.is_some());
-                    }
-                }
-            }
-            b"l" | b"p" => survey.lines_and_points += 1,
-            other if IGNORED_STATEMENTS.contains(&other) => {}
-            other => {
-                return Err(malformed(
-                    path,
-                    line,
-                    format!("unknown statement '{}'", shown(other)),
-                ))
-            }
-        }
-        Ok(())
-    })?;
-
-    let kinds = [
-        ("vertex", survey.counts.positions),
-        ("texture coordinate", survey.counts.texcoords),
-        ("normal", survey.counts.normals),
-    ];
-    for ((kind, count), largest) in kinds.into_iter().zip(survey.largest) {
-        if largest.index as u64 > count {
-            return Err(MeshError::IndexOutOfRange {
-                path: path.to_path_buf(),
-                location: MeshLocation::Line(largest.line),
-                kind,
-                index: largest.index,
-                count,
-            });
-        }
-    }
-    if survey.counts.positions > u64::from(u32::MAX) {
-        return Err(MeshError::Invalid {
-            path: path.to_path_buf(),
-            message: "more than 2^32 vertices (indices are 32-bit)".into(),
-        });
-    }
-    Ok(survey)
-}
-
-/// The second pass: the validated statements in a form `tobj` reads without surprises.
-fn canonical_obj(
-    bytes: &[u8],
-    path: &Path,
-    keep_texcoords: bool,
-    keep_normals: bool,
-) -> Result<Vec<u8>, MeshError> {
-    let mut out = Vec::with_capacity(bytes.len());
-    for_each_statement(bytes, |line, keyword, arguments| {
-        // Writing to a Vec cannot fail.
-        match keyword {
-            b"v" => {
-                if arguments.len() == 4 {
-                    let (values, _) = parse_numbers::<4>(path, line, "v", arguments, 4)?;
-                    let [x, y, z, w] = values;
-                    // f32 Display prints the shortest text that parses back to the same value.
-                    let _ = writeln!(out, "v {} {} {}", x / w, y / w, z / w);
-                } else {
-                    out.extend_from_slice(b"v");
-                    for token in &arguments[..3] {
-                        out.push(b' ');
-                        out.extend_from_slice(token);
-                    }
-                    out.push(b'\n');
-                }
-            }
-            b"vt" => {
-                out.extend_from_slice(b"vt ");
-                out.extend_from_slice(arguments[0]);
-                out.push(b' ');
-                out.extend_from_slice(arguments.get(1).copied().unwrap_or(b"0"));
-                out.push(b'\n');
-            }
-            b"vn" => {
-                out.extend_from_slice(b"vn");
-                for token in arguments {
-                    out.push(b' ');
-                    out.extend_from_slice(token);
-                }
-                out.push(b'\n');
-            }
-            b"f" if arguments.len() >= 3 => {
-                out.push(b'f');
-                for token in arguments {
-                    let vertex = split_face_vertex(path, line, token)?;
-                    out.push(b' ');
-                    out.extend_from_slice(vertex.position);
-                    let texcoord = vertex.texcoord.filter(|_| keep_texcoords);
-                    let normal = vertex.normal.filter(|_| keep_normals);
-                    if let Some(texcoord) = texcoord {
-                        out.push(b'/');
-                        out.extend_from_slice(texcoord);
-                    }
-                    if let Some(normal) = normal {
-                        out.extend_from_slice(if texcoord.is_some() { b"/" } else { b"//" });
-                        out.extend_from_slice(normal);
-                    }
-                }
-                out.push(b'\n');
-            }
-            _ => {}
-        }
-        Ok(())
-    })?;
-    Ok(out)
+        index as u64 - 1
+    };
+    Ok(resolved.min(u64::from(ABSENT - 1)) as u32)
 }
 
 #[cfg(test)]
@@ -597,7 +651,7 @@ mod tests {
         let loaded = load_ok("poly.obj", obj.as_bytes());
         let mesh = &loaded.mesh;
         assert_eq!(mesh.triangles.len(), 2 + 3);
-        // Triangles are expressed in tobj's re-numbered vertices; compare positions.
+        // Triangles are expressed in the re-numbered vertices (one per distinct triple); compare positions.
         let corners: Vec<[Vec3; 3]> = mesh
             .triangles
             .iter()

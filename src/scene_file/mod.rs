@@ -6,6 +6,7 @@
 //! name the file, the line and column or the key path, and what is expected.
 
 pub mod gltf;
+mod obj_materials;
 mod objects;
 mod references;
 mod schema;
@@ -687,18 +688,27 @@ impl Loader<'_> {
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        let path = base.join(file);
-        let fail = |message: String| self.invalid(span.clone(), key, message);
-        let canonical = std::fs::canonicalize(&path)
-            .map_err(|e| fail(format!("cannot read image {}: {e}", path.display())))?;
+        self.cached_image(&base.join(file), space)
+            .map_err(|message| self.invalid(span, key, message))
+    }
+
+    /// The image at `path`, decoded once per scene load whoever asks (TOML keys, OBJ materials);
+    /// the error says which file and why, for the caller to place.
+    fn cached_image(
+        &self,
+        path: &Path,
+        space: ColorSpace,
+    ) -> std::result::Result<std::sync::Arc<ImageTexture>, String> {
+        let canonical = std::fs::canonicalize(path)
+            .map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
         let cache_key = (canonical, space == ColorSpace::Srgb);
         if let Some(image) = self.images.borrow().get(&cache_key) {
             return Ok(image.clone());
         }
         let bytes = std::fs::read(&cache_key.0)
-            .map_err(|e| fail(format!("cannot read image {}: {e}", path.display())))?;
-        let image = ImageTexture::decode(&bytes, space, &path.display().to_string())
-            .map_err(|e| fail(e.0))?;
+            .map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
+        let image =
+            ImageTexture::decode(&bytes, space, &path.display().to_string()).map_err(|e| e.0)?;
         let image = std::sync::Arc::new(image);
         self.images.borrow_mut().insert(cache_key, image.clone());
         Ok(image)

@@ -25,7 +25,7 @@ pub(super) struct Objects<'f> {
     tables: &'f BTreeMap<String, Spanned<ObjectTable>>,
     resolved: HashMap<String, GeometryId>,
     in_progress: Vec<String>,
-    meshes: HashMap<(PathBuf, bool), GeometryId>,
+    meshes: HashMap<(PathBuf, bool, bool), (GeometryId, bool)>,
 }
 
 impl<'f> Objects<'f> {
@@ -101,6 +101,7 @@ impl Loader<'_> {
             });
         }
         let k = |f: &str| format!("{key}.{f}");
+        let mut single_mesh = false;
         let (kind_geometry, material, velocity, transform, matrix) = match table {
             ObjectTable::Mesh {
                 file,
@@ -110,14 +111,20 @@ impl Loader<'_> {
                 transform,
                 matrix,
             } => (
-                self.mesh(
-                    key,
-                    file,
-                    smooth.unwrap_or(false),
-                    span.clone(),
-                    objects,
-                    builder,
-                )?,
+                {
+                    // the file's own (MTL) materials only when the TOML names none
+                    let (id, single) = self.mesh(
+                        key,
+                        file,
+                        smooth.unwrap_or(false),
+                        material.is_none(),
+                        span.clone(),
+                        objects,
+                        builder,
+                    )?;
+                    single_mesh = single;
+                    id
+                },
                 material,
                 velocity,
                 transform,
@@ -186,7 +193,7 @@ impl Loader<'_> {
             self.vector(span.clone(), &k("velocity"), v)
         })?;
         let transform = self.transform(key, transform.as_deref(), matrix.as_ref(), span)?;
-        let kind = if transform.is_identity() && matches!(table, ObjectTable::Mesh { .. }) {
+        let kind = if transform.is_identity() && single_mesh {
             ObjectKind::Mesh(kind_geometry)
         } else {
             ObjectKind::Instance {
@@ -305,39 +312,55 @@ impl Loader<'_> {
         Ok(id)
     }
 
-    /// Loads a mesh file once per (path, smooth).
+    /// Loads a mesh file once per (path, smooth, materials). With `file_materials`, an OBJ's
+    /// `usemtl` materials are read (see `obj_materials`); the second value is false when the
+    /// geometry is then a group of meshes rather than one mesh.
+    #[allow(clippy::too_many_arguments)]
     fn mesh(
         &self,
         key: &str,
         file: &str,
         smooth: bool,
+        file_materials: bool,
         span: Span,
         objects: &mut Objects,
         builder: &mut SceneBuilder,
-    ) -> Result<GeometryId> {
+    ) -> Result<(GeometryId, bool)> {
         let base = self
             .path
             .parent()
             .map(|p| p.to_path_buf())
             .unwrap_or_default();
         let path = base.join(file);
-        if let Some(id) = objects.meshes.get(&(path.clone(), smooth)) {
-            return Ok(*id);
+        let cache_key = (path.clone(), smooth, file_materials);
+        if let Some(found) = objects.meshes.get(&cache_key) {
+            return Ok(*found);
         }
-        let loaded = load_mesh(&path, &LoadOptions { smooth }).map_err(|e| SceneError::Mesh {
+        let mesh_error = |e| SceneError::Mesh {
             path: self.path.clone(),
             key: format!("{key}.file"),
             source: Box::new(e),
-        })?;
-        builder.warnings.extend(loaded.warnings);
-        let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));
-        self.record(
-            SceneElement::Geometry(id.0 as usize),
-            &format!("{key}.file"),
-            span,
-        );
-        objects.meshes.insert((path, smooth), id);
-        Ok(id)
+        };
+        let mut loaded = load_mesh(&path, &LoadOptions { smooth }).map_err(mesh_error)?;
+        builder.warnings.append(&mut loaded.warnings);
+        let uses_materials = loaded
+            .materials
+            .as_ref()
+            .is_some_and(|m| !m.names.is_empty());
+        let found = if file_materials && uses_materials {
+            self.obj_with_materials(&path, loaded, key, span, builder)
+                .map_err(mesh_error)?
+        } else {
+            let id = builder.add_geometry(GeometryDraft::Mesh(loaded.mesh, None));
+            self.record(
+                SceneElement::Geometry(id.0 as usize),
+                &format!("{key}.file"),
+                span,
+            );
+            (id, true)
+        };
+        objects.meshes.insert(cache_key, found);
+        Ok(found)
     }
 
     /// A glTF file's scene as one group geometry (its lights are not placed: a geometry may be

@@ -11,7 +11,8 @@
 //! A glTF file (a `type = "gltf"` geometry, which `[camera] from` also names) brings its own
 //! dependencies: the external buffers and images its JSON names by relative URI (resolved
 //! against the glTF file's folder; `data:` URIs are inside the file and skipped). They are listed
-//! right after the glTF file, relative to the scene's folder like it.
+//! right after the glTF file, relative to the scene's folder like it. An OBJ mesh's `mtllib`
+//! libraries and the images they map are listed the same way.
 
 use std::path::{Component, Path, PathBuf};
 
@@ -43,10 +44,18 @@ pub fn referenced_files(source: &str, path: &Path) -> Result<Vec<PathBuf>, Scene
     for file in found {
         let normalised = normalise(Path::new(&file));
         let gltf = crate::scene_file::gltf::is_gltf_path(&normalised);
+        let obj = crate::mesh_io::MeshFormat::from_path(&normalised)
+            == Some(crate::mesh_io::MeshFormat::Obj);
         push_once(&mut out, normalised.clone());
-        if gltf {
-            // relative to the scene's folder, like the glTF file's own entry
-            for dependency in gltf_dependencies(&folder.join(&normalised)) {
+        if gltf || obj {
+            let dependencies = if gltf {
+                gltf_dependencies(&folder.join(&normalised))
+            } else {
+                // an OBJ's MTL libraries and their images
+                crate::mesh_io::mtl::obj_dependencies(&folder.join(&normalised))
+            };
+            // relative to the scene's folder, like the file's own entry
+            for dependency in dependencies {
                 let relative = normalised
                     .parent()
                     .unwrap_or(Path::new(""))
