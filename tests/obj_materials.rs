@@ -152,7 +152,42 @@ fn errors_name_the_file_and_line() {
     ];
     for (obj, mtl, expected) in cases {
         let message = scene_in(dir.path(), &obj, &mtl, PLAIN).unwrap_err();
-        assert!(message.contains(expected), "{message}\nexpected: {expected}");
+        assert!(
+            message.contains(expected),
+            "{message}\nexpected: {expected}"
+        );
         assert!(message.contains("objects[0].file"), "{message}");
     }
+}
+
+#[test]
+fn plan_inputs_list_the_libraries_and_their_images() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("meshes")).unwrap();
+    std::fs::write(
+        dir.path().join("meshes/two.obj"),
+        TWO_QUADS.replace("mtllib two.mtl", "mtllib two.mtl gone.mtl # both"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("meshes/two.mtl"),
+        "newmtl left\nmap_Kd ../tex/a.png\nmap_Ke -s 2 2 b.png\nnewmtl right\nmap_Kd ../tex/a.png\n",
+    )
+    .unwrap();
+    std::fs::create_dir(dir.path().join("tex")).unwrap();
+    std::fs::write(dir.path().join("tex/a.png"), b"").unwrap();
+    std::fs::write(dir.path().join("meshes/b.png"), b"").unwrap();
+    let toml = "[[objects]]\ntype = \"mesh\"\nfile = \"meshes/two.obj\"\n";
+    let files = glint::scene_file::referenced_files(toml, &dir.path().join("scene.toml")).unwrap();
+    let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    // each once, relative to the scene's folder; the missing library is not listed
+    assert_eq!(
+        files,
+        [
+            "meshes/two.obj",
+            "meshes/two.mtl",
+            "tex/a.png",
+            "meshes/b.png"
+        ]
+    );
 }

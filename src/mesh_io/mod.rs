@@ -1,4 +1,5 @@
-//! Mesh files: Wavefront OBJ and PLY (ASCII and binary, either endianness), optionally gzipped.
+//! Mesh files: Wavefront OBJ (with its MTL materials, [`mtl`]) and PLY (ASCII and binary, either
+//! endianness), optionally gzipped.
 //!
 //! A scene reaches this module through a mesh geometry:
 //!
@@ -13,7 +14,9 @@
 //! polygons are fan-triangulated, degenerate triangles are skipped (counted in
 //! [`LoadedMesh::degenerate_triangles_skipped`], with a warning). Every problem with the input is a
 //! [`MeshError`] whose message names the file and the line (text formats) or byte offset (binary
-//! PLY); no input makes the loader panic or allocate more than the file's size justifies.
+//! PLY); no input makes the loader panic or allocate more than the file's size justifies. An OBJ
+//! file's `usemtl` groups are recorded per triangle ([`LoadedMesh::materials`]);
+//! [`LoadedMesh::split_by_material`] makes one mesh of each.
 //!
 //! Normals: normals given by the file are normalised and kept (interpolated by the shading code).
 //! If any of them is NaN, infinite or zero-length, the file's normals are discarded and area-weighted
@@ -27,6 +30,9 @@
 pub mod mtl;
 mod obj;
 mod ply;
+mod split;
+
+pub use split::MaterialUse;
 
 use std::fmt;
 use std::io::Read;
@@ -58,79 +64,6 @@ pub struct LoadedMesh {
     pub warnings: Vec<String>,
     /// The OBJ file's `mtllib` and `usemtl` statements, when it has any (`None` for PLY).
     pub materials: Option<MaterialUse>,
-}
-
-/// Which materials an OBJ file's faces use, as its `mtllib` and `usemtl` statements say; the
-/// libraries themselves are read by [`mtl`] when a scene wants the materials.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct MaterialUse {
-    /// `mtllib` file names as written (relative to the OBJ file's folder), with their line.
-    pub libraries: Vec<(String, usize)>,
-    /// `usemtl` names in order of first use, with the line of that first use.
-    pub names: Vec<(String, usize)>,
-    /// Per triangle of the loaded mesh: an index into `names`, or `u32::MAX` for faces before the
-    /// first `usemtl`. Empty when the file has no `usemtl`.
-    pub triangle_material: Vec<u32>,
-}
-
-impl LoadedMesh {
-    /// The mesh split by `usemtl` material: one mesh per material used (in order of first use;
-    /// `None` for faces before the first `usemtl`), each with only the vertices it uses. A mesh
-    /// without `usemtl` gives itself, whole, with `None`.
-    pub fn split_by_material(self) -> Vec<(Option<usize>, TriangleMesh)> {
-        let groups = match &self.materials {
-            Some(use_) if !use_.triangle_material.is_empty() => &use_.triangle_material,
-            _ => return vec![(None, self.mesh)],
-        };
-        let mesh = &self.mesh;
-        let mut order: Vec<u32> = Vec::new();
-        let mut part_of: std::collections::HashMap<u32, usize> = Default::default();
-        for &group in groups {
-            part_of.entry(group).or_insert_with(|| {
-                order.push(group);
-                order.len() - 1
-            });
-        }
-        if order.len() == 1 {
-            let group = order[0];
-            return vec![((group != u32::MAX).then_some(group as usize), self.mesh)];
-        }
-        let mut parts: Vec<TriangleMesh> = order
-            .iter()
-            .map(|_| TriangleMesh {
-                positions: Vec::new(),
-                normals: mesh.normals.as_ref().map(|_| Vec::new()),
-                uvs: mesh.uvs.as_ref().map(|_| Vec::new()),
-                triangles: Vec::new(),
-            })
-            .collect();
-        // Renumbering per part: `local[v]` is vertex v's index in the part that last took it.
-        let mut local = vec![(usize::MAX, 0u32); mesh.positions.len()];
-        for (triangle, group) in mesh.triangles.iter().zip(groups) {
-            let index = part_of[group];
-            let part = &mut parts[index];
-            let renumbered = triangle.map(|vertex| {
-                let slot = &mut local[vertex as usize];
-                if slot.0 != index {
-                    *slot = (index, part.positions.len() as u32);
-                    part.positions.push(mesh.positions[vertex as usize]);
-                    if let (Some(out), Some(all)) = (&mut part.normals, &mesh.normals) {
-                        out.push(all[vertex as usize]);
-                    }
-                    if let (Some(out), Some(all)) = (&mut part.uvs, &mesh.uvs) {
-                        out.push(all[vertex as usize]);
-                    }
-                }
-                slot.1
-            });
-            part.triangles.push(renumbered);
-        }
-        order
-            .into_iter()
-            .map(|group| (group != u32::MAX).then_some(group as usize))
-            .zip(parts)
-            .collect()
-    }
 }
 
 /// The file formats [`parse_mesh`] understands.

@@ -110,9 +110,31 @@ impl MtlMaterial {
 
 /// Statements that are valid MTL (or common extensions) but that glint does not use.
 const IGNORED: &[&[u8]] = &[
-    b"map_Ks", b"map_Ns", b"map_d", b"map_Tr", b"map_bump", b"map_Bump", b"bump", b"disp",
-    b"decal", b"refl", b"sharpness", b"Pr", b"Pm", b"Ps", b"Pc", b"Pcr", b"aniso", b"anisor",
-    b"map_Pr", b"map_Pm", b"map_Ps", b"norm", b"map_refl", b"Km", b"map_Ni",
+    b"map_Ks",
+    b"map_Ns",
+    b"map_d",
+    b"map_Tr",
+    b"map_bump",
+    b"map_Bump",
+    b"bump",
+    b"disp",
+    b"decal",
+    b"refl",
+    b"sharpness",
+    b"Pr",
+    b"Pm",
+    b"Ps",
+    b"Pc",
+    b"Pcr",
+    b"aniso",
+    b"anisor",
+    b"map_Pr",
+    b"map_Pm",
+    b"map_Ps",
+    b"norm",
+    b"map_refl",
+    b"Km",
+    b"map_Ni",
 ];
 
 /// Reads the library `bytes` (from `path`, used in messages and to find maps).
@@ -182,7 +204,9 @@ pub fn parse_mtl(
                     line,
                     if keyword == b"d" { "d" } else { "Tr" },
                     // `d -halo 0.5`: the halo variant is read as a plain dissolve
-                    arguments.strip_prefix(&[b"-halo".as_slice()][..]).unwrap_or(arguments),
+                    arguments
+                        .strip_prefix(&[b"-halo".as_slice()][..])
+                        .unwrap_or(arguments),
                     1,
                 )?;
                 let name = if keyword == b"d" { "d" } else { "Tr" };
@@ -261,7 +285,10 @@ fn read_colour(
         return Err(malformed(
             path,
             line,
-            format!("'{name} {}' colours are not supported (give r g b)", shown(arguments[0])),
+            format!(
+                "'{name} {}' colours are not supported (give r g b)",
+                shown(arguments[0])
+            ),
         ));
     }
     let (values, count) = parse_numbers::<3>(path, line, name, arguments, 1)?;
@@ -303,9 +330,8 @@ fn read_map(
         offset: Vec2::ZERO,
         clamp: false,
     };
-    let number = |token: &[u8]| -> Option<f32> {
-        std::str::from_utf8(token).ok()?.parse::<f32>().ok()
-    };
+    let number =
+        |token: &[u8]| -> Option<f32> { std::str::from_utf8(token).ok()?.parse::<f32>().ok() };
     let mut rest = arguments;
     while let Some((&option, after)) = rest.split_first() {
         if !option.starts_with(b"-") || option.len() < 2 {
@@ -531,7 +557,10 @@ pub fn obj_dependencies(obj: &Path) -> Vec<PathBuf> {
             continue;
         };
         let rest = rest.split(|&b| b == b'#').next().unwrap_or_default();
-        for library in rest.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty()) {
+        for library in rest
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty())
+        {
             let library = PathBuf::from(String::from_utf8_lossy(library).into_owned());
             push(library.clone());
             let Ok(text) = std::fs::read(folder.join(&library)) else {
@@ -572,7 +601,8 @@ mod tests {
 
     #[test]
     fn plastic_maps_one_to_one() {
-        let m = material("newmtl red\nKa 0.1 0 0\nKd 0.7 0.1 0.1\nKs 0.4 0.4 0.4\nNs 80\nillum 2\n");
+        let m =
+            material("newmtl red\nKa 0.1 0 0\nKd 0.7 0.1 0.1\nKs 0.4 0.4 0.4\nNs 80\nillum 2\n");
         assert_eq!(m.name, "red");
         assert_eq!(m.kd, Texture::Constant(Color::new(0.7, 0.1, 0.1)));
         assert_eq!(m.ka, Texture::Constant(Color::new(0.1, 0.0, 0.0)));
@@ -631,22 +661,18 @@ mod tests {
 
     #[test]
     fn maps_flip_v_and_read_options() {
-        let materials =
-            parse("newmtl wood\nKd 0.5 0.5 0.5\nmap_Kd -s 2 3 1 -clamp on -bm 0.5 tex/my wood.png\n")
-                .unwrap();
+        let materials = parse(
+            "newmtl wood\nKd 0.5 0.5 0.5\nmap_Kd -s 2 3 1 -clamp on -bm 0.5 tex/my wood.png\n",
+        )
+        .unwrap();
         let map = materials[0].map_kd.clone().unwrap();
         assert_eq!(map.file, "tex/my wood.png");
         assert_eq!(map.scale, Vec2::new(2.0, 3.0));
         assert!(map.clamp);
         // a 1 × 2 image: top row red, bottom row blue
         let image = Arc::new(
-            ImageTexture::from_rgba32f(
-                "t",
-                1,
-                2,
-                vec![[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]],
-            )
-            .unwrap(),
+            ImageTexture::from_rgba32f("t", 1, 2, vec![[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
+                .unwrap(),
         );
         let mut asked = Vec::new();
         let m = materials[0]
@@ -669,22 +695,49 @@ mod tests {
     #[test]
     fn bad_values_name_the_line() {
         let cases = [
-            ("newmtl a\nKd 0.5 -1 0\n", "lib.mtl: line 2: 'Kd' must be finite and not negative"),
-            ("newmtl a\nKd 1 2\n", "line 2: 'Kd' needs 1 or 3 numbers, found 2"),
-            ("newmtl a\n\nNs x\n", "line 3: malformed number 'x' in 'Ns' statement"),
+            (
+                "newmtl a\nKd 0.5 -1 0\n",
+                "lib.mtl: line 2: 'Kd' must be finite and not negative",
+            ),
+            (
+                "newmtl a\nKd 1 2\n",
+                "line 2: 'Kd' needs 1 or 3 numbers, found 2",
+            ),
+            (
+                "newmtl a\n\nNs x\n",
+                "line 3: malformed number 'x' in 'Ns' statement",
+            ),
             ("newmtl a\nNi 0\n", "line 2: 'Ni' must be > 0, got 0"),
-            ("newmtl a\nd 1.5\n", "line 2: 'd' must be in [0, 1], got 1.5"),
-            ("newmtl a\nillum 11\n", "line 2: 'illum' needs one illumination model 0 to 10"),
+            (
+                "newmtl a\nd 1.5\n",
+                "line 2: 'd' must be in [0, 1], got 1.5",
+            ),
+            (
+                "newmtl a\nillum 11\n",
+                "line 2: 'illum' needs one illumination model 0 to 10",
+            ),
             ("Kd 1 1 1\n", "line 1: 'Kd' before the first 'newmtl'"),
             ("newmtl\n", "line 1: 'newmtl' needs a material name"),
-            ("newmtl a\nmap_Kd -s 2\n", "line 2: 'map_Kd' needs a file name"),
-            ("newmtl a\nmap_Kd -q x.png\n", "unknown 'map_Kd' option '-q'"),
-            ("newmtl a\nKe spectral x.rfl\n", "'Ke spectral' colours are not supported"),
+            (
+                "newmtl a\nmap_Kd -s 2\n",
+                "line 2: 'map_Kd' needs a file name",
+            ),
+            (
+                "newmtl a\nmap_Kd -q x.png\n",
+                "unknown 'map_Kd' option '-q'",
+            ),
+            (
+                "newmtl a\nKe spectral x.rfl\n",
+                "'Ke spectral' colours are not supported",
+            ),
             ("newmtl a\nfoo 1\n", "line 2: unknown statement 'foo'"),
         ];
         for (text, expected) in cases {
             let message = parse(text).unwrap_err();
-            assert!(message.contains(expected), "{message}\nexpected: {expected}");
+            assert!(
+                message.contains(expected),
+                "{message}\nexpected: {expected}"
+            );
         }
     }
 
