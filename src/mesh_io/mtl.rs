@@ -433,13 +433,13 @@ fn illum_terms(illum: u32) -> (bool, bool, bool) {
     }
 }
 
+/// Decodes the image at a path (sRGB colour data) for the map statement at a line of a library.
+pub type ImageLoader<'a> = dyn FnMut(&Path, usize) -> Result<Arc<ImageTexture>, MeshError> + 'a;
+
 impl MtlMaterial {
     /// The glint material of the module table. `image(path, line)` decodes the image at `path`
     /// (sRGB colour data), so that the caller can share images between materials and scenes.
-    pub fn to_material(
-        &self,
-        image: &mut dyn FnMut(&Path, usize) -> Result<Arc<ImageTexture>, MeshError>,
-    ) -> Result<Material, MeshError> {
+    pub fn to_material(&self, image: &mut ImageLoader) -> Result<Material, MeshError> {
         let folder = self.library.parent().unwrap_or(Path::new(""));
         let mut map = |m: &Option<MapRef>, factor: Color| -> Result<Texture, MeshError> {
             Ok(match m {
