@@ -339,6 +339,9 @@ fn check_warns_about_a_scene_without_lights_or_objects() {
         report.contains("warning:   the scene has no lights"),
         "{report}"
     );
+    // an environment lights the scene: no warning
+    let sky = format!("{no_lights}\n[environment]\ncolor = [0.5, 0.5, 0.5]\n");
+    assert!(!check(&sky).contains("no lights"), "{}", check(&sky));
     assert!(!report.contains("no objects"), "{report}");
 
     let objects_start = SCENE.find("[[objects]]").unwrap();

@@ -42,7 +42,10 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
         .filter(|o| o.emission == glint::color::Color::ZERO)
         .collect();
     let mut out = Vec::new();
-    if scene.lights().is_empty() {
+    // an environment or an emissive material lights the scene without [[lights]]
+    let lit_otherwise =
+        scene.environment().is_some() || scene.materials().iter().any(|m| m.emits());
+    if scene.lights().is_empty() && !lit_otherwise {
         out.push(
             "the scene has no lights: only the ambient term and reflections of the background light it"
                 .to_string(),
