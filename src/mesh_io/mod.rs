@@ -1,4 +1,5 @@
-//! Mesh files: Wavefront OBJ and PLY (ASCII and binary, either endianness), optionally gzipped.
+//! Mesh files: Wavefront OBJ (with its MTL materials, [`mtl`]) and PLY (ASCII and binary, either
+//! endianness), optionally gzipped.
 //!
 //! A scene reaches this module through a mesh geometry:
 //!
@@ -13,7 +14,9 @@
 //! polygons are fan-triangulated, degenerate triangles are skipped (counted in
 //! [`LoadedMesh::degenerate_triangles_skipped`], with a warning). Every problem with the input is a
 //! [`MeshError`] whose message names the file and the line (text formats) or byte offset (binary
-//! PLY); no input makes the loader panic or allocate more than the file's size justifies.
+//! PLY); no input makes the loader panic or allocate more than the file's size justifies. An OBJ
+//! file's `usemtl` groups are recorded per triangle ([`LoadedMesh::materials`]);
+//! [`LoadedMesh::split_by_material`] makes one mesh of each.
 //!
 //! Normals: normals given by the file are normalised and kept (interpolated by the shading code).
 //! If any of them is NaN, infinite or zero-length, the file's normals are discarded and area-weighted
@@ -24,8 +27,12 @@
 //! Gzip is recognised by its magic bytes, so `.gz` files and mislabelled ones both work; line numbers
 //! and byte offsets then refer to the decompressed data.
 
+pub mod mtl;
 mod obj;
 mod ply;
+mod split;
+
+pub use split::MaterialUse;
 
 use std::fmt;
 use std::io::Read;
@@ -55,6 +62,8 @@ pub struct LoadedMesh {
     pub degenerate_triangles_skipped: usize,
     /// Human-readable notes about repaired or ignored input, each naming the file.
     pub warnings: Vec<String>,
+    /// The OBJ file's `mtllib` and `usemtl` statements, when it has any (`None` for PLY).
+    pub materials: Option<MaterialUse>,
 }
 
 /// The file formats [`parse_mesh`] understands.
@@ -314,6 +323,8 @@ struct RawMesh {
     uvs: Option<Vec<Vec2>>,
     triangles: Vec<[u32; 3]>,
     warnings: Vec<String>,
+    /// OBJ `mtllib`/`usemtl`; `triangle_material` runs beside `triangles`.
+    materials: Option<MaterialUse>,
 }
 
 fn is_gzip(bytes: &[u8]) -> bool {
@@ -380,8 +391,27 @@ fn finish_mesh(
 ) -> Result<LoadedMesh, MeshError> {
     let triangles_in_file = raw.triangles.len();
     let positions = &raw.positions;
-    raw.triangles
-        .retain(|triangle| !is_degenerate(positions, triangle));
+    if let Some(materials) = raw
+        .materials
+        .as_mut()
+        .filter(|m| !m.triangle_material.is_empty())
+    {
+        let keep: Vec<bool> = raw
+            .triangles
+            .iter()
+            .map(|triangle| !is_degenerate(positions, triangle))
+            .collect();
+        let mut flags = keep.iter();
+        materials
+            .triangle_material
+            .retain(|_| *flags.next().expect("one flag per triangle"));
+        let mut flags = keep.iter();
+        raw.triangles
+            .retain(|_| *flags.next().expect("one flag per triangle"));
+    } else {
+        raw.triangles
+            .retain(|triangle| !is_degenerate(positions, triangle));
+    }
     let degenerate_triangles_skipped = triangles_in_file - raw.triangles.len();
     if raw.triangles.is_empty() {
         let reason = if triangles_in_file == 0 {
@@ -441,6 +471,7 @@ fn finish_mesh(
         },
         degenerate_triangles_skipped,
         warnings: raw.warnings,
+        materials: raw.materials,
     })
 }
 
