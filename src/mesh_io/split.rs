@@ -45,6 +45,8 @@ impl LoadedMesh {
                 positions: Vec::new(),
                 normals: mesh.normals.as_ref().map(|_| Vec::new()),
                 uvs: mesh.uvs.as_ref().map(|_| Vec::new()),
+                colors: mesh.colors.as_ref().map(|_| Vec::new()),
+                tangents: mesh.tangents.as_ref().map(|_| Vec::new()),
                 triangles: Vec::new(),
             })
             .collect();
@@ -62,6 +64,12 @@ impl LoadedMesh {
                         out.push(all[vertex as usize]);
                     }
                     if let (Some(out), Some(all)) = (&mut part.uvs, &mesh.uvs) {
+                        out.push(all[vertex as usize]);
+                    }
+                    if let (Some(out), Some(all)) = (&mut part.colors, &mesh.colors) {
+                        out.push(all[vertex as usize]);
+                    }
+                    if let (Some(out), Some(all)) = (&mut part.tangents, &mesh.tangents) {
                         out.push(all[vertex as usize]);
                     }
                 }
