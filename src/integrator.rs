@@ -29,6 +29,10 @@
 
 use crate::color::Color;
 use crate::environment::Environment;
+pub use crate::explain::observer::{NoObserver, RayObserver};
+use crate::explain::observer::{
+    Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
+};
 use crate::light::LightSample;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
@@ -95,15 +99,32 @@ struct Bounce {
     may_split: bool,
 }
 
-/// Whitted-style shading with distribution effects over a [`Scene`].
-pub struct Integrator<'a> {
+/// Whitted-style shading with distribution effects over a [`Scene`], reporting to observer `O`
+/// (none for a render: [`NoObserver`] compiles to nothing; `glint explain` records the ray tree).
+pub struct Integrator<'a, O: RayObserver = NoObserver> {
     scene: &'a Scene,
+    observer: O,
 }
 
 impl<'a> Integrator<'a> {
     /// An integrator over `scene`.
     pub fn new(scene: &'a Scene) -> Self {
-        Integrator { scene }
+        Integrator {
+            scene,
+            observer: NoObserver,
+        }
+    }
+}
+
+impl<'a, O: RayObserver> Integrator<'a, O> {
+    /// An integrator over `scene` that reports what it traces to `observer`.
+    pub fn with_observer(scene: &'a Scene, observer: O) -> Self {
+        Integrator { scene, observer }
+    }
+
+    /// The observer.
+    pub fn observer(&self) -> &O {
+        &self.observer
     }
 
     /// Radiance arriving along a camera ray.
@@ -115,7 +136,10 @@ impl<'a> Integrator<'a> {
         counters: &mut RayCounters,
     ) -> Color {
         counters.camera += 1;
-        self.radiance(ray, 0, true, stream, counters)
+        self.observer.ray_begin(TracedKind::Camera, None, ray, 0);
+        let radiance = self.radiance(ray, 0, true, stream, counters);
+        self.observer.ray_end(radiance);
+        radiance
     }
 
     /// `ComputeShading`: radiance arriving along `ray` (unit direction) at recursion `depth`.
@@ -131,18 +155,23 @@ impl<'a> Integrator<'a> {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
-            return match scene.environment() {
+            let escaped = match scene.environment() {
                 Some(environment) => environment.radiance(ray.direction),
                 None => settings.background,
             };
+            self.observer.miss(escaped);
+            return escaped;
         };
         let material = scene.material(hit.material);
         let surface = hit.surface_with(material.uses_uv());
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
+        self.observer.hit(&hit, &surface, entering);
         if hit.emission != Color::ZERO {
             // one-sided emitters light their front only; spheres are seen from outside
-            return if entering { hit.emission } else { Color::ZERO };
+            let emitted = if entering { hit.emission } else { Color::ZERO };
+            self.observer.emitter_surface(emitted);
+            return emitted;
         }
         let (n, ng) = if entering {
             (surface.shading_normal, surface.geometric_normal)
@@ -150,14 +179,20 @@ impl<'a> Integrator<'a> {
             (-surface.shading_normal, -surface.geometric_normal)
         };
         let point = surface.point;
-        let mut color = material.ka.evaluate(surface.uv) * settings.ambient;
+        let ka = material.ka.evaluate(surface.uv);
+        let mut color = ka * settings.ambient;
+        self.observer.ambient(ka, settings.ambient, color);
         if material.emits() {
             // emissive surfaces emit from both sides (see crate::emitters)
-            color += material.ke.evaluate(surface.uv);
+            let ke = material.ke.evaluate(surface.uv);
+            self.observer.emission(ke);
+            color += ke;
         }
 
         let kd = material.kd.evaluate(surface.uv);
         if kd != Color::ZERO || material.ks != Color::ZERO {
+            self.observer
+                .direct_begin(kd, material.ks, material.shininess);
             color += self.direct_light(
                 point,
                 n,
@@ -196,6 +231,7 @@ impl<'a> Integrator<'a> {
         let reflected_dir = reflect(d, n);
 
         if material.km != Color::ZERO {
+            self.observer.mirror(material.km);
             color += material.km
                 * self.lobe(
                     &bounce,
@@ -215,14 +251,18 @@ impl<'a> Integrator<'a> {
             };
             let transmitted = match refract(d, n, eta_i, eta_t) {
                 // total internal reflection: all of kt goes to the reflected ray
-                None => self.lobe(
-                    &bounce,
-                    reflected_dir,
-                    ng,
-                    RayKind::Reflection,
-                    stream,
-                    counters,
-                ),
+                None => {
+                    self.observer
+                        .transmission(material.kt, Fresnel::TotalInternalReflection);
+                    self.lobe(
+                        &bounce,
+                        reflected_dir,
+                        ng,
+                        RayKind::Reflection,
+                        stream,
+                        counters,
+                    )
+                }
                 Some(t) => {
                     // Schlick's cosine on the less dense side keeps R continuous up to the critical angle
                     let cosine = if eta_i <= eta_t { -d.dot(n) } else { -t.dot(n) };
@@ -230,7 +270,10 @@ impl<'a> Integrator<'a> {
                     if glossy && !may_split {
                         // past the first glossy event, follow one branch with probability R: the
                         // same expectation without doubling the rays at every bounce
-                        if stream.next_1d() < r {
+                        let u = stream.next_1d();
+                        self.observer
+                            .transmission(material.kt, Fresnel::Choice { r, u });
+                        if u < r {
                             self.lobe(
                                 &bounce,
                                 reflected_dir,
@@ -243,6 +286,8 @@ impl<'a> Integrator<'a> {
                             self.lobe(&bounce, t, -ng, RayKind::Refraction, stream, counters)
                         }
                     } else {
+                        self.observer
+                            .transmission(material.kt, Fresnel::Split { r });
                         let reflected = self.lobe(
                             &bounce,
                             reflected_dir,
@@ -280,22 +325,38 @@ impl<'a> Integrator<'a> {
                 RayKind::Refraction => counters.refraction += 1,
             }
             let origin = offset_ray_origin(bounce.point, bounce.ng, bounce.error, direction);
-            self.radiance(
-                &Ray::with_time(origin, direction, bounce.time),
+            let ray = Ray::with_time(origin, direction, bounce.time);
+            let (traced, lobe) = match (bounce.exponent.is_finite(), kind) {
+                (false, RayKind::Reflection) => (TracedKind::Reflection, None),
+                (false, RayKind::Refraction) => (TracedKind::Refraction, None),
+                (true, RayKind::Reflection) => (TracedKind::Glossy, Some(GlossyLobe::Reflection)),
+                (true, RayKind::Refraction) => (TracedKind::Glossy, Some(GlossyLobe::Refraction)),
+            };
+            self.observer
+                .ray_begin(traced, lobe, &ray, bounce.depth + 1);
+            let radiance = self.radiance(
+                &ray,
                 bounce.depth + 1,
                 bounce.may_split,
                 stream,
                 counters,
-            )
+            );
+            self.observer.ray_end(radiance);
+            radiance
         };
         if !bounce.exponent.is_finite() {
-            return trace(ideal, stream);
+            self.observer.lobe_begin(false, 1);
+            let radiance = trace(ideal, stream);
+            self.observer.lobe_end();
+            return radiance;
         }
+        self.observer.lobe_begin(true, bounce.count);
         let set = stream.next_2d_set(bounce.count);
         let mut sum = Color::ZERO;
         for u in set.points() {
             sum += trace(glossy_direction(ideal, bounce.exponent, side, u), stream);
         }
+        self.observer.lobe_end();
         sum / bounce.count as f32
     }
 
@@ -324,6 +385,8 @@ impl<'a> Integrator<'a> {
          -> Color {
             let cosine = n.dot(sample.wi);
             if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                self.observer
+                    .light_sample(&light_record(sample, cosine, None, Some(Color::ZERO)));
                 return Color::ZERO;
             }
             let origin = offset_ray_origin(point, ng, error, sample.wi);
@@ -345,7 +408,14 @@ impl<'a> Integrator<'a> {
                 stream_counters.shadow += 1;
                 self.scene.occluded_towards_light(&ray, limit, light_index)
             };
+            let shadow = Some(ShadowTest {
+                ray,
+                limit,
+                blocked,
+            });
             if blocked {
+                self.observer
+                    .light_sample(&light_record(sample, cosine, shadow, Some(Color::ZERO)));
                 return Color::ZERO;
             }
             let half = (sample.wi - d).normalize_or_zero();
@@ -354,10 +424,18 @@ impl<'a> Integrator<'a> {
             } else {
                 ks * n.dot(half).max(0.0).powf(shininess)
             };
-            sample.radiance * (kd * cosine + specular)
+            let value = sample.radiance * (kd * cosine + specular);
+            self.observer.light_sample(&LightSampleRecord {
+                diffuse: kd * cosine,
+                specular,
+                ..light_record(sample, cosine, shadow, Some(value))
+            });
+            value
         };
         for (light_index, light) in self.scene.lights().iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
+            self.observer
+                .light_begin(LightSource::Light(light_index), count);
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;
             for u in set.points() {
@@ -374,6 +452,8 @@ impl<'a> Integrator<'a> {
             }
             let ke = &self.scene.material(group.material).ke;
             let count = if all_samples { group.samples } else { 1 };
+            self.observer
+                .light_begin(LightSource::Emitter(group.material), count);
             let set = stream.next_2d_set(count);
             let mut sum = Color::ZERO;
             for u in set.points() {
@@ -429,6 +509,7 @@ impl<'a> Integrator<'a> {
         } else {
             1
         };
+        self.observer.light_begin(LightSource::Environment, count);
         let set = stream.next_2d_set(count);
         let mut sum = Color::ZERO;
         for u in set.points() {
@@ -436,16 +517,36 @@ impl<'a> Integrator<'a> {
                 continue;
             };
             let cosine = n.dot(sample.wi);
+            let record = LightSampleRecord {
+                pdf: sample.pdf,
+                ..light_record(
+                    &LightSample {
+                        wi: sample.wi,
+                        distance: f32::INFINITY,
+                        radiance: sample.radiance,
+                    },
+                    cosine,
+                    None,
+                    None,
+                )
+            };
             if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
+                self.observer.light_sample(&record);
                 continue;
             }
             let origin = offset_ray_origin(point, ng, error, sample.wi);
             counters.shadow += 1;
             counters.environment += 1;
-            if self
-                .scene
-                .occluded(&Ray::with_time(origin, sample.wi, time), f32::INFINITY)
-            {
+            let ray = Ray::with_time(origin, sample.wi, time);
+            if self.scene.occluded(&ray, f32::INFINITY) {
+                self.observer.light_sample(&LightSampleRecord {
+                    shadow: Some(ShadowTest {
+                        ray,
+                        limit: f32::INFINITY,
+                        blocked: true,
+                    }),
+                    ..record
+                });
                 continue;
             }
             let half = (sample.wi - d).normalize_or_zero();
@@ -454,8 +555,41 @@ impl<'a> Integrator<'a> {
             } else {
                 ks * n.dot(half).max(0.0).powf(shininess)
             };
-            sum += sample.radiance * ((kd * cosine + specular) / sample.pdf);
+            let value = sample.radiance * ((kd * cosine + specular) / sample.pdf);
+            self.observer.light_sample(&LightSampleRecord {
+                shadow: Some(ShadowTest {
+                    ray,
+                    limit: f32::INFINITY,
+                    blocked: false,
+                }),
+                diffuse: kd * cosine,
+                specular,
+                value: Some(value),
+                ..record
+            });
+            sum += value;
         }
         sum / count as f32
+    }
+}
+
+/// The observer's record of a light sample, with no shading yet (zero diffuse and specular).
+#[inline(always)]
+fn light_record(
+    sample: &LightSample,
+    cosine: f32,
+    shadow: Option<ShadowTest>,
+    value: Option<Color>,
+) -> LightSampleRecord {
+    LightSampleRecord {
+        wi: sample.wi,
+        distance: sample.distance,
+        radiance: sample.radiance,
+        pdf: 1.0,
+        cosine,
+        shadow,
+        diffuse: Color::ZERO,
+        specular: Color::ZERO,
+        value,
     }
 }

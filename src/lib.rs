@@ -20,6 +20,7 @@ pub mod color;
 pub mod emitters;
 
 pub mod environment;
+pub mod explain;
 pub mod error;
 pub mod farm;
 pub mod film;

@@ -363,3 +363,30 @@ fn occluded_geometry(scene: &[Geometry], id: GeometryId, ray: &Ray, t_max: f32) 
         Geometry::Group(set) => set.occluded(scene, ray, t_max, u32::MAX),
     }
 }
+
+impl ObjectSet {
+    /// The index of the object whose surface is the closest hit along `ray` within `t_max`, and
+    /// that hit's `t`: each object is tested alone, so this is slow and meant for diagnostics
+    /// (`glint explain` names what a ray hit or what blocked it), not for the render path.
+    pub(super) fn closest_object(
+        &self,
+        scene: &[Geometry],
+        ray: &Ray,
+        t_max: f32,
+        skip: u32,
+    ) -> Option<(usize, f32)> {
+        let mut closest: Option<(usize, f32)> = None;
+        for (index, object) in self.objects.iter().enumerate() {
+            if index as u32 == skip {
+                continue;
+            }
+            let limit = closest.map_or(t_max, |(_, t)| t);
+            let mut best = None;
+            let t = object.intersect(scene, ray, limit, None, &mut best);
+            if best.is_some() && t < limit {
+                closest = Some((index, t));
+            }
+        }
+        closest
+    }
+}

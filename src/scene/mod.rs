@@ -147,6 +147,22 @@ impl Scene {
         self.top.occluded(&self.geometries, ray, t_max, skip)
     }
 
+    /// The index of the top-level object ([`Scene::objects`]) hit first along `ray` within
+    /// `t_max`, and the hit's `t`, ignoring the emitting surface of light `skip_light` (as
+    /// [`Scene::occluded_towards_light`] does). Tests each object alone: for diagnostics only.
+    pub fn closest_object(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        skip_light: Option<usize>,
+    ) -> Option<(usize, f32)> {
+        let skip = skip_light
+            .and_then(|light| self.light_objects.get(light).copied().flatten())
+            .unwrap_or(u32::MAX);
+        self.top
+            .closest_object(&self.geometries, ray, t_max, skip)
+    }
+
     /// The material of an id.
     #[inline]
     pub fn material(&self, id: MaterialId) -> &Material {

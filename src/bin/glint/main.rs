@@ -7,6 +7,7 @@ mod bench_cmd;
 mod check_cmd;
 mod check_lights;
 mod compare_cmd;
+mod explain_cmd;
 mod merge_cmd;
 mod part_cmd;
 mod plan_cmd;
@@ -59,6 +60,8 @@ enum Command {
     Merge(merge_cmd::MergeArgs),
     /// Split a render into part jobs for a farm; prints them as JSON.
     Plan(plan_cmd::PlanArgs),
+    /// Print the tree of rays behind one pixel sample (text, JSON or an SVG drawing).
+    Explain(explain_cmd::ExplainArgs),
 }
 
 /// A failure with the exit status it maps to.
@@ -94,7 +97,7 @@ fn main() -> ExitCode {
         Err(error) => {
             let subcommand = std::env::args()
                 .nth(1)
-                .filter(|a| ["render", "check", "bench", "compare"].contains(&a.as_str()));
+                .filter(|a| ["render", "check", "bench", "compare", "explain"].contains(&a.as_str()));
             match args::refusal(error, subcommand.as_deref()) {
                 args::Refusal::Show(shown) => shown.exit(),
                 args::Refusal::Error(message) => {
@@ -111,6 +114,7 @@ fn main() -> ExitCode {
         Command::Compare { a, b } => compare_cmd::run(&a, &b),
         Command::Merge(args) => merge_cmd::run(args),
         Command::Plan(args) => plan_cmd::run(args),
+        Command::Explain(args) => explain_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
