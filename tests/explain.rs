@@ -101,7 +101,7 @@ fn on_every_example_the_tree_sums_to_what_the_renderer_accumulates() {
                 let k = [0, s.spp / 2, s.spp - 1][(i + j) % 3];
                 let tree = explainer.sample(x, y, k).unwrap();
                 check_exact(&scene, &tree, &format!("{} {x},{y} #{k}", path.display()));
-                kinds.extend(tree.root.walk().iter().map(|n| n.kind));
+                kinds.extend(tree.root.walk().iter().map(|n| glint::explain::text::kind_name(n)));
                 checked += 1;
             }
         }
