@@ -394,3 +394,95 @@ fn bad_requests_get_one_clear_message() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
 }
+
+/// Glossy glass (one branch chosen by R past the first glossy event), a glossy mirror, an
+/// emissive quad and an environment light: every kind of term the integrator has.
+const DISTRIBUTION: &str = r#"
+[render]
+width = 24
+height = 16
+spp = 6
+max_depth = 5
+glossy_samples = 2
+ambient = [0.02, 0.02, 0.02]
+[environment]
+color = [0.3, 0.35, 0.4]
+samples = 3
+[camera]
+position = [0, 1.2, 5]
+look_at = [0, 0.8, 0]
+fov = 40
+[materials.frosted]
+ka = [0, 0, 0]
+ks = [0.3, 0.3, 0.3]
+shininess = 40
+kt = [0.9, 0.9, 0.9]
+ior = 1.5
+gloss = 0.15
+[materials.brushed]
+kd = [0.1, 0.1, 0.1]
+km = [0.8, 0.7, 0.6]
+gloss = 0.1
+[materials.lamp]
+ke = [4, 4, 3]
+emit_samples = 2
+[materials.floor]
+kd = [0.6, 0.6, 0.6]
+[[objects]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "floor"
+[[objects]]
+type = "sphere"
+center = [-0.7, 0.7, 0]
+radius = 0.7
+material = "frosted"
+[[objects]]
+type = "sphere"
+center = [0.8, 0.6, -0.4]
+radius = 0.6
+material = "brushed"
+[[objects]]
+type = "quad"
+corner = [-1, 2.5, -1]
+edge1 = [2, 0, 0]
+edge2 = [0, 0, 2]
+material = "lamp"
+"#;
+
+#[test]
+fn glossy_dielectrics_emitters_and_the_environment_sum_exactly() {
+    let scene = common::scene(DISTRIBUTION);
+    let explainer = Explainer::new(&scene);
+    let (mut choices, mut environment, mut emitters, mut glossy_refractions) = (0, 0, 0, 0);
+    for y in (0..16).step_by(3) {
+        for x in (0..24).step_by(3) {
+            for k in 0..6 {
+                let tree = explainer.sample(x, y, k).unwrap();
+                check_exact(&scene, &tree, &format!("distribution {x},{y} #{k}"));
+                for node in tree.root.walk() {
+                    if node.lobe == Some(glint::explain::observer::GlossyLobe::Refraction) {
+                        glossy_refractions += 1;
+                    }
+                    let Outcome::Surface(s) = &node.outcome else {
+                        continue;
+                    };
+                    if matches!(s.transmission, Some((_, Fresnel::Choice { .. }))) {
+                        choices += 1;
+                    }
+                    for group in s.direct.iter().flat_map(|d| &d.sources) {
+                        match group.source {
+                            glint::explain::observer::LightSource::Environment => environment += 1,
+                            glint::explain::observer::LightSource::Emitter(_) => emitters += 1,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(choices > 0, "no glossy dielectric chose a branch");
+    assert!(glossy_refractions > 0);
+    assert!(environment > 0 && emitters > 0, "{environment} {emitters}");
+}
