@@ -29,10 +29,10 @@
 
 use crate::color::Color;
 use crate::environment::Environment;
-pub use crate::explain::observer::{NoObserver, RayObserver};
 use crate::explain::observer::{
     Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
 };
+pub use crate::explain::observer::{NoObserver, RayObserver};
 use crate::light::LightSample;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
@@ -334,13 +334,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             };
             self.observer
                 .ray_begin(traced, lobe, &ray, bounce.depth + 1);
-            let radiance = self.radiance(
-                &ray,
-                bounce.depth + 1,
-                bounce.may_split,
-                stream,
-                counters,
-            );
+            let radiance =
+                self.radiance(&ray, bounce.depth + 1, bounce.may_split, stream, counters);
             self.observer.ray_end(radiance);
             radiance
         };
@@ -414,8 +409,12 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 blocked,
             });
             if blocked {
-                self.observer
-                    .light_sample(&light_record(sample, cosine, shadow, Some(Color::ZERO)));
+                self.observer.light_sample(&light_record(
+                    sample,
+                    cosine,
+                    shadow,
+                    Some(Color::ZERO),
+                ));
                 return Color::ZERO;
             }
             let half = (sample.wi - d).normalize_or_zero();

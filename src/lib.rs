@@ -20,8 +20,8 @@ pub mod color;
 pub mod emitters;
 
 pub mod environment;
-pub mod explain;
 pub mod error;
+pub mod explain;
 pub mod farm;
 pub mod film;
 pub mod filter;

@@ -58,7 +58,11 @@ fn check_exact(scene: &Scene, tree: &SampleTree, label: &str) {
     );
     assert_eq!(bits(tree.root.radiance), bits(tree.radiance), "{label}");
     for node in tree.root.walk() {
-        assert_eq!(bits(node.evaluate()), bits(node.radiance), "{label}: {node:?}");
+        assert_eq!(
+            bits(node.evaluate()),
+            bits(node.radiance),
+            "{label}: {node:?}"
+        );
     }
     let mut expected = PixelSum::default();
     expected.add_sample(tree.radiance, tree.filter_weight);
@@ -95,13 +99,24 @@ fn on_every_example_the_tree_sums_to_what_the_renderer_accumulates() {
         let mut kinds = std::collections::BTreeSet::new();
         // a spread of pixels (corners, centre, thirds) and the first, a middle and the last sample
         let xs = [0, s.width / 3, s.width / 2, 2 * s.width / 3, s.width - 1];
-        let ys = [0, s.height / 3, s.height / 2, 3 * s.height / 4, s.height - 1];
+        let ys = [
+            0,
+            s.height / 3,
+            s.height / 2,
+            3 * s.height / 4,
+            s.height - 1,
+        ];
         for (i, &x) in xs.iter().enumerate() {
             for (j, &y) in ys.iter().enumerate() {
                 let k = [0, s.spp / 2, s.spp - 1][(i + j) % 3];
                 let tree = explainer.sample(x, y, k).unwrap();
                 check_exact(&scene, &tree, &format!("{} {x},{y} #{k}", path.display()));
-                kinds.extend(tree.root.walk().iter().map(|n| glint::explain::text::kind_name(n)));
+                kinds.extend(
+                    tree.root
+                        .walk()
+                        .iter()
+                        .map(|n| glint::explain::text::kind_name(n)),
+                );
                 checked += 1;
             }
         }
@@ -345,7 +360,9 @@ fn text_and_svg_outputs() {
     assert!(out.status.success());
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["samples"].as_array().unwrap().len(), 12);
-    assert!(std::fs::read_to_string(&crop).unwrap().contains("first bounces"));
+    assert!(std::fs::read_to_string(&crop)
+        .unwrap()
+        .contains("first bounces"));
 }
 
 #[test]
@@ -361,9 +378,18 @@ fn bad_requests_get_one_clear_message() {
             &["--pixel", "1,1", "--sample", "4"],
             "--sample: sample 4 is not below the scene's 4 samples per pixel",
         ),
-        (&["--pixel", "1,1", "--samples", "0"], "--samples: must be at least 1"),
-        (&["--crop", "5,5,5,9"], "--crop: the window 5,5,5,9 is empty"),
-        (&["--crop", "0,0,640,480"], "glint explain traces at most 4096"),
+        (
+            &["--pixel", "1,1", "--samples", "0"],
+            "--samples: must be at least 1",
+        ),
+        (
+            &["--crop", "5,5,5,9"],
+            "--crop: the window 5,5,5,9 is empty",
+        ),
+        (
+            &["--crop", "0,0,640,480"],
+            "glint explain traces at most 4096",
+        ),
         (&[], "give the pixel to explain with --pixel X,Y"),
     ];
     for (extra, message) in cases {

@@ -83,7 +83,9 @@ fn ray(node: &RayNode) -> Value {
             });
             let transmission = s.transmission.map(|(kt, fresnel)| {
                 let fresnel = match fresnel {
-                    Fresnel::TotalInternalReflection => json!({"mode": "total_internal_reflection"}),
+                    Fresnel::TotalInternalReflection => {
+                        json!({"mode": "total_internal_reflection"})
+                    }
                     Fresnel::Split { r } => json!({"mode": "split", "r": r}),
                     Fresnel::Choice { r, u } => json!({"mode": "choice", "r": r, "u": u}),
                 };

@@ -13,12 +13,12 @@ pub mod svg;
 pub mod text;
 pub mod tree;
 
+use crate::color::Color;
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
 use crate::math::Vec2;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
-use crate::color::Color;
 
 pub use tree::{Outcome, RayNode, Recorder};
 

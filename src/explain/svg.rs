@@ -131,8 +131,14 @@ pub fn draw(scene: &Scene, trees: &[SampleTree], detail: Detail) -> String {
     let margin = 24.0f32;
     let mut svg = String::new();
     let title = match trees {
-        [one] => format!("glint explain: pixel {},{} sample {}", one.x, one.y, one.sample),
-        _ => format!("glint explain: {} pixel samples, first bounces", trees.len()),
+        [one] => format!(
+            "glint explain: pixel {},{} sample {}",
+            one.x, one.y, one.sample
+        ),
+        _ => format!(
+            "glint explain: {} pixel samples, first bounces",
+            trees.len()
+        ),
     };
     let _ = write!(
         svg,

@@ -73,8 +73,7 @@ pub fn render(tree: &SampleTree) -> String {
         out,
         "sample radiance {} (the film adds it times the filter weight); tree total {}",
         v3(tree.radiance),
-        if tree.total().to_array().map(f32::to_bits) == tree.radiance.to_array().map(f32::to_bits)
-        {
+        if tree.total().to_array().map(f32::to_bits) == tree.radiance.to_array().map(f32::to_bits) {
             "matches bit for bit"
         } else {
             "DIFFERS"

@@ -326,10 +326,7 @@ pub fn source_name(scene: &Scene, source: LightSource) -> String {
             format!("lights[{index}] ({kind})")
         }
         LightSource::Emitter(material) => {
-            format!(
-                "emitters of material \"{}\"",
-                scene.material(material).name
-            )
+            format!("emitters of material \"{}\"", scene.material(material).name)
         }
         LightSource::Environment => "environment".to_string(),
     }
@@ -510,20 +507,18 @@ impl RayObserver for Recorder<'_> {
                 .and_then(|d| d.sources.last())
                 .map(|g| g.source)
         });
-        let blocker = record
-            .shadow
-            .filter(|shadow| shadow.blocked)
-            .map(|shadow| {
-                let skip = match source {
-                    Some(LightSource::Light(index)) => Some(index),
-                    _ => None,
-                };
-                scene
-                    .closest_object(&shadow.ray, shadow.limit, skip)
-                    .map_or_else(|| "an unnamed surface".to_string(), |(i, _)| {
-                        object_name(scene, i)
-                    })
-            });
+        let blocker = record.shadow.filter(|shadow| shadow.blocked).map(|shadow| {
+            let skip = match source {
+                Some(LightSource::Light(index)) => Some(index),
+                _ => None,
+            };
+            scene
+                .closest_object(&shadow.ray, shadow.limit, skip)
+                .map_or_else(
+                    || "an unnamed surface".to_string(),
+                    |(i, _)| object_name(scene, i),
+                )
+        });
         self.with_surface(|s| {
             if let Some(group) = s.direct.as_mut().and_then(|d| d.sources.last_mut()) {
                 group.samples.push(LightSampleView {
@@ -550,7 +545,10 @@ impl RayObserver for Recorder<'_> {
         let Outcome::Surface(s) = &frame.node.outcome else {
             return;
         };
-        let transmission_lobes = s.lobes.len().saturating_sub(usize::from(s.mirror.is_some()));
+        let transmission_lobes = s
+            .lobes
+            .len()
+            .saturating_sub(usize::from(s.mirror.is_some()));
         let role = match s.transmission {
             None => LobeRole::Mirror,
             Some((_, Fresnel::TotalInternalReflection)) => LobeRole::TotalInternalReflection,

@@ -159,8 +159,7 @@ impl Scene {
         let skip = skip_light
             .and_then(|light| self.light_objects.get(light).copied().flatten())
             .unwrap_or(u32::MAX);
-        self.top
-            .closest_object(&self.geometries, ray, t_max, skip)
+        self.top.closest_object(&self.geometries, ray, t_max, skip)
     }
 
     /// The material of an id.

@@ -64,28 +64,27 @@ fn load(path: &Path) -> Result<Scene, Failure> {
 
 /// Runs `glint explain`.
 pub fn run(args: ExplainArgs) -> Result<(), Failure> {
-    let pixels: Vec<(u32, u32)> = match (&args.pixel, &args.crop) {
-        (Some(p), None) => {
-            let v = numbers("pixel", p, "a pixel X,Y", 2)?;
-            vec![(v[0], v[1])]
-        }
-        (None, Some(c)) => {
-            let v = numbers("crop", c, "a window X0,Y0,X1,Y1", 4)?;
-            if v[0] >= v[2] || v[1] >= v[3] {
-                return Err(Failure::usage(format!(
-                    "--crop: the window {c} is empty (X0 must be below X1 and Y0 below Y1)"
-                )));
+    let pixels: Vec<(u32, u32)> =
+        match (&args.pixel, &args.crop) {
+            (Some(p), None) => {
+                let v = numbers("pixel", p, "a pixel X,Y", 2)?;
+                vec![(v[0], v[1])]
             }
-            (v[1]..v[3])
-                .flat_map(|y| (v[0]..v[2]).map(move |x| (x, y)))
-                .collect()
-        }
-        _ => {
-            return Err(Failure::usage(
+            (None, Some(c)) => {
+                let v = numbers("crop", c, "a window X0,Y0,X1,Y1", 4)?;
+                if v[0] >= v[2] || v[1] >= v[3] {
+                    return Err(Failure::usage(format!(
+                        "--crop: the window {c} is empty (X0 must be below X1 and Y0 below Y1)"
+                    )));
+                }
+                (v[1]..v[3])
+                    .flat_map(|y| (v[0]..v[2]).map(move |x| (x, y)))
+                    .collect()
+            }
+            _ => return Err(Failure::usage(
                 "give the pixel to explain with --pixel X,Y, or a window with --crop X0,Y0,X1,Y1",
-            ))
-        }
-    };
+            )),
+        };
     let samples: Vec<u32> = match (&args.sample, &args.samples) {
         (Some(k), _) => numbers("sample", k, "a sample index", 1)?,
         (None, Some(n)) => {

@@ -97,7 +97,7 @@ fn main() -> ExitCode {
         Err(error) => {
             let subcommand = std::env::args()
                 .nth(1)
-                .filter(|a| ["render", "check", "bench", "compare", "explain"].contains(&a.as_str()));
+                .filter(|a| ["render", "check", "bench", "compare"].contains(&a.as_str()));
             match args::refusal(error, subcommand.as_deref()) {
                 args::Refusal::Show(shown) => shown.exit(),
                 args::Refusal::Error(message) => {
