@@ -26,6 +26,11 @@
 //! the first glossy event follows the reflected branch with probability `R` and the refracted one
 //! otherwise (the same expectation as the weighted sum, without doubling the rays at every bounce).
 //! Area lights send their `samples` shadow rays from camera-ray hits and one from deeper hits.
+//!
+//! The integrator is generic over a [`RayObserver`] that hears of every ray, hit, shading term and
+//! light sample, in tracing order (`glint explain` records the ray tree with it, see
+//! [`crate::explain`]). Renders use [`NoObserver`], zero-sized with empty hooks, so the render path
+//! is monomorphised to the code it had without them; the hooks only receive values computed anyway.
 
 use crate::color::Color;
 use crate::environment::Environment;

@@ -106,6 +106,12 @@ impl<'s> Explainer<'s> {
     }
 
     /// The tree of sample `sample` of pixel `(x, y)`.
+    // `#[inline]` keeps the recording copy of the integrator (`Integrator<Recorder>`) out of the
+    // library's own code: it is instantiated only in the crates that call this (the CLI, tests).
+    // Inside the library it would share a codegen unit with the render's `Integrator<NoObserver>`,
+    // and LLVM, seeing two callers of `Hit::surface_with`, `Light::sample` and others, stops
+    // inlining them into the render path (+3.8% instructions on cornell 64², BENCHMARKS.md).
+    #[inline]
     pub fn sample(&self, x: u32, y: u32, sample: u32) -> Result<SampleTree, ExplainError> {
         let s = self.scene.settings();
         if x >= s.width || y >= s.height {

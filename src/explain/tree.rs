@@ -580,3 +580,125 @@ impl RayObserver for Recorder<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn miss(radiance: Color) -> RayNode {
+        RayNode {
+            kind: TracedKind::Reflection,
+            lobe: None,
+            origin: Vec3::ZERO,
+            direction: Vec3::Z,
+            time: 0.0,
+            depth: 1,
+            outcome: Outcome::Miss(radiance),
+            radiance,
+            throughput: Color::ZERO,
+        }
+    }
+
+    fn sample(value: Option<Color>) -> LightSampleView {
+        LightSampleView {
+            record: LightSampleRecord {
+                wi: Vec3::Y,
+                distance: 1.0,
+                radiance: Color::ONE,
+                pdf: 1.0,
+                cosine: 1.0,
+                shadow: None,
+                diffuse: Color::ZERO,
+                specular: Color::ZERO,
+                value,
+            },
+            blocker: None,
+        }
+    }
+
+    /// A glass-like hit: ambient, one light of two samples (one added nothing), a mirror lobe of
+    /// two glossy rays and a Fresnel split.
+    fn hit() -> RayNode {
+        let lobe = |role, glossy, rays: Vec<RayNode>| Lobe {
+            role,
+            glossy,
+            count: rays.len() as u32,
+            rays,
+        };
+        RayNode {
+            kind: TracedKind::Camera,
+            depth: 0,
+            outcome: Outcome::Surface(Box::new(SurfaceRecord {
+                object: Some(0),
+                object_name: "objects[0] (sphere)".into(),
+                material_id: MaterialId(0),
+                material: "glass".into(),
+                t: 1.0,
+                point: Vec3::ZERO,
+                geometric_normal: Vec3::Z,
+                shading_normal: Vec3::Z,
+                uv: Vec2::ZERO,
+                entering: true,
+                emitter: None,
+                ambient: (Color::ONE, Color::splat(0.1), Color::splat(0.1)),
+                emission: None,
+                direct: Some(Direct {
+                    kd: Color::ONE,
+                    ks: Color::ZERO,
+                    shininess: 1.0,
+                    sources: vec![LightGroup {
+                        source: LightSource::Light(0),
+                        name: "lights[0] (point)".into(),
+                        count: 2,
+                        samples: vec![sample(Some(Color::splat(0.5))), sample(None)],
+                    }],
+                }),
+                depth_limited: false,
+                mirror: Some(Color::splat(0.5)),
+                transmission: Some((Color::splat(0.8), Fresnel::Split { r: 0.25 })),
+                lobes: vec![
+                    lobe(
+                        LobeRole::Mirror,
+                        true,
+                        vec![miss(Color::splat(1.0)), miss(Color::splat(3.0))],
+                    ),
+                    lobe(LobeRole::FresnelReflection, false, vec![miss(Color::X)]),
+                    lobe(LobeRole::FresnelRefraction, false, vec![miss(Color::Y)]),
+                ],
+            })),
+            ..miss(Color::ZERO)
+        }
+    }
+
+    #[test]
+    fn evaluation_follows_the_shading_formula() {
+        let node = hit();
+        // 0.1 + (0.5 + nothing)/2 + 0.5·(1 + 3)/2 + 0.8·(0.25·X + 0.75·Y)
+        let expected = Color::new(
+            0.1 + 0.25 + 1.0 + 0.8 * 0.25,
+            0.1 + 0.25 + 1.0 + 0.8 * 0.75,
+            0.1 + 0.25 + 1.0,
+        );
+        let got = node.evaluate();
+        assert!((got - expected).abs().max_element() < 1e-6, "{got:?}");
+        assert_eq!(node.local(), Color::splat(0.1 + 0.25));
+    }
+
+    #[test]
+    fn weights_multiply_down_the_tree() {
+        let mut node = hit();
+        node.assign_throughput(Color::ONE);
+        let Outcome::Surface(s) = &node.outcome else {
+            unreachable!()
+        };
+        // mirror: km / 2 rays; Fresnel: kt·R and kt·(1 − R)
+        assert_eq!(s.lobes[0].rays[1].throughput, Color::splat(0.25));
+        assert_eq!(s.lobes[1].rays[0].throughput, Color::splat(0.8 * 0.25));
+        assert_eq!(s.lobes[2].rays[0].throughput, Color::splat(0.8 * 0.75));
+        // the flat sum of contributions is the nested total (exactly here: the values are dyadic
+        // or nearly so; in general to rounding)
+        let flat: Color = node.walk().iter().map(|n| n.contribution()).sum();
+        assert!((flat - node.evaluate()).abs().max_element() < 1e-6);
+        assert_eq!(node.walk().len(), 5);
+    }
+}
