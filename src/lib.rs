@@ -23,6 +23,7 @@ pub(crate) mod encoding;
 
 pub mod environment;
 pub mod error;
+pub mod explain;
 pub mod farm;
 pub mod film;
 pub mod filter;
