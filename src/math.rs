@@ -70,11 +70,12 @@ pub const fn gamma(n: i32) -> f32 {
 #[inline]
 pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3) -> Vec3 {
     let distance = normal.abs().dot(error);
-    let mut offset = normal * distance;
-    if normal.dot(direction) < 0.0 {
-        offset = -offset;
-    }
-    let moved = point + offset;
+    let side = if normal.dot(direction) < 0.0 {
+        -normal
+    } else {
+        normal
+    };
+    let moved = point + side * distance;
     let away = |p: f32, o: f32| {
         if o > 0.0 {
             next_float_up(p)
@@ -84,10 +85,13 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3
             p
         }
     };
+    // The ulp step follows the normal's sign, not the offset's: a point computed exactly (a quad
+    // at z = 0 has a zero error bound) gets no offset, yet must still leave its plane, or the
+    // ray may find its own surface at a rounding-sized t.
     Vec3::new(
-        away(moved.x, offset.x),
-        away(moved.y, offset.y),
-        away(moved.z, offset.z),
+        away(moved.x, side.x),
+        away(moved.y, side.y),
+        away(moved.z, side.z),
     )
 }
 
@@ -218,14 +222,18 @@ mod tests {
         assert!(up.y > p.y + 0.6 * 3.6e-6 * 0.999 && up.z > p.z);
         let down = offset_ray_origin(p, n, error, -Vec3::Z);
         assert!((down - p).dot(n) < -3.6e-6 * 0.999);
-        // an exact point on an axis-aligned surface stays where it is (its own test gives t = 0)
+        // an exact point on an axis-aligned surface (zero error along its normal) still steps
+        // one ulp off its plane, to the direction's side: a shadow ray from a quad at y = 0 must
+        // not find the quad again at a rounding-sized t
         let exact = offset_ray_origin(
             Vec3::new(1e4, 0.0, 5.0),
             Vec3::Y,
             Vec3::new(1e-3, 0.0, 1e-6),
             Vec3::Y,
         );
-        assert_eq!(exact, Vec3::new(1e4, 0.0, 5.0));
+        assert_eq!(exact, Vec3::new(1e4, f32::from_bits(1), 5.0));
+        let below = offset_ray_origin(Vec3::ZERO, Vec3::Y, Vec3::ZERO, -Vec3::Y);
+        assert_eq!(below, Vec3::new(0.0, -f32::from_bits(1), 0.0));
         // a tiny offset is still rounded one ulp away from the surface
         let tiny = offset_ray_origin(
             Vec3::new(0.0, 1.0, 0.0),

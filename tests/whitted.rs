@@ -442,3 +442,44 @@ material = "glass"
     }
     assert!(count > 1000);
 }
+
+/// A quad lying exactly in z = 0 has points with a zero rounding-error bound; their shadow rays
+/// towards a point light must still leave the plane, so every point is lit by `kd·I·cosθ/r²`
+/// (before, about 40% of them found their own quad at a rounding-sized t and came back black).
+#[test]
+fn a_quad_in_the_plane_z_0_is_lit_at_every_point() {
+    let scene = scene(
+        r#"
+[render]
+ambient = [0, 0, 0]
+background = [0, 0, 0]
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+[materials.m]
+kd = [1, 1, 1]
+[[lights]]
+type = "point"
+position = [3, 1.5, 2]
+intensity = 10
+[[objects]]
+type = "quad"
+corner = [-1, -1, 0]
+edge1 = [2, 0, 0]
+edge2 = [0, 2, 0]
+material = "m"
+"#,
+    );
+    let eye = Vec3::new(0.0, 0.0, 5.0);
+    let light = Vec3::new(3.0, 1.5, 2.0);
+    for i in 0..16 {
+        for j in 0..16 {
+            let p = Vec3::new(-0.9 + 0.12 * i as f32, -0.9 + 0.12 * j as f32, 0.0);
+            let to_light = light - p;
+            let r2 = to_light.length_squared();
+            let cos = to_light.z / r2.sqrt();
+            let e = 10.0 * cos / r2;
+            assert_close(radiance_between(&scene, eye, p), Color::new(e, e, e), 1e-3);
+        }
+    }
+}
