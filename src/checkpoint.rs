@@ -9,7 +9,7 @@
 //! to another scene or other settings, or that is damaged, is refused with a
 //! [`CheckpointError`] — never mixed in.
 //!
-//! # File format (version 3, all integers little-endian)
+//! # File format (version 4, all integers little-endian)
 //!
 //! | field | encoding |
 //! |---|---|
@@ -24,7 +24,10 @@
 //! | ray counters | camera, shadow, reflection, refraction, environment, emitter as `u64` |
 //! | tiles | `u32` count, then per tile `x0 y0 width height next_sample` as `u32` |
 //! | film | `u32` width, `u32` height, then per pixel (row-major) the sums r, g, b and the weight as zig-zag LEB128 `i128`, and the sample count as LEB128 `u32` |
+//! | AOVs | `u16` bit mask of [`crate::aov::AovSet`] (0: none); then per pixel (row-major) its fixed-point AOV sums as zig-zag LEB128 `i128`, its id slots as LEB128 `u32` and, with `cost`, its ray count as LEB128 `u64` (see [`crate::aov::AovFilm`]) |
 //! | checksum | CRC-32 (IEEE) of every byte before it, `u32` |
+//!
+//! Version 4 added the AOV section; a version-3 checkpoint is refused with the version message.
 //!
 //! Files are written atomically (a temporary file beside the destination, flushed to disk, then
 //! renamed), so a crash or a `SIGKILL` leaves either the previous checkpoint or the new one.
@@ -33,6 +36,7 @@ use std::fs::File;
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
+use crate::aov::{AovFilm, AovSet};
 use crate::film::{Film, PixelSum};
 use crate::image_io::{write_atomically, WriteError};
 use crate::integrator::RayCounters;
@@ -44,7 +48,7 @@ use crate::scene::Scene;
 pub const MAGIC: [u8; 8] = *b"GLINTCKP";
 
 /// The version of the file layout this glint writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Extension appended to the output path to name its checkpoint (`OUT.png` → `OUT.png.ckpt`).
 pub const CHECKPOINT_EXTENSION: &str = "ckpt";
@@ -333,7 +337,9 @@ pub fn decode(bytes: &[u8], expected: &RenderIdentity) -> Result<RenderState, Ch
 fn maximum_size(expected: &RenderIdentity) -> u64 {
     let pixels = expected.width as u64 * expected.height as u64;
     let tiles = tiles(expected.width, expected.height, expected.crop).len() as u64;
+    // the AOV section at most: 14 fixed sums, 2 ids and a ray count per pixel, within 16 varints
     4096 + tiles * 20 + pixels * (4 * MAX_I128_VARINT_BYTES as u64 + 5)
+        + pixels * 16 * MAX_I128_VARINT_BYTES as u64
 }
 
 fn read_preamble<R: Read>(reader: &mut FieldReader<R>) -> Result<(), CheckpointProblem> {
@@ -451,8 +457,9 @@ fn decode_after_checksum<R: Read>(
             count: reader.varint_u32()?,
         };
     }
+    let aov = read_aovs(reader, width, height)?;
     if reader.read_up_to(&mut [0u8; 1])? != 0 {
-        return Err(corrupt("unexpected bytes after the film".into()));
+        return Err(corrupt("unexpected bytes after the AOVs".into()));
     }
     // every pixel must hold exactly the samples its tile claims: catches a checkpoint whose
     // film and tile table disagree even though the checksum is right
@@ -488,7 +495,63 @@ fn decode_after_checksum<R: Read>(
         tiles: expected_tiles,
         tile_samples,
         counters,
+        aov,
     })
+}
+
+/// The AOV section (see the module documentation).
+fn read_aovs<R: Read>(
+    reader: &mut FieldReader<R>,
+    width: u32,
+    height: u32,
+) -> Result<Option<AovFilm>, CheckpointProblem> {
+    let bits = reader.u16()?;
+    if bits == 0 {
+        return Ok(None);
+    }
+    let set = AovSet::from_bits(bits)
+        .ok_or_else(|| CheckpointProblem::Corrupt(format!("unknown AOV bits {bits:#x}")))?;
+    let mut aov = AovFilm::new(set, width, height);
+    let (fixed, ids) = (aov.fixed_per_pixel(), aov.ids_per_pixel());
+    let with_cost = !aov.cost().is_empty();
+    for i in 0..width as usize * height as usize {
+        for c in 0..fixed {
+            aov.fixed_sums_mut()[i * fixed + c] = reader.i128()?;
+        }
+        for c in 0..ids {
+            aov.id_slots_mut()[i * ids + c] = reader.varint_u32()?;
+        }
+        if with_cost {
+            let rays = reader.varint()?;
+            aov.cost_mut()[i] = u64::try_from(rays).map_err(|_| {
+                CheckpointProblem::Corrupt(format!("a ray count of {rays} is out of range"))
+            })?;
+        }
+    }
+    Ok(Some(aov))
+}
+
+fn write_aovs(aov: Option<&AovFilm>, out: &mut impl Write) -> io::Result<()> {
+    let Some(aov) = aov else {
+        return out.write_all(&0u16.to_le_bytes());
+    };
+    out.write_all(&aov.set().bits().to_le_bytes())?;
+    let (fixed, ids) = (aov.fixed_per_pixel(), aov.ids_per_pixel());
+    let mut scratch = Vec::with_capacity((fixed + ids + 1) * MAX_I128_VARINT_BYTES);
+    for i in 0..(aov.width() * aov.height()) as usize {
+        scratch.clear();
+        for &v in &aov.fixed_sums()[i * fixed..(i + 1) * fixed] {
+            push_varint(&mut scratch, zigzag(v));
+        }
+        for &v in &aov.id_slots()[i * ids..(i + 1) * ids] {
+            push_varint(&mut scratch, v as u128);
+        }
+        if let Some(&rays) = aov.cost().get(i) {
+            push_varint(&mut scratch, rays as u128);
+        }
+        out.write_all(&scratch)?;
+    }
+    Ok(())
 }
 
 fn read_identity_fields<R: Read>(
@@ -607,7 +670,7 @@ fn encode(identity: &RenderIdentity, state: &RenderState, out: &mut impl Write) 
         push_varint(&mut scratch, pixel.count as u128);
         out.write_all(&scratch)?;
     }
-    Ok(())
+    write_aovs(state.aov.as_ref(), out)
 }
 
 /// Longest LEB128 encoding of a 128-bit value: ⌈128 / 7⌉ bytes.
@@ -801,6 +864,26 @@ mod tests {
             emitter: 6,
         };
         state
+    }
+
+    #[test]
+    fn aov_sums_round_trip_and_the_old_version_is_refused_by_number() {
+        let scene = scene(SCENE);
+        let identity = RenderIdentity::of(&scene, None, Some((0, 2)));
+        let options = crate::render::RenderOptions {
+            sample_range: Some((0, 2)),
+            aovs: AovSet::all(),
+            ..Default::default()
+        };
+        let state = crate::render::render(&scene, &options, None).unwrap().state;
+        let aov = state.aov.as_ref().unwrap();
+        assert!(aov.fixed_sums().iter().any(|&v| v != 0) && aov.cost().iter().all(|&c| c > 0));
+        let mut bytes = to_bytes(&identity, &state);
+        assert_eq!(decode(&bytes, &identity).unwrap(), state);
+        // the same bytes claiming version 3 (no AOV section) are refused by their version
+        bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
+        let e = decode(&bytes, &identity).unwrap_err().to_string();
+        assert!(e.contains("version 3 cannot be read"), "{e}");
     }
 
     #[test]

@@ -9,7 +9,7 @@
 use crate::color::Color;
 
 /// Fixed-point scale: 2^40 units per radiance unit (resolution ≈ 1e-12, range ≈ 1.5e26).
-const FIXED_ONE: f64 = (1u64 << 40) as f64;
+pub(crate) const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
 /// Largest magnitude of one weighted sample (and of one weight). Far above any meaningful
 /// radiance, and small enough that 2^20 samples per pixel (the scene format's spp limit) cannot
@@ -28,8 +28,9 @@ pub struct PixelSum {
     pub count: u32,
 }
 
+/// `v` (clamped to ±[`MAX_SAMPLE_MAGNITUDE`]) in fixed point, rounded half away from zero.
 #[inline]
-fn to_fixed(v: f32) -> i128 {
+pub(crate) fn to_fixed(v: f32) -> i128 {
     let exact = v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE;
     // The hot path avoids two library calls (`round`, and the 128-bit conversion) yet gives the
     // same integer: `exact` has at most 24 significant bits (an f32 times a power of two), so

@@ -13,6 +13,9 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod aov;
+pub mod aov_image;
+pub mod aov_trace;
 pub mod bench;
 pub mod camera;
 pub mod checkpoint;

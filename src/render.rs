@@ -12,6 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use crate::aov::{AovFilm, AovSet};
+use crate::aov_trace::AovTracer;
 use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
@@ -85,6 +87,8 @@ pub struct RenderState {
     pub tile_samples: Vec<u32>,
     /// Rays traced so far.
     pub counters: RayCounters,
+    /// The AOV sums, when AOVs are rendered ([`RenderOptions::aovs`]).
+    pub aov: Option<AovFilm>,
 }
 
 impl RenderState {
@@ -97,7 +101,22 @@ impl RenderState {
             tile_samples: vec![first_sample; tiles.len()],
             tiles,
             counters: RayCounters::default(),
+            aov: None,
         }
+    }
+
+    /// [`RenderState::new`] with AOV sums for `aovs` (none for the empty set).
+    pub fn with_aovs(scene: &Scene, crop: Option<Crop>, first_sample: u32, aovs: AovSet) -> Self {
+        let mut state = RenderState::new(scene, crop, first_sample);
+        if !aovs.is_empty() {
+            state.aov = Some(AovFilm::new(aovs, state.film.width(), state.film.height()));
+        }
+        state
+    }
+
+    /// The AOVs this state holds (empty without AOV sums).
+    pub fn aovs(&self) -> AovSet {
+        self.aov.as_ref().map_or(AovSet::EMPTY, AovFilm::set)
     }
 
     /// Samples finished, summed over pixels.
@@ -161,6 +180,10 @@ pub struct RenderOptions<'a> {
     pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
     /// Called with the state every `interval` (from a worker thread, between tiles).
     pub checkpoint: Option<(Duration, CheckpointFn<'a>)>,
+    /// The AOVs to render beside the image (empty: none, and no AOV work at all).
+    pub aovs: AovSet,
+    /// Called with the state after each sample pass over all tiles (e.g. to write a preview).
+    pub pass_done: Option<CheckpointFn<'a>>,
 }
 
 /// The result of [`render`].
@@ -225,6 +248,14 @@ pub enum RenderError {
         /// Tiles of this render.
         expected: usize,
     },
+    /// The resumed state holds other AOVs than the options ask for.
+    #[error("the state to resume holds the AOVs {state}, this render asks for {requested}")]
+    ResumeAovs {
+        /// The state's AOVs.
+        state: AovSet,
+        /// The options' AOVs.
+        requested: AovSet,
+    },
     /// A tile of the resumed state is at a sample outside the options' sample range.
     #[error("tile {tile} of the state to resume is at sample {next}, outside the sample range [{first}, {end}]")]
     ResumeSamples {
@@ -268,6 +299,17 @@ fn check_render(
             height,
         });
     }
+    if state.aovs() != options.aovs
+        || state
+            .aov
+            .as_ref()
+            .is_some_and(|a| (a.width(), a.height()) != (width, height))
+    {
+        return Err(RenderError::ResumeAovs {
+            state: state.aovs(),
+            requested: options.aovs,
+        });
+    }
     let expected = tiles(width, height, options.crop);
     if state.tiles != expected || state.tile_samples.len() != expected.len() {
         return Err(RenderError::ResumeTiles {
@@ -303,7 +345,9 @@ pub fn render(
     let start = Instant::now();
     let settings = scene.settings();
     let (first_sample, end_sample) = options.sample_range.unwrap_or((0, settings.spp));
-    let state = resume.unwrap_or_else(|| RenderState::new(scene, options.crop, first_sample));
+    let state = resume.unwrap_or_else(|| {
+        RenderState::with_aovs(scene, options.crop, first_sample, options.aovs)
+    });
     let samples_total = state
         .tiles
         .iter()
@@ -313,6 +357,11 @@ pub fn render(
     let sampler = Sampler::new(settings.sampler, settings.seed, settings.spp);
     let filter = Filter::new(settings.filter, settings.filter_radius);
     let integrator = Integrator::new(scene);
+    let aovs = (!options.aovs.is_empty()).then(|| AovPass {
+        set: options.aovs,
+        tracer: AovTracer::new(scene),
+        first_sample,
+    });
     let shared = Mutex::new(state);
     let last_checkpoint = Mutex::new(Instant::now());
     let stop_reason = Mutex::new(None::<Outcome>);
@@ -364,6 +413,9 @@ pub fn render(
                     return;
                 }
                 let tile = shared.lock().unwrap().tiles[tile_index];
+                let mut aov_block = aovs
+                    .as_ref()
+                    .map(|a| AovFilm::new(a.set, tile.width, tile.height));
                 let mut counters = RayCounters::default();
                 let block = render_tile(
                     scene,
@@ -374,10 +426,14 @@ pub fn render(
                     from,
                     to,
                     &mut counters,
+                    aovs.as_ref().zip(aov_block.as_mut()),
                 );
                 let mut s = shared.lock().unwrap();
                 s.film
                     .merge_block(tile.x0, tile.y0, tile.width, tile.height, &block);
+                if let (Some(film), Some(block)) = (s.aov.as_mut(), &aov_block) {
+                    film.merge_block(tile.x0, tile.y0, block);
+                }
                 s.tile_samples[tile_index] = to;
                 s.counters.add(&counters);
                 if let Some(progress) = options.progress {
@@ -395,6 +451,11 @@ pub fn render(
                     }
                 }
             });
+            if let Some(pass_done) = options.pass_done {
+                if !should_stop() {
+                    pass_done(&shared.lock().unwrap());
+                }
+            }
         }
     };
     match options.threads {
@@ -423,7 +484,17 @@ pub fn render(
     })
 }
 
-/// Samples `[from, to)` of every pixel of `tile`.
+/// What the tiles of a render with AOVs share.
+struct AovPass<'a> {
+    set: AovSet,
+    tracer: AovTracer<'a>,
+    /// The first sample of the render's range: the pass that starts there also records the
+    /// pixel-centre ids.
+    first_sample: u32,
+}
+
+/// Samples `[from, to)` of every pixel of `tile`, and their AOVs into `aov` (a block of the
+/// tile's size) when given.
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
     scene: &Scene,
@@ -434,6 +505,7 @@ fn render_tile(
     from: u32,
     to: u32,
     counters: &mut RayCounters,
+    mut aov: Option<(&AovPass, &mut AovFilm)>,
 ) -> Vec<PixelSum> {
     let (width, height) = (
         scene.settings().width as f32,
@@ -444,7 +516,18 @@ fn render_tile(
     for y in 0..tile.height {
         for x in 0..tile.width {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
-            let sum = &mut block[(y * tile.width + x) as usize];
+            let pixel = (y * tile.width + x) as usize;
+            let sum = &mut block[pixel];
+            if let Some((pass, film)) = aov.as_mut() {
+                if from == pass.first_sample && pass.set.needs_ids() {
+                    // the pixel centre, through the lens centre at the shutter's opening
+                    let centre = Vec2::new((px as f32 + 0.5) / width, (py as f32 + 0.5) / height);
+                    let ray = scene
+                        .camera()
+                        .generate_ray(centre, Vec2::splat(0.5), 0.0);
+                    film.set_ids(pixel, pass.tracer.ids(&ray));
+                }
+            }
             for index in from..to {
                 let mut stream = sampler.pixel_sample(px, py, index);
                 let filter_sample = filter.sample(stream.next_2d());
@@ -466,8 +549,19 @@ fn render_tile(
                     0.0
                 };
                 let ray = scene.camera().generate_ray(film, lens, time);
+                let rays_before = counters.total();
                 let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
                 sum.add_sample(radiance, filter_sample.weight);
+                if let Some((pass, film)) = aov.as_mut() {
+                    let traced = pass.set.needs_trace().then(|| pass.tracer.trace(&ray));
+                    film.add_sample(
+                        pixel,
+                        traced.as_ref(),
+                        radiance,
+                        filter_sample.weight,
+                        counters.total() - rays_before,
+                    );
+                }
             }
         }
     }

@@ -201,6 +201,37 @@ impl ObjectSet {
         })
     }
 
+    /// Like [`ObjectSet::intersect`] from the top, also returning the index of the object hit
+    /// (for the object-id AOV, [`crate::aov`]; not on the shading path).
+    pub(super) fn intersect_indexed<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        ray: &Ray,
+        t_max: f32,
+    ) -> Option<(u32, Hit<'a>)> {
+        let mut best = None;
+        let mut found = None;
+        let mut closest = t_max;
+        for &index in &self.unbounded {
+            let t = self.objects[index as usize].intersect(scene, ray, closest, None, &mut best);
+            if t < closest {
+                closest = t;
+                found = Some(index);
+            }
+        }
+        self.bvh.closest_hit(ray, closest, |prim, t_max| {
+            let index = self.bounded[prim as usize];
+            let t = self.objects[index as usize].intersect(scene, ray, t_max, None, &mut best);
+            if t < t_max {
+                found = Some(index);
+                Some(t)
+            } else {
+                None
+            }
+        });
+        Some((found?, best?))
+    }
+
     /// Any hit within `t_max`, ignoring the object with index `skip` (`u32::MAX`: none).
     #[inline]
     pub(super) fn occluded(&self, scene: &[Geometry], ray: &Ray, t_max: f32, skip: u32) -> bool {

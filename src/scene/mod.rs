@@ -127,6 +127,12 @@ impl Scene {
         best
     }
 
+    /// [`Scene::intersect`], also giving the index of the top-level object hit (in
+    /// [`Scene::objects`] order): the stable object id of the AOVs ([`crate::aov`]).
+    pub fn intersect_with_object(&self, ray: &Ray, t_max: f32) -> Option<(u32, Hit<'_>)> {
+        self.top.intersect_indexed(&self.geometries, ray, t_max)
+    }
+
     /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {

@@ -54,6 +54,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         ("--checkpoint-every", args.checkpoint_every.is_some()),
         ("--time-limit", args.time_limit.is_some()),
         ("--stats", args.stats.is_some()),
+        ("--preview-every", args.preview_every.is_some()),
+        ("--heatmap", args.heatmap.is_some()),
     ] {
         if given {
             return Err(Failure::usage(format!(

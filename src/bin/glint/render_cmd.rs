@@ -7,6 +7,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use glint::aov::{Aov, AovFilm, AovSet};
+use glint::aov_image::{png_path_for, write_aov_pngs, write_exr_with_aovs, write_heatmap};
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
 use glint::filter::FilterKind;
 use glint::image_io::{
@@ -83,6 +85,19 @@ pub struct RenderArgs {
     /// GLINT_MEMORY_LIMIT sets it too).
     #[arg(long, value_name = "SIZE")]
     pub memory_limit: Option<String>,
+    /// Render AOVs beside the image: a comma-separated list of albedo, normal, depth, position,
+    /// object, material, samples, variance, cost (or all). An EXR output gets them as extra
+    /// channels; a PNG output gets OUT.<aov>.png files beside it (see docs/aov.md).
+    #[arg(long, value_name = "LIST", value_parser = glint::aov::AovSet::parse)]
+    pub aov: Option<glint::aov::AovSet>,
+    /// Also write the rays traced per pixel as a colour-mapped PNG heat map with a legend to this
+    /// file (adds the cost AOV).
+    #[arg(long, value_name = "PNG")]
+    pub heatmap: Option<PathBuf>,
+    /// Rewrite OUT atomically after each sample pass once SECONDS have passed since the last
+    /// write, so that an image viewer that reloads shows the render converging.
+    #[arg(long, value_name = "SECONDS", value_parser = args::seconds, allow_hyphen_values = true)]
+    pub preview_every: Option<f64>,
     /// Parts for a farm: --crop, --sample-range, --piece (see part_cmd).
     #[command(flatten)]
     pub part: crate::part_cmd::PartArgs,
@@ -209,7 +224,8 @@ fn parse_lowercase<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Stri
 /// memory budget (checked before the film is allocated and the BVHs are built).
 fn check_memory(args: &RenderArgs, width: u32, height: u32, geometry: u64) -> Result<(), Failure> {
     let (budget, origin) = memory_budget(args.memory_limit.as_deref())?;
-    let film = memory_estimate(width, height);
+    let film = memory_estimate(width, height)
+        .saturating_add(AovFilm::bytes_for(requested_aovs(args), width, height));
     let needed = film.saturating_add(geometry);
     if needed > budget {
         let what = if geometry.saturating_mul(20) < film {
@@ -374,6 +390,53 @@ fn check_outputs(output: &Path, checkpoint: &Path, stats: Option<&Path>) -> Resu
     Ok(())
 }
 
+/// The AOVs the command line asks for: `--aov`, plus `cost` for `--heatmap`.
+pub(crate) fn requested_aovs(args: &RenderArgs) -> AovSet {
+    let set = args.aov.unwrap_or_default();
+    if args.heatmap.is_some() {
+        set.with(Aov::Cost)
+    } else {
+        set
+    }
+}
+
+/// The files besides OUT that the AOVs add: one PNG per AOV for a PNG output, and the heat map.
+fn aov_outputs(args: &RenderArgs, output: &Path) -> Vec<PathBuf> {
+    let mut paths = Vec::new();
+    if ImageFormat::from_path(output) == Some(ImageFormat::Png) {
+        paths.extend(requested_aovs(args).iter().map(|a| png_path_for(output, a)));
+    }
+    paths.extend(args.heatmap.clone());
+    paths
+}
+
+/// Writes the image and, if the state has them, its AOVs (EXR channels or PNG files) and the
+/// heat map.
+fn write_outputs(
+    output: &Path,
+    heatmap: Option<&Path>,
+    state: &RenderState,
+) -> Result<(), Failure> {
+    let (width, height) = (state.film.width(), state.film.height());
+    let pixels = state.film.to_rgb();
+    let Some(aov) = &state.aov else {
+        return write_image(output, width, height, &pixels).map_err(Failure::runtime);
+    };
+    let layers = aov.resolve(&state.film);
+    if ImageFormat::from_path(output) == Some(ImageFormat::Exr) {
+        write_exr_with_aovs(output, width, height, &pixels, &layers).map_err(Failure::runtime)?;
+    } else {
+        write_image(output, width, height, &pixels).map_err(Failure::runtime)?;
+        write_aov_pngs(output, width, height, &layers).map_err(Failure::runtime)?;
+    }
+    if let Some(path) = heatmap {
+        if let Some(cost) = layers.iter().find(|l| l.aov == Aov::Cost) {
+            write_heatmap(path, width, height, cost).map_err(Failure::runtime)?;
+        }
+    }
+    Ok(())
+}
+
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if crate::part_cmd::wants_parts(&args) {
@@ -382,8 +445,22 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let output = output_path(&args)?;
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
+    let preview_every = seconds("preview-every", args.preview_every)?;
     let checkpoint_path = checkpoint_path_for(&output);
+    if let Some(heatmap) = &args.heatmap {
+        if ImageFormat::from_path(heatmap) != Some(ImageFormat::Png) {
+            return Err(Failure::usage(format!(
+                "--heatmap {}: the heat map is a PNG (use a .png name)",
+                heatmap.display()
+            )));
+        }
+    }
+    let aovs = requested_aovs(&args);
+    let extra_outputs = aov_outputs(&args, &output);
     check_outputs(&output, &checkpoint_path, args.stats.as_deref())?;
+    for path in &extra_outputs {
+        check_outputs(path, &checkpoint_path, None)?;
+    }
     let threads = args.threads.filter(|&n| n > 0);
     let mut timings = Timings::default();
     let scene = load_timed(&args, &mut timings)?;
@@ -417,6 +494,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         [Some(&output), Some(&checkpoint_path), args.stats.as_ref()]
             .into_iter()
             .flatten()
+            .chain(&extra_outputs)
             .map(|p| temporary_path_for(p))
             .collect(),
     );
@@ -456,12 +534,35 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             }
         }
     };
+    // previews: the image only (not its AOVs), at most once per interval, after a whole pass
+    let last_preview = std::sync::Mutex::new(std::time::Instant::now());
+    let preview_failure_reported = AtomicBool::new(false);
+    let write_preview = |state: &RenderState| {
+        let Some(every) = preview_every else { return };
+        let mut last = last_preview.lock().unwrap_or_else(|e| e.into_inner());
+        if last.elapsed() < every {
+            return;
+        }
+        let pixels = state.film.to_rgb();
+        if let Err(e) = write_image(&output, settings.width, settings.height, &pixels) {
+            if !preview_failure_reported.swap(true, Ordering::Relaxed) {
+                let message = format!("glint: warning: preview: {e} (rendering continues)");
+                match &bar {
+                    Some(bar) => bar.suspend(|| eprintln!("{message}")),
+                    None => eprintln!("{message}"),
+                }
+            }
+        }
+        *last = std::time::Instant::now();
+    };
     let options = RenderOptions {
         threads,
         cancel: Some(&cancel),
         time_limit,
         progress: Some(&progress_callback),
         checkpoint: checkpoint_every.map(|every| (every, &save_periodically as CheckpointFn)),
+        aovs,
+        pass_done: preview_every.map(|_| &write_preview as CheckpointFn),
         ..RenderOptions::default()
     };
     let result = render(&scene, &options, resume_state);
@@ -476,8 +577,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         // the checkpoint first: it is what lets the work continue
         checkpoint::save(&checkpoint_path, &identity, &result.state).map_err(Failure::runtime)?;
     }
-    let pixels = result.state.film.to_rgb();
-    write_image(&output, settings.width, settings.height, &pixels).map_err(Failure::runtime)?;
+    write_outputs(&output, args.heatmap.as_deref(), &result.state)?;
     timings.write = write_started.elapsed().as_secs_f64();
     if let Some(stats) = &args.stats {
         write_stats(stats, &scene, &result, threads, &timings)?;
@@ -621,6 +721,35 @@ fn shell_quote(word: &str) -> String {
     }
 }
 
+/// The stable ids of the object and material AOVs: the top-level objects (index, kind, material
+/// name) and the materials (index, name).
+fn aov_ids(scene: &Scene) -> serde_json::Value {
+    use glint::scene::ObjectKind;
+    let material_name = |id: Option<glint::material::MaterialId>| {
+        id.map(|m| scene.material(m).name.clone())
+    };
+    let objects: Vec<serde_json::Value> = scene
+        .objects()
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let kind = match &o.kind {
+                ObjectKind::Shape(shape) => shape.type_name(),
+                ObjectKind::Mesh(_) => "mesh",
+                ObjectKind::Instance { .. } => "instance",
+            };
+            serde_json::json!({ "id": i, "kind": kind, "material": material_name(o.material) })
+        })
+        .collect();
+    let materials: Vec<serde_json::Value> = scene
+        .materials()
+        .iter()
+        .enumerate()
+        .map(|(i, m)| serde_json::json!({ "id": i, "name": m.name }))
+        .collect();
+    serde_json::json!({ "background": -1, "objects": objects, "materials": materials })
+}
+
 fn write_stats(
     path: &Path,
     scene: &Scene,
@@ -662,6 +791,14 @@ fn write_stats(
         "acceleration_bytes": scene.acceleration_bytes(),
         "geometry_bytes": scene.geometry_bytes(),
     });
+    let mut json = json;
+    let aovs = result.state.aovs();
+    if !aovs.is_empty() {
+        json["aovs"] = serde_json::json!(aovs.iter().map(Aov::name).collect::<Vec<_>>());
+        if aovs.contains(Aov::Object) || aovs.contains(Aov::Material) {
+            json["ids"] = aov_ids(scene);
+        }
+    }
     let text = serde_json::to_string_pretty(&json).map_err(Failure::runtime)?;
     write_atomically(path, |tmp| {
         use std::io::Write;
