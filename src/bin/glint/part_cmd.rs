@@ -54,13 +54,23 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         ("--checkpoint-every", args.checkpoint_every.is_some()),
         ("--time-limit", args.time_limit.is_some()),
         ("--stats", args.stats.is_some()),
-        ("--preview-every", args.preview_every.is_some()),
-        ("--heatmap", args.heatmap.is_some()),
     ] {
         if given {
             return Err(Failure::usage(format!(
                 "{flag} is not available when rendering parts (a farm re-runs a part that did \
                  not finish)"
+            )));
+        }
+    }
+    for (flag, given) in [
+        ("--aov", args.aov.is_some()),
+        ("--heatmap", args.heatmap.is_some()),
+        ("--preview-every", args.preview_every.is_some()),
+    ] {
+        if given {
+            return Err(Failure::usage(format!(
+                "{flag} is not available when rendering parts yet (parts carry the image's sums \
+                 only); render the image with {flag} instead"
             )));
         }
     }
