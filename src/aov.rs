@@ -119,7 +119,10 @@ impl AovSet {
                 set = AovSet::all();
                 continue;
             }
-            match Aov::ALL.iter().find(|a| a.name().eq_ignore_ascii_case(word)) {
+            match Aov::ALL
+                .iter()
+                .find(|a| a.name().eq_ignore_ascii_case(word))
+            {
                 Some(&aov) => set = set.with(aov),
                 None => {
                     let known: Vec<&str> = Aov::ALL.iter().map(|a| a.name()).collect();
@@ -230,10 +233,7 @@ impl Layout {
         let normal = take(set.contains(Aov::Normal), 3);
         let depth = take(set.contains(Aov::Depth), 1);
         let position = take(set.contains(Aov::Position), 3);
-        let hit_weight = take(
-            set.contains(Aov::Depth) || set.contains(Aov::Position),
-            1,
-        );
+        let hit_weight = take(set.contains(Aov::Depth) || set.contains(Aov::Position), 1);
         let variance = take(set.contains(Aov::Variance), 3);
         let mut ids = 0;
         let mut slot = |on: bool| {
@@ -293,9 +293,8 @@ impl AovFilm {
     /// Bytes an AOV film of `set` over `width × height` pixels needs (saturating).
     pub fn bytes_for(set: AovSet, width: u32, height: u32) -> u64 {
         let layout = Layout::of(set);
-        let per_pixel = layout.fixed * 16
-            + layout.ids * 4
-            + if set.contains(Aov::Cost) { 8 } else { 0 };
+        let per_pixel =
+            layout.fixed * 16 + layout.ids * 4 + if set.contains(Aov::Cost) { 8 } else { 0 };
         (width as u64 * height as u64).saturating_mul(per_pixel as u64)
     }
 
@@ -521,9 +520,7 @@ impl AovFilm {
                     Aov::Albedo => mean(i, l.albedo.unwrap_or(0), 3, weight, 0.0),
                     Aov::Normal => mean(i, l.normal.unwrap_or(0), 3, weight, 0.0),
                     Aov::Depth => mean(i, l.depth.unwrap_or(0), 1, hit_weight, f32::INFINITY),
-                    Aov::Position => {
-                        mean(i, l.position.unwrap_or(0), 3, hit_weight, f32::INFINITY)
-                    }
+                    Aov::Position => mean(i, l.position.unwrap_or(0), 3, hit_weight, f32::INFINITY),
                     Aov::Object | Aov::Material => {
                         let slot = if aov == Aov::Object {
                             l.object

@@ -130,9 +130,15 @@ pub fn aov_to_rgb8(layer: &AovLayer) -> Vec<u8> {
     let n = layer.channels();
     let pixels = layer.data.chunks_exact(n);
     match layer.aov {
-        Aov::Albedo => pixels.flat_map(|p| p.iter().map(|&v| linear_to_srgb8(v)).collect::<Vec<_>>()).collect(),
+        Aov::Albedo => pixels
+            .flat_map(|p| p.iter().map(|&v| linear_to_srgb8(v)).collect::<Vec<_>>())
+            .collect(),
         Aov::Normal => pixels
-            .flat_map(|p| p.iter().map(|&v| unit8((v + 1.0) * 0.5)).collect::<Vec<_>>())
+            .flat_map(|p| {
+                p.iter()
+                    .map(|&v| unit8((v + 1.0) * 0.5))
+                    .collect::<Vec<_>>()
+            })
             .collect(),
         Aov::Depth | Aov::Position => {
             let ranges: Vec<Option<(f32, f32)>> = (0..n)
@@ -146,7 +152,11 @@ pub fn aov_to_rgb8(layer: &AovLayer) -> Vec<u8> {
                         out[k] = match ranges[c] {
                             Some((lo, hi)) if p[c].is_finite() => {
                                 // keep hits off black so that they stand out from misses
-                                let t = if hi > lo { (p[c] - lo) / (hi - lo) } else { 1.0 };
+                                let t = if hi > lo {
+                                    (p[c] - lo) / (hi - lo)
+                                } else {
+                                    1.0
+                                };
                                 unit8(0.1 + 0.9 * t)
                             }
                             _ => 0,
@@ -200,7 +210,11 @@ pub fn heat_colour(t: f32) -> [u8; 3] {
         [0.99, 0.65, 0.04],
         [0.99, 1.0, 0.64],
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (STOPS.len() - 1) as f32;
     let i = (x.floor() as usize).min(STOPS.len() - 2);
     let f = x - i as f32;
@@ -227,7 +241,15 @@ const DIGITS: [[u8; 5]; 10] = [
 
 /// Draws the decimal digits of `value` into `rgb` (row stride `width`) at `(x0, y0)`, each pixel
 /// of the font `scale` × `scale`; returns the text's width. Clipped to the buffer.
-fn draw_number(rgb: &mut [u8], width: u32, height: u32, x0: u32, y0: u32, value: u64, scale: u32) -> u32 {
+fn draw_number(
+    rgb: &mut [u8],
+    width: u32,
+    height: u32,
+    x0: u32,
+    y0: u32,
+    value: u64,
+    scale: u32,
+) -> u32 {
     let text = value.to_string();
     for (k, ch) in text.bytes().enumerate() {
         let glyph = DIGITS[(ch - b'0') as usize];
@@ -301,7 +323,12 @@ pub fn heatmap_rgb8(width: u32, height: u32, values: &[f32]) -> (u32, Vec<u8>) {
 }
 
 /// Writes the heat map of the `cost` AOV (rays per pixel) as a PNG with its legend.
-pub fn write_heatmap(path: &Path, width: u32, height: u32, cost: &AovLayer) -> Result<(), ImageError> {
+pub fn write_heatmap(
+    path: &Path,
+    width: u32,
+    height: u32,
+    cost: &AovLayer,
+) -> Result<(), ImageError> {
     let (rows, rgb) = heatmap_rgb8(width, height, &cost.data);
     write_png(path, width, rows, &rgb)
 }
@@ -329,7 +356,10 @@ mod tests {
             aov: Aov::Depth,
             data: vec![1.0, 3.0, f32::INFINITY],
         };
-        assert_eq!(aov_to_rgb8(&depth), vec![26, 26, 26, 255, 255, 255, 0, 0, 0]);
+        assert_eq!(
+            aov_to_rgb8(&depth),
+            vec![26, 26, 26, 255, 255, 255, 0, 0, 0]
+        );
         let ids = AovLayer {
             aov: Aov::Object,
             data: vec![-1.0, 0.0, 0.0, 1.0],
@@ -348,7 +378,10 @@ mod tests {
         let lightness = |c: [u8; 3]| c.iter().map(|&v| v as u32).sum::<u32>();
         for k in 0..20 {
             let (a, b) = (k as f32 / 20.0, (k + 1) as f32 / 20.0);
-            assert!(lightness(heat_colour(a)) <= lightness(heat_colour(b)), "{a}");
+            assert!(
+                lightness(heat_colour(a)) <= lightness(heat_colour(b)),
+                "{a}"
+            );
         }
         let (rows, rgb) = heatmap_rgb8(40, 2, &[0.0; 40 * 2]);
         assert_eq!(rows, 2 + legend_rows(40));

@@ -338,7 +338,8 @@ fn maximum_size(expected: &RenderIdentity) -> u64 {
     let pixels = expected.width as u64 * expected.height as u64;
     let tiles = tiles(expected.width, expected.height, expected.crop).len() as u64;
     // the AOV section at most: 14 fixed sums, 2 ids and a ray count per pixel, within 16 varints
-    4096 + tiles * 20 + pixels * (4 * MAX_I128_VARINT_BYTES as u64 + 5)
+    4096 + tiles * 20
+        + pixels * (4 * MAX_I128_VARINT_BYTES as u64 + 5)
         + pixels * 16 * MAX_I128_VARINT_BYTES as u64
 }
 

@@ -345,9 +345,8 @@ pub fn render(
     let start = Instant::now();
     let settings = scene.settings();
     let (first_sample, end_sample) = options.sample_range.unwrap_or((0, settings.spp));
-    let state = resume.unwrap_or_else(|| {
-        RenderState::with_aovs(scene, options.crop, first_sample, options.aovs)
-    });
+    let state = resume
+        .unwrap_or_else(|| RenderState::with_aovs(scene, options.crop, first_sample, options.aovs));
     let samples_total = state
         .tiles
         .iter()
@@ -522,9 +521,7 @@ fn render_tile(
                 if from == pass.first_sample && pass.set.needs_ids() {
                     // the pixel centre, through the lens centre at the shutter's opening
                     let centre = Vec2::new((px as f32 + 0.5) / width, (py as f32 + 0.5) / height);
-                    let ray = scene
-                        .camera()
-                        .generate_ray(centre, Vec2::splat(0.5), 0.0);
+                    let ray = scene.camera().generate_ray(centre, Vec2::splat(0.5), 0.0);
                     film.set_ids(pixel, pass.tracer.ids(&ray));
                 }
             }

@@ -101,7 +101,11 @@ fn a_plane_at_a_known_distance_gives_exact_depth_position_normal_and_albedo() {
         // averages its samples, which lie inside its own quarter-unit... half-unit square
         let (px, py) = ((i % 8) as f32, (i / 8) as f32);
         let (x0, y0) = (-2.0 + px * 0.5, 1.5 - py * 0.5);
-        assert!(p[3 * i] > x0 && p[3 * i] < x0 + 0.5, "pixel {i}: x {}", p[3 * i]);
+        assert!(
+            p[3 * i] > x0 && p[3 * i] < x0 + 0.5,
+            "pixel {i}: x {}",
+            p[3 * i]
+        );
         assert!(p[3 * i + 1] < y0 && p[3 * i + 1] > y0 - 0.5, "pixel {i}: y");
         assert_eq!(&n[3 * i..3 * i + 3], &[0.0, 0.0, 1.0]);
         assert_eq!(&albedo[3 * i..3 * i + 3], &[0.2, 0.4, 0.6]);
@@ -206,7 +210,9 @@ fn aovs_are_exact_across_threads_crops_and_sample_ranges() {
 #[test]
 fn resuming_with_other_aovs_is_refused() {
     let scene = common::scene(PLANE);
-    let state = render(&scene, &RenderOptions::default(), None).unwrap().state;
+    let state = render(&scene, &RenderOptions::default(), None)
+        .unwrap()
+        .state;
     let e = render(&scene, &all_aovs(), Some(state)).err().unwrap();
     assert!(e.to_string().contains("holds the AOVs none"), "{e}");
 }
@@ -237,7 +243,11 @@ fn the_exr_holds_every_aov_as_named_channels() {
         ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let image = exr::prelude::read_first_flat_layer_from_file(dir.path().join("out.exr")).unwrap();
     let channel = |name: &str| -> Vec<f32> {
         let c = image
@@ -301,20 +311,33 @@ fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
         ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for name in ["albedo", "normal", "depth", "object", "cost"] {
         let path = dir.path().join(format!("out.{name}.png"));
         let image = image::open(&path).unwrap().to_rgb8();
         assert_eq!(image.dimensions(), (8, 6), "{name}");
     }
-    let normal = image::open(dir.path().join("out.normal.png")).unwrap().to_rgb8();
+    let normal = image::open(dir.path().join("out.normal.png"))
+        .unwrap()
+        .to_rgb8();
     assert_eq!(normal.get_pixel(3, 3).0, [128, 128, 255]);
     let heat = image::open(dir.path().join("heat.png")).unwrap().to_rgb8();
     assert_eq!(heat.width(), 8);
     assert!(heat.height() > 6, "the legend sits under the image");
     // a bad heat map name is refused before rendering
     let bad = glint(
-        &["render", "plane.toml", "-o", "b.png", "--heatmap", "heat.jpg"],
+        &[
+            "render",
+            "plane.toml",
+            "-o",
+            "b.png",
+            "--heatmap",
+            "heat.jpg",
+        ],
         dir.path(),
     );
     assert_eq!(bad.status.code(), Some(2));
@@ -343,7 +366,14 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
     let stopped = glint(
         &[
             &common_args[..],
-            &["-o", "part.exr", "--test-cancel-after", "3", "--threads", "1"],
+            &[
+                "-o",
+                "part.exr",
+                "--test-cancel-after",
+                "3",
+                "--threads",
+                "1",
+            ],
         ]
         .concat(),
         dir.path(),
@@ -352,8 +382,19 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
     // resuming without the AOVs is refused with a message naming them
     let refused = glint(
         &[
-            "render", "s.toml", "--quiet", "--width", "48", "--height", "32", "--spp", "8", "-o",
-            "part.exr", "--resume", "part.exr.ckpt",
+            "render",
+            "s.toml",
+            "--quiet",
+            "--width",
+            "48",
+            "--height",
+            "32",
+            "--spp",
+            "8",
+            "-o",
+            "part.exr",
+            "--resume",
+            "part.exr.ckpt",
         ],
         dir.path(),
     );
@@ -362,12 +403,23 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
     let resumed = glint(
         &[
             &common_args[..],
-            &["-o", "part.exr", "--resume", "part.exr.ckpt", "--threads", "2"],
+            &[
+                "-o",
+                "part.exr",
+                "--resume",
+                "part.exr.ckpt",
+                "--threads",
+                "2",
+            ],
         ]
         .concat(),
         dir.path(),
     );
-    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
     assert_eq!(
         std::fs::read(dir.path().join("whole.exr")).unwrap(),
         std::fs::read(dir.path().join("part.exr")).unwrap()
@@ -380,7 +432,11 @@ fn previews_rewrite_the_output_and_end_with_the_final_image() {
     std::fs::write(dir.path().join("plane.toml"), PLANE).unwrap();
     let run = |out: &str, extra: &[&str]| {
         let o = glint(
-            &[&["render", "plane.toml", "--quiet", "-o", out, "--spp", "64"][..], extra].concat(),
+            &[
+                &["render", "plane.toml", "--quiet", "-o", out, "--spp", "64"][..],
+                extra,
+            ]
+            .concat(),
             dir.path(),
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

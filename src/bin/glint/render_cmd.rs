@@ -224,8 +224,11 @@ fn parse_lowercase<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Stri
 /// memory budget (checked before the film is allocated and the BVHs are built).
 fn check_memory(args: &RenderArgs, width: u32, height: u32, geometry: u64) -> Result<(), Failure> {
     let (budget, origin) = memory_budget(args.memory_limit.as_deref())?;
-    let film = memory_estimate(width, height)
-        .saturating_add(AovFilm::bytes_for(requested_aovs(args), width, height));
+    let film = memory_estimate(width, height).saturating_add(AovFilm::bytes_for(
+        requested_aovs(args),
+        width,
+        height,
+    ));
     let needed = film.saturating_add(geometry);
     if needed > budget {
         let what = if geometry.saturating_mul(20) < film {
@@ -725,9 +728,8 @@ fn shell_quote(word: &str) -> String {
 /// name) and the materials (index, name).
 fn aov_ids(scene: &Scene) -> serde_json::Value {
     use glint::scene::ObjectKind;
-    let material_name = |id: Option<glint::material::MaterialId>| {
-        id.map(|m| scene.material(m).name.clone())
-    };
+    let material_name =
+        |id: Option<glint::material::MaterialId>| id.map(|m| scene.material(m).name.clone());
     let objects: Vec<serde_json::Value> = scene
         .objects()
         .iter()
