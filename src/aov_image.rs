@@ -147,9 +147,9 @@ pub fn aov_to_rgb8(layer: &AovLayer) -> Vec<u8> {
             pixels
                 .flat_map(|p| {
                     let mut out = [0u8; 3];
-                    for k in 0..3 {
+                    for (k, slot) in out.iter_mut().enumerate() {
                         let c = k.min(n - 1);
-                        out[k] = match ranges[c] {
+                        *slot = match ranges[c] {
                             Some((lo, hi)) if p[c].is_finite() => {
                                 // keep hits off black so that they stand out from misses
                                 let t = if hi > lo {

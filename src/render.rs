@@ -416,6 +416,11 @@ pub fn render(
                     .as_ref()
                     .map(|a| AovFilm::new(a.set, tile.width, tile.height));
                 let mut counters = RayCounters::default();
+                let render_tile = if aov_block.is_some() {
+                    render_tile::<true>
+                } else {
+                    render_tile::<false>
+                };
                 let block = render_tile(
                     scene,
                     &integrator,
@@ -493,9 +498,10 @@ struct AovPass<'a> {
 }
 
 /// Samples `[from, to)` of every pixel of `tile`, and their AOVs into `aov` (a block of the
-/// tile's size) when given.
+/// tile's size) when `AOV` is true. The flag is a constant so that a render without AOVs runs
+/// the plain sample loop, without even a per-sample branch.
 #[allow(clippy::too_many_arguments)]
-fn render_tile(
+fn render_tile<const AOV: bool>(
     scene: &Scene,
     integrator: &Integrator,
     sampler: &Sampler,
@@ -517,7 +523,7 @@ fn render_tile(
             let (px, py) = (tile.x0 + x, tile.y0 + y);
             let pixel = (y * tile.width + x) as usize;
             let sum = &mut block[pixel];
-            if let Some((pass, film)) = aov.as_mut() {
+            if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                 if from == pass.first_sample && pass.set.needs_ids() {
                     // the pixel centre, through the lens centre at the shutter's opening
                     let centre = Vec2::new((px as f32 + 0.5) / width, (py as f32 + 0.5) / height);
@@ -546,10 +552,10 @@ fn render_tile(
                     0.0
                 };
                 let ray = scene.camera().generate_ray(film, lens, time);
-                let rays_before = counters.total();
+                let rays_before = if AOV { counters.total() } else { 0 };
                 let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
                 sum.add_sample(radiance, filter_sample.weight);
-                if let Some((pass, film)) = aov.as_mut() {
+                if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                     let traced = pass.set.needs_trace().then(|| pass.tracer.trace(&ray));
                     film.add_sample(
                         pixel,
