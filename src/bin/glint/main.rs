@@ -33,6 +33,8 @@ struct Cli {
     command: Command,
 }
 
+// parsed once per run: the size of the render variant does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render a scene to a PNG or EXR image.
