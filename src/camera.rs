@@ -137,7 +137,9 @@ impl Camera {
 
     /// The ray through normalised film position `film` (`[0,1]²`, `(0,0)` = top-left corner),
     /// through lens position `lens` (`[0,1)²`, ignored for a pinhole) at shutter fraction `time`.
-    #[inline]
+    // always: the render loop has two instantiations (with and without AOVs), and inlining
+    // stops short of a function with several callers; the sample loop is measurably slower then
+    #[inline(always)]
     pub fn generate_ray(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
         if let Some(half) = self.ortho_half_height {
             let x = (2.0 * film.x - 1.0) * half * self.aspect;

@@ -45,7 +45,9 @@ pub(crate) fn to_fixed(v: f32) -> i128 {
 impl PixelSum {
     /// Adds one sample of radiance `value` with filter weight `weight`. Returns false (and adds
     /// nothing but the count) when the sample is not finite.
-    #[inline]
+    // always: the render loop has two instantiations (with and without AOVs), and inlining
+    // stops short of a function with several callers; the sample loop is measurably slower then
+    #[inline(always)]
     pub fn add_sample(&mut self, value: Color, weight: f32) -> bool {
         self.count += 1;
         let weighted = value * weight;
