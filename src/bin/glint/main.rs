@@ -10,6 +10,7 @@ mod compare_cmd;
 mod merge_cmd;
 mod part_cmd;
 mod plan_cmd;
+mod render_aov;
 mod render_cmd;
 
 use std::path::PathBuf;

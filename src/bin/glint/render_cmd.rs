@@ -7,8 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use glint::aov::{Aov, AovFilm, AovSet};
-use glint::aov_image::{png_path_for, write_aov_pngs, write_exr_with_aovs, write_heatmap};
+use glint::aov::{Aov, AovFilm};
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
 use glint::filter::FilterKind;
 use glint::image_io::{
@@ -21,6 +20,7 @@ use glint::sampler::SamplerKind;
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder, Limits};
 
+use crate::render_aov::{aov_ids, aov_outputs, requested_aovs, write_outputs};
 use crate::{advice, args, Failure};
 
 /// Arguments of `glint render`.
@@ -393,53 +393,6 @@ fn check_outputs(output: &Path, checkpoint: &Path, stats: Option<&Path>) -> Resu
     Ok(())
 }
 
-/// The AOVs the command line asks for: `--aov`, plus `cost` for `--heatmap`.
-pub(crate) fn requested_aovs(args: &RenderArgs) -> AovSet {
-    let set = args.aov.unwrap_or_default();
-    if args.heatmap.is_some() {
-        set.with(Aov::Cost)
-    } else {
-        set
-    }
-}
-
-/// The files besides OUT that the AOVs add: one PNG per AOV for a PNG output, and the heat map.
-fn aov_outputs(args: &RenderArgs, output: &Path) -> Vec<PathBuf> {
-    let mut paths = Vec::new();
-    if ImageFormat::from_path(output) == Some(ImageFormat::Png) {
-        paths.extend(requested_aovs(args).iter().map(|a| png_path_for(output, a)));
-    }
-    paths.extend(args.heatmap.clone());
-    paths
-}
-
-/// Writes the image and, if the state has them, its AOVs (EXR channels or PNG files) and the
-/// heat map.
-fn write_outputs(
-    output: &Path,
-    heatmap: Option<&Path>,
-    state: &RenderState,
-) -> Result<(), Failure> {
-    let (width, height) = (state.film.width(), state.film.height());
-    let pixels = state.film.to_rgb();
-    let Some(aov) = &state.aov else {
-        return write_image(output, width, height, &pixels).map_err(Failure::runtime);
-    };
-    let layers = aov.resolve(&state.film);
-    if ImageFormat::from_path(output) == Some(ImageFormat::Exr) {
-        write_exr_with_aovs(output, width, height, &pixels, &layers).map_err(Failure::runtime)?;
-    } else {
-        write_image(output, width, height, &pixels).map_err(Failure::runtime)?;
-        write_aov_pngs(output, width, height, &layers).map_err(Failure::runtime)?;
-    }
-    if let Some(path) = heatmap {
-        if let Some(cost) = layers.iter().find(|l| l.aov == Aov::Cost) {
-            write_heatmap(path, width, height, cost).map_err(Failure::runtime)?;
-        }
-    }
-    Ok(())
-}
-
 /// Renders and writes the image; on interruption or a time limit also the checkpoint.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if crate::part_cmd::wants_parts(&args) {
@@ -722,34 +675,6 @@ fn shell_quote(word: &str) -> String {
     } else {
         format!("'{}'", word.replace('\'', "'\\''"))
     }
-}
-
-/// The stable ids of the object and material AOVs: the top-level objects (index, kind, material
-/// name) and the materials (index, name).
-fn aov_ids(scene: &Scene) -> serde_json::Value {
-    use glint::scene::ObjectKind;
-    let material_name =
-        |id: Option<glint::material::MaterialId>| id.map(|m| scene.material(m).name.clone());
-    let objects: Vec<serde_json::Value> = scene
-        .objects()
-        .iter()
-        .enumerate()
-        .map(|(i, o)| {
-            let kind = match &o.kind {
-                ObjectKind::Shape(shape) => shape.type_name(),
-                ObjectKind::Mesh(_) => "mesh",
-                ObjectKind::Instance { .. } => "instance",
-            };
-            serde_json::json!({ "id": i, "kind": kind, "material": material_name(o.material) })
-        })
-        .collect();
-    let materials: Vec<serde_json::Value> = scene
-        .materials()
-        .iter()
-        .enumerate()
-        .map(|(i, m)| serde_json::json!({ "id": i, "name": m.name }))
-        .collect();
-    serde_json::json!({ "background": -1, "objects": objects, "materials": materials })
 }
 
 fn write_stats(
