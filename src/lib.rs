@@ -14,6 +14,9 @@
 
 pub mod accel;
 pub mod animation;
+pub mod aov;
+pub mod aov_image;
+pub mod aov_trace;
 pub mod bench;
 pub mod camera;
 pub mod checkpoint;

@@ -11,6 +11,7 @@ mod explain_cmd;
 mod merge_cmd;
 mod part_cmd;
 mod plan_cmd;
+mod render_aov;
 mod render_cmd;
 
 use std::path::PathBuf;
@@ -34,6 +35,8 @@ struct Cli {
     command: Command,
 }
 
+// parsed once per run: the size of the render variant does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render a scene to a PNG or EXR image.

@@ -62,6 +62,18 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             )));
         }
     }
+    for (flag, given) in [
+        ("--aov", args.aov.is_some()),
+        ("--heatmap", args.heatmap.is_some()),
+        ("--preview-every", args.preview_every.is_some()),
+    ] {
+        if given {
+            return Err(Failure::usage(format!(
+                "{flag} is not available when rendering parts yet (parts carry the image's sums \
+                 only); render the image with {flag} instead"
+            )));
+        }
+    }
     for piece in &pieces {
         check_output_folder(&piece.output)?;
     }

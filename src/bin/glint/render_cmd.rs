@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use glint::aov::{Aov, AovFilm};
 use glint::checkpoint::{self, checkpoint_path_for, RenderIdentity};
 use glint::filter::FilterKind;
 use glint::image_io::{
@@ -19,6 +20,7 @@ use glint::sampler::SamplerKind;
 use glint::scene::Scene;
 use glint::scene_file::{parse_scene_builder_at, Limits};
 
+use crate::render_aov::{aov_ids, aov_outputs, requested_aovs, write_outputs};
 use crate::{advice, args, Failure};
 
 /// Arguments of `glint render`.
@@ -92,6 +94,19 @@ pub struct RenderArgs {
     /// replaced by the zero-padded frame number: --frames 0..48 -o out/shot_####.png.
     #[arg(long, value_name = "A..B")]
     pub frames: Option<String>,
+    /// Render AOVs beside the image: a comma-separated list of albedo, normal, depth, position,
+    /// object, material, samples, variance, cost (or all). An EXR output gets them as extra
+    /// channels; a PNG output gets OUT.<aov>.png files beside it (see docs/aov.md).
+    #[arg(long, value_name = "LIST", value_parser = glint::aov::AovSet::parse)]
+    pub aov: Option<glint::aov::AovSet>,
+    /// Also write the rays traced per pixel as a colour-mapped PNG heat map with a legend to this
+    /// file (adds the cost AOV).
+    #[arg(long, value_name = "PNG")]
+    pub heatmap: Option<PathBuf>,
+    /// Rewrite OUT atomically after each sample pass once SECONDS have passed since the last
+    /// write, so that an image viewer that reloads shows the render converging.
+    #[arg(long, value_name = "SECONDS", value_parser = args::seconds, allow_hyphen_values = true)]
+    pub preview_every: Option<f64>,
     /// Parts for a farm: --crop, --sample-range, --piece (see part_cmd).
     #[command(flatten)]
     pub part: crate::part_cmd::PartArgs,
@@ -222,7 +237,11 @@ fn parse_lowercase<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Stri
 /// memory budget (checked before the film is allocated and the BVHs are built).
 fn check_memory(args: &RenderArgs, width: u32, height: u32, geometry: u64) -> Result<(), Failure> {
     let (budget, origin) = memory_budget(args.memory_limit.as_deref())?;
-    let film = memory_estimate(width, height);
+    let film = memory_estimate(width, height).saturating_add(AovFilm::bytes_for(
+        requested_aovs(args),
+        width,
+        height,
+    ));
     let needed = film.saturating_add(geometry);
     if needed > budget {
         let what = if geometry.saturating_mul(20) < film {
@@ -446,8 +465,22 @@ pub fn run(mut args: RenderArgs) -> Result<(), Failure> {
     let output = output_path(&args)?;
     let time_limit = seconds("time-limit", args.time_limit)?;
     let checkpoint_every = seconds("checkpoint-every", args.checkpoint_every)?;
+    let preview_every = seconds("preview-every", args.preview_every)?;
     let checkpoint_path = checkpoint_path_for(&output);
+    if let Some(heatmap) = &args.heatmap {
+        if ImageFormat::from_path(heatmap) != Some(ImageFormat::Png) {
+            return Err(Failure::usage(format!(
+                "--heatmap {}: the heat map is a PNG (use a .png name)",
+                heatmap.display()
+            )));
+        }
+    }
+    let aovs = requested_aovs(&args);
+    let extra_outputs = aov_outputs(&args, &output);
     check_outputs(&output, &checkpoint_path, args.stats.as_deref())?;
+    for path in &extra_outputs {
+        check_outputs(path, &checkpoint_path, None)?;
+    }
     let threads = args.threads.filter(|&n| n > 0);
     let mut timings = Timings::default();
     let scene = load_timed(&args, &mut timings)?;
@@ -481,6 +514,7 @@ pub fn run(mut args: RenderArgs) -> Result<(), Failure> {
         [Some(&output), Some(&checkpoint_path), args.stats.as_ref()]
             .into_iter()
             .flatten()
+            .chain(&extra_outputs)
             .map(|p| temporary_path_for(p))
             .collect(),
     );
@@ -520,12 +554,35 @@ pub fn run(mut args: RenderArgs) -> Result<(), Failure> {
             }
         }
     };
+    // previews: the image only (not its AOVs), at most once per interval, after a whole pass
+    let last_preview = std::sync::Mutex::new(std::time::Instant::now());
+    let preview_failure_reported = AtomicBool::new(false);
+    let write_preview = |state: &RenderState| {
+        let Some(every) = preview_every else { return };
+        let mut last = last_preview.lock().unwrap_or_else(|e| e.into_inner());
+        if last.elapsed() < every {
+            return;
+        }
+        let pixels = state.film.to_rgb();
+        if let Err(e) = write_image(&output, settings.width, settings.height, &pixels) {
+            if !preview_failure_reported.swap(true, Ordering::Relaxed) {
+                let message = format!("glint: warning: preview: {e} (rendering continues)");
+                match &bar {
+                    Some(bar) => bar.suspend(|| eprintln!("{message}")),
+                    None => eprintln!("{message}"),
+                }
+            }
+        }
+        *last = std::time::Instant::now();
+    };
     let options = RenderOptions {
         threads,
         cancel: Some(&cancel),
         time_limit,
         progress: Some(&progress_callback),
         checkpoint: checkpoint_every.map(|every| (every, &save_periodically as CheckpointFn)),
+        aovs,
+        pass_done: preview_every.map(|_| &write_preview as CheckpointFn),
         ..RenderOptions::default()
     };
     let result = render(&scene, &options, resume_state);
@@ -540,8 +597,7 @@ pub fn run(mut args: RenderArgs) -> Result<(), Failure> {
         // the checkpoint first: it is what lets the work continue
         checkpoint::save(&checkpoint_path, &identity, &result.state).map_err(Failure::runtime)?;
     }
-    let pixels = result.state.film.to_rgb();
-    write_image(&output, settings.width, settings.height, &pixels).map_err(Failure::runtime)?;
+    write_outputs(&output, args.heatmap.as_deref(), &result.state)?;
     timings.write = write_started.elapsed().as_secs_f64();
     if let Some(stats) = &args.stats {
         write_stats(stats, &scene, &result, threads, &timings)?;
@@ -726,6 +782,14 @@ fn write_stats(
         "acceleration_bytes": scene.acceleration_bytes(),
         "geometry_bytes": scene.geometry_bytes(),
     });
+    let mut json = json;
+    let aovs = result.state.aovs();
+    if !aovs.is_empty() {
+        json["aovs"] = serde_json::json!(aovs.iter().map(Aov::name).collect::<Vec<_>>());
+        if aovs.contains(Aov::Object) || aovs.contains(Aov::Material) {
+            json["ids"] = aov_ids(scene);
+        }
+    }
     let text = serde_json::to_string_pretty(&json).map_err(Failure::runtime)?;
     write_atomically(path, |tmp| {
         use std::io::Write;
