@@ -356,7 +356,12 @@ impl SceneBuilder {
         let alpha_masked = self.materials.iter().any(|m| m.alpha_mask().is_some());
         let normal_mapped = self.materials.iter().any(|m| m.normal_map().is_some());
         let mesh_bvh = self.mesh_bvh;
-        let drafts: Vec<Result<Geometry, GeometryDraft>> = {
+        // a mesh built here, or a draft that waits for the sequential pass below
+        enum Stage {
+            Built(Geometry),
+            Later(GeometryDraft),
+        }
+        let drafts: Vec<Stage> = {
             use rayon::prelude::*;
             self.geometries
                 .into_par_iter()
@@ -367,22 +372,22 @@ impl SceneBuilder {
                             // any material may reach any mesh through instance overrides
                             data.tangents = crate::geometry::mesh::generate_tangents(&data);
                         }
-                        Ok(Geometry::Mesh(
+                        Stage::Built(Geometry::Mesh(
                             Box::new(Mesh::with_options(data, &mesh_bvh)),
                             m,
                         ))
                     }
-                    other => Err(other),
+                    other => Stage::Later(other),
                 })
                 .collect()
         };
         let mut geometries: Vec<Geometry> = Vec::with_capacity(drafts.len());
         for draft in drafts {
             let built = match draft {
-                Ok(mesh) => mesh,
-                Err(GeometryDraft::Shape(s, m)) => Geometry::Shape(s, m),
-                Err(GeometryDraft::Mesh(..)) => unreachable!("meshes were built above"),
-                Err(GeometryDraft::Group(objects)) => Geometry::Group(ObjectSet::new(
+                Stage::Built(mesh) => mesh,
+                Stage::Later(GeometryDraft::Shape(s, m)) => Geometry::Shape(s, m),
+                Stage::Later(GeometryDraft::Mesh(..)) => unreachable!("meshes were built above"),
+                Stage::Later(GeometryDraft::Group(objects)) => Geometry::Group(ObjectSet::new(
                     objects,
                     &geometries,
                     shutter,
