@@ -275,11 +275,14 @@ const ID_UNSET: u32 = 0;
 /// Id value stored for the background.
 const ID_NONE: u32 = 1;
 
-/// Exact per-pixel AOV sums over a width × height grid (the whole image, or one tile's block).
+/// Exact per-pixel AOV sums over a width × height grid (the whole image, one tile's block, or a
+/// farm part's crop window at an origin, see [`AovFilm::window`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct AovFilm {
     set: AovSet,
     layout: Layout,
+    /// Image coordinates of the grid's top-left pixel (`(0, 0)` but for windows).
+    origin: (u32, u32),
     width: u32,
     height: u32,
     fixed: Vec<i128>,
@@ -300,11 +303,19 @@ impl AovFilm {
 
     /// Empty sums for `set` over `width × height` pixels.
     pub fn new(set: AovSet, width: u32, height: u32) -> AovFilm {
+        AovFilm::window(set, 0, 0, width, height)
+    }
+
+    /// Empty sums for `set` over the `width × height` window whose top-left pixel is `(x0, y0)`
+    /// of the image: [`AovFilm::merge_block`] then takes image coordinates, so that a farm part
+    /// holds the sums of its crop alone.
+    pub fn window(set: AovSet, x0: u32, y0: u32, width: u32, height: u32) -> AovFilm {
         let layout = Layout::of(set);
         let pixels = width as usize * height as usize;
         AovFilm {
             set,
             layout,
+            origin: (x0, y0),
             width,
             height,
             fixed: vec![0; pixels * layout.fixed],
@@ -316,6 +327,23 @@ impl AovFilm {
     /// The AOVs kept.
     pub fn set(&self) -> AovSet {
         self.set
+    }
+
+    /// Image coordinates of the top-left pixel (`(0, 0)` but for [`AovFilm::window`]).
+    pub fn origin(&self) -> (u32, u32) {
+        self.origin
+    }
+
+    /// True when pixel `(x, y)` of the image lies in the grid.
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        let (x0, y0) = self.origin;
+        x >= x0 && y >= y0 && x - x0 < self.width && y - y0 < self.height
+    }
+
+    /// The row-major index of image pixel `(x, y)`, which must lie in the grid.
+    pub fn index_of(&self, x: u32, y: u32) -> usize {
+        debug_assert!(self.contains(x, y));
+        ((y - self.origin.1) * self.width + x - self.origin.0) as usize
     }
 
     /// Width in pixels.
@@ -468,14 +496,33 @@ impl AovFilm {
         }
     }
 
-    /// Adds a block (a tile's sums, same set) at `(x0, y0)`.
+    /// Adds a block (a tile's sums, same set) at image pixel `(x0, y0)`.
     pub fn merge_block(&mut self, x0: u32, y0: u32, block: &AovFilm) {
         debug_assert_eq!(self.set, block.set);
         for y in 0..block.height {
             for x in 0..block.width {
-                let to = ((y0 + y) * self.width + x0 + x) as usize;
+                let to = self.index_of(x0 + x, y0 + y);
                 self.merge_pixel(to, block, (y * block.width + x) as usize);
             }
+        }
+    }
+
+    /// Adds the stored sums of one pixel (`fixed_per_pixel` sums, `ids_per_pixel` id slots and
+    /// the ray count, as [`AovFilm::fixed_sums`], [`AovFilm::id_slots`] and [`AovFilm::cost`]
+    /// hold them) to pixel `index`, as merging a block would: sums add, a set id is kept.
+    pub fn add_stored(&mut self, index: usize, fixed: &[i128], ids: &[u32], rays: u64) {
+        let n = self.layout.fixed;
+        for (a, &b) in self.fixed[index * n..(index + 1) * n].iter_mut().zip(fixed) {
+            *a = a.saturating_add(b);
+        }
+        let k = self.layout.ids;
+        for (a, &b) in self.ids[index * k..(index + 1) * k].iter_mut().zip(ids) {
+            if *a == ID_UNSET {
+                *a = b;
+            }
+        }
+        if let Some(cost) = self.cost.get_mut(index) {
+            *cost = cost.saturating_add(rays);
         }
     }
 

@@ -127,6 +127,18 @@ impl RenderState {
         )
     }
 
+    /// [`RenderState::for_crop`] with AOV sums for `aovs` over the crop window alone (none for
+    /// the empty set).
+    pub fn for_crop_with_aovs(scene: &Scene, crop: Crop, first_sample: u32, aovs: AovSet) -> Self {
+        let mut state = RenderState::for_crop(scene, crop, first_sample);
+        if !aovs.is_empty() {
+            let (x0, y0) = state.film.origin();
+            let (w, h) = (state.film.width(), state.film.height());
+            state.aov = Some(AovFilm::window(aovs, x0, y0, w, h));
+        }
+        state
+    }
+
     /// [`RenderState::new`] with AOV sums for `aovs` (none for the empty set).
     pub fn with_aovs(scene: &Scene, crop: Option<Crop>, first_sample: u32, aovs: AovSet) -> Self {
         let mut state = RenderState::new(scene, crop, first_sample);
@@ -330,10 +342,10 @@ fn check_render(
         });
     }
     if state.aovs() != options.aovs
-        || state
-            .aov
-            .as_ref()
-            .is_some_and(|a| (a.width(), a.height()) != (width, height))
+        || state.aov.as_ref().is_some_and(|a| {
+            (a.origin(), a.width(), a.height())
+                != (state.film.origin(), state.film.width(), state.film.height())
+        })
     {
         return Err(RenderError::ResumeAovs {
             state: state.aovs(),

@@ -6,7 +6,7 @@
 //! every part's identity and coverage before reading any sums), then [`PartReader::add_to`] adds
 //! the sums to a film as they are read, and checks the final checksum and the end of the file.
 //!
-//! # File format (version 1, all integers little-endian)
+//! # File format (version 2, all integers little-endian)
 //!
 //! | field | encoding |
 //! |---|---|
@@ -17,9 +17,12 @@
 //! | width, height, spp | `u32` each: the whole render's image size and samples per pixel |
 //! | crop | `x0 y0 x1 y1` as `u32`: the pixel window `[x0, x1) × [y0, y1)`, non-empty, inside the image |
 //! | samples | `a b` as `u32`: samples `[a, b)` of every pixel in the crop, `a < b ≤ spp` |
+//! | AOVs | `u16` bit mask of [`crate::aov::AovSet`] (0: none); part of the render's identity, so parts with other AOV sets do not merge |
 //! | header checksum | CRC-32 (IEEE) of every byte before it, `u32` |
-//! | sums | per pixel of the crop, row-major: Σw·r, Σw·g, Σw·b and Σw as zig-zag LEB128 `i128` (the film's 2⁻⁴⁰ fixed point, [`crate::film`]); the sample count is `b − a` and not stored |
+//! | sums | per pixel of the crop, row-major: Σw·r, Σw·g, Σw·b and Σw as zig-zag LEB128 `i128` (the film's 2⁻⁴⁰ fixed point, [`crate::film`]); the sample count is `b − a` and not stored. With AOVs, each pixel's four numbers are followed by its AOV sums as the checkpoint stores them ([`crate::checkpoint`]): the fixed-point sums as zig-zag LEB128 `i128`, the id slots as LEB128 `u32` and, with `cost`, the ray count as LEB128 `u64` |
 //! | checksum | CRC-32 (IEEE) of every byte before it (header included), `u32`; nothing may follow |
+//!
+//! Version 1 (no AOVs) is refused with [`PartProblem::UnsupportedVersion`]: re-render the part.
 //!
 //! A truncated file fails either a field read, the header checksum or the final checksum; a
 //! damaged one fails a checksum. Files are written like images and checkpoints: to a temporary
@@ -29,6 +32,7 @@ use std::fs::File;
 use std::io::{self, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
+use crate::aov::{AovFilm, AovSet};
 use crate::checkpoint::{Difference, IdentityField, RenderIdentity};
 use crate::encoding::{
     push_varint, read_varint, unzigzag, zigzag, HashingWriter, MAX_VARINT_BYTES,
@@ -43,7 +47,7 @@ use super::coverage::Coverage;
 pub const MAGIC: [u8; 8] = *b"GLINTPRT";
 
 /// The version of the file layout this glint writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The file extension that makes `glint render` write a part instead of an image.
 pub const EXTENSION: &str = "glpart";
@@ -76,6 +80,8 @@ pub struct PartHeader {
     pub spp: u32,
     /// What this part holds.
     pub coverage: Coverage,
+    /// The AOVs whose sums follow the image's (empty: none).
+    pub aovs: AovSet,
 }
 
 impl PartHeader {
@@ -88,7 +94,13 @@ impl PartHeader {
             height: identity.height,
             spp: identity.sample_range.1,
             coverage,
+            aovs: AovSet::EMPTY,
         }
+    }
+
+    /// The header with the AOV set `aovs` (whose sums the part then carries).
+    pub fn with_aovs(self, aovs: AovSet) -> Self {
+        PartHeader { aovs, ..self }
     }
 
     /// The decoded render identity, for explaining why two parts do not belong together.
@@ -101,6 +113,7 @@ impl PartHeader {
         self.identity == other.identity
             && self.glint_version == other.glint_version
             && (self.width, self.height, self.spp) == (other.width, other.height, other.spp)
+            && self.aovs == other.aovs
     }
 
     /// Why `other` does not belong to the same render as `self`, field by field.
@@ -120,6 +133,13 @@ impl PartHeader {
                     out.push(difference);
                 }
             }
+        }
+        if self.aovs != other.aovs {
+            out.push(Difference {
+                field: IdentityField::Setting("AOVs (--aov)".into()),
+                this: self.aovs.to_string(),
+                other: other.aovs.to_string(),
+            });
         }
         out
     }
@@ -214,13 +234,19 @@ impl PartProblem {
 }
 
 /// Writes the part `header` with the sums of `film` (the whole render's film, or any film that
-/// holds the part's crop) to `path` atomically. Every pixel in the coverage must hold exactly its `b − a` samples.
-pub fn write(path: &Path, header: &PartHeader, film: &Film) -> Result<(), PartError> {
-    check_film(header, film).map_err(|p| p.at(path))?;
+/// holds the part's crop) and of `aov` (likewise; needed exactly when the header names AOVs) to
+/// `path` atomically. Every pixel in the coverage must hold exactly its `b − a` samples.
+pub fn write(
+    path: &Path,
+    header: &PartHeader,
+    film: &Film,
+    aov: Option<&AovFilm>,
+) -> Result<(), PartError> {
+    check_film(header, film, aov).map_err(|p| p.at(path))?;
     write_atomically(path, |temporary| {
         let file = File::create(temporary)?;
         let mut out = HashingWriter::new(BufWriter::with_capacity(1 << 20, file));
-        encode(header, film, &mut out)?;
+        encode(header, film, aov, &mut out)?;
         let file = out.into_inner().into_inner().map_err(|e| e.into_error())?;
         // on disk before the rename, so that a power loss cannot leave an empty part
         Ok(file.sync_all()?)
@@ -229,16 +255,34 @@ pub fn write(path: &Path, header: &PartHeader, film: &Film) -> Result<(), PartEr
 }
 
 /// The complete bytes of a part, for tests and tools.
-pub fn to_bytes(header: &PartHeader, film: &Film) -> Result<Vec<u8>, PartProblem> {
-    check_film(header, film)?;
+pub fn to_bytes(
+    header: &PartHeader,
+    film: &Film,
+    aov: Option<&AovFilm>,
+) -> Result<Vec<u8>, PartProblem> {
+    check_film(header, film, aov)?;
     let mut out = HashingWriter::new(Vec::new());
-    encode(header, film, &mut out).expect("writing to memory cannot fail");
+    encode(header, film, aov, &mut out).expect("writing to memory cannot fail");
     Ok(out.into_inner())
 }
 
-fn check_film(header: &PartHeader, film: &Film) -> Result<(), PartProblem> {
+fn check_film(header: &PartHeader, film: &Film, aov: Option<&AovFilm>) -> Result<(), PartProblem> {
     header.validate()?;
     let c = header.coverage.crop;
+    let aov_set = aov.map_or(AovSet::EMPTY, AovFilm::set);
+    if aov_set != header.aovs {
+        return Err(PartProblem::Incomplete(format!(
+            "the render has the AOVs {aov_set}, the part names {}",
+            header.aovs
+        )));
+    }
+    if let Some(aov) = aov {
+        if !(aov.contains(c.x0, c.y0) && aov.contains(c.x1 - 1, c.y1 - 1)) {
+            return Err(PartProblem::Incomplete(
+                "the AOV sums do not hold the part's crop".into(),
+            ));
+        }
+    }
     // the whole image's film, or one of the crop's window (see `RenderState::for_crop`)
     if !(film.contains(c.x0, c.y0) && film.contains(c.x1 - 1, c.y1 - 1)) {
         let (x0, y0) = film.origin();
@@ -270,17 +314,33 @@ fn check_film(header: &PartHeader, film: &Film) -> Result<(), PartProblem> {
 fn encode<W: Write>(
     header: &PartHeader,
     film: &Film,
+    aov: Option<&AovFilm>,
     out: &mut HashingWriter<W>,
 ) -> io::Result<()> {
     encode_header(header, out)?;
     let c = header.coverage.crop;
-    let mut row = Vec::with_capacity((c.x1 - c.x0) as usize * 4 * MAX_VARINT_BYTES);
+    let (fixed, ids) = aov.map_or((0, 0), |a| (a.fixed_per_pixel(), a.ids_per_pixel()));
+    let per_pixel = 4 + fixed + ids + 1;
+    let mut row = Vec::with_capacity((c.x1 - c.x0) as usize * per_pixel * MAX_VARINT_BYTES);
     for y in c.y0..c.y1 {
         row.clear();
         for x in c.x0..c.x1 {
             let p = film.pixel(x, y);
             for v in [p.rgb[0], p.rgb[1], p.rgb[2], p.weight] {
                 push_varint(&mut row, zigzag(v));
+            }
+            if let Some(aov) = aov {
+                // the checkpoint's per-pixel AOV encoding
+                let i = aov.index_of(x, y);
+                for &v in &aov.fixed_sums()[i * fixed..(i + 1) * fixed] {
+                    push_varint(&mut row, zigzag(v));
+                }
+                for &v in &aov.id_slots()[i * ids..(i + 1) * ids] {
+                    push_varint(&mut row, v as u128);
+                }
+                if let Some(&rays) = aov.cost().get(i) {
+                    push_varint(&mut row, rays as u128);
+                }
             }
         }
         out.write_all(&row)?;
@@ -314,6 +374,7 @@ fn encode_header<W: Write>(header: &PartHeader, out: &mut HashingWriter<W>) -> i
     ] {
         out.write_all(&v.to_le_bytes())?;
     }
+    out.write_all(&header.aovs.bits().to_le_bytes())?;
     let checksum = out.checksum();
     out.write_all(&checksum.to_le_bytes())
 }
@@ -346,11 +407,41 @@ impl<R: Read> PartReader<R> {
         &self.header
     }
 
-    /// Adds the part's sums to `film` (the whole render's film) as they are read, then checks the
-    /// checksum and that nothing follows it. On an error the film holds some of the sums: a
-    /// caller that refuses the part must drop it.
-    pub fn add_to(mut self, film: &mut Film) -> Result<(), PartProblem> {
+    /// Adds the part's sums to `film` (the whole render's film) and its AOV sums to `aov` (the
+    /// whole render's, of the header's AOV set; `None` exactly when the part has no AOVs) as they
+    /// are read, then checks the checksum and that nothing follows it. On an error the films hold
+    /// some of the sums: a caller that refuses the part must drop them.
+    pub fn add_to(
+        mut self,
+        film: &mut Film,
+        mut aov: Option<&mut AovFilm>,
+    ) -> Result<(), PartProblem> {
         let h = &self.header;
+        let aov_set = aov.as_deref().map_or(AovSet::EMPTY, AovFilm::set);
+        if aov_set != h.aovs {
+            return Err(PartProblem::Corrupt(format!(
+                "a part with the AOVs {} merged as one with {aov_set}",
+                h.aovs
+            )));
+        }
+        if let Some(a) = aov.as_deref() {
+            if (a.origin(), a.width(), a.height()) != ((0, 0), h.width, h.height) {
+                return Err(PartProblem::Corrupt(format!(
+                    "a {}x{} part for a {}x{} AOV film",
+                    h.width,
+                    h.height,
+                    a.width(),
+                    a.height()
+                )));
+            }
+        }
+        let (fixed, ids, with_cost) = aov.as_deref().map_or((0, 0, false), |a| {
+            (a.fixed_per_pixel(), a.ids_per_pixel(), !a.cost().is_empty())
+        });
+        // one pixel's AOV values at a time: no allocation per pixel
+        let mut fixed_sums = [0i128; 32];
+        let mut id_slots = [0u32; 8];
+        debug_assert!(fixed <= fixed_sums.len() && ids <= id_slots.len());
         if (film.width(), film.height()) != (h.width, h.height) {
             return Err(PartProblem::Corrupt(format!(
                 "a {}x{} part for a {}x{} film",
@@ -370,6 +461,23 @@ impl<R: Read> PartReader<R> {
                     count,
                 };
                 film.pixel_mut(x, y).merge(&sum);
+                if let Some(a) = aov.as_deref_mut() {
+                    for slot in &mut fixed_sums[..fixed] {
+                        *slot = self.input.i128()?;
+                    }
+                    for slot in &mut id_slots[..ids] {
+                        *slot = u32::try_from(self.input.u128()?)
+                            .map_err(|_| PartProblem::Corrupt("an id out of range".into()))?;
+                    }
+                    let rays = if with_cost {
+                        u64::try_from(self.input.u128()?)
+                            .map_err(|_| PartProblem::Corrupt("a ray count out of range".into()))?
+                    } else {
+                        0
+                    };
+                    let i = a.index_of(x, y);
+                    a.add_stored(i, &fixed_sums[..fixed], &id_slots[..ids], rays);
+                }
             }
         }
         let computed = self.input.checksum();
@@ -384,13 +492,16 @@ impl<R: Read> PartReader<R> {
     }
 }
 
-/// Decodes a whole part held in memory into a film of its render's size.
-pub fn decode(bytes: &[u8]) -> Result<(PartHeader, Film), PartProblem> {
+/// Decodes a whole part held in memory into a film (and, if it has AOVs, an AOV film) of its
+/// render's size.
+pub fn decode(bytes: &[u8]) -> Result<(PartHeader, Film, Option<AovFilm>), PartProblem> {
     let reader = PartReader::new(bytes)?;
     let header = reader.header().clone();
     let mut film = Film::new(header.width, header.height);
-    reader.add_to(&mut film)?;
-    Ok((header, film))
+    let mut aov =
+        (!header.aovs.is_empty()).then(|| AovFilm::new(header.aovs, header.width, header.height));
+    reader.add_to(&mut film, aov.as_mut())?;
+    Ok((header, film, aov))
 }
 
 fn read_header<R: Read>(input: &mut Input<R>) -> Result<PartHeader, PartProblem> {
@@ -428,6 +539,7 @@ fn read_header<R: Read>(input: &mut Input<R>) -> Result<PartHeader, PartProblem>
     for slot in &mut v {
         *slot = input.u32()?;
     }
+    let bits = input.u16()?;
     let computed = input.checksum();
     if input.u32()? != computed {
         return Err(PartProblem::Corrupt(
@@ -449,6 +561,8 @@ fn read_header<R: Read>(input: &mut Input<R>) -> Result<PartHeader, PartProblem>
             },
             samples: (v[7], v[8]),
         },
+        aovs: AovSet::from_bits(bits)
+            .ok_or_else(|| PartProblem::Corrupt(format!("an unknown AOV bit mask {bits:#x}")))?,
     };
     header.validate()?;
     Ok(header)
@@ -545,8 +659,12 @@ impl<R: Read> Input<R> {
 
     #[inline]
     fn i128(&mut self) -> Result<i128, PartProblem> {
+        self.u128().map(unzigzag)
+    }
+
+    #[inline]
+    fn u128(&mut self) -> Result<u128, PartProblem> {
         read_varint(|| self.byte())?
-            .map(unzigzag)
             .ok_or_else(|| PartProblem::Corrupt("an over-long number".into()))
     }
 
@@ -612,9 +730,9 @@ mod tests {
     fn a_part_round_trips_its_header_and_exactly_its_sums() {
         let header = PartHeader::new(&identity(SCENE), coverage(3, 2, 20, 9, 1, 5));
         let film = film_for(&header);
-        let bytes = to_bytes(&header, &film).unwrap();
+        let bytes = to_bytes(&header, &film, None).unwrap();
         assert_eq!(&bytes[..8], b"GLINTPRT");
-        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 1);
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 2);
         // a film of the crop alone writes the same bytes; one that misses a corner is refused
         let c = header.coverage.crop;
         let mut window = Film::window(c.x0, c.y0, c.x1 - c.x0, c.y1 - c.y0);
@@ -623,27 +741,113 @@ mod tests {
                 *window.pixel_mut(x, y) = *film.pixel(x, y);
             }
         }
-        assert_eq!(to_bytes(&header, &window).unwrap(), bytes);
+        assert_eq!(to_bytes(&header, &window, None).unwrap(), bytes);
         let short = Film::window(c.x0, c.y0, c.x1 - c.x0 - 1, c.y1 - c.y0);
         assert!(matches!(
-            to_bytes(&header, &short),
+            to_bytes(&header, &short, None),
             Err(PartProblem::Incomplete(m)) if m.contains("holds 3,2,19,9, not the part's crop 3,2,20,9")
         ));
-        let (back, decoded) = decode(&bytes).unwrap();
+        let (back, decoded, no_aovs) = decode(&bytes).unwrap();
+        assert!(no_aovs.is_none());
         assert_eq!(back, header);
         assert_eq!(decoded, film, "covered pixels exact, all others empty");
         assert_eq!(back.render_identity(), Some(identity(SCENE)));
         // through a file, atomically
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.glpart");
-        write(&path, &header, &film).unwrap();
+        write(&path, &header, &film, None).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), bytes);
         let reader = PartReader::open(&path).unwrap();
         assert_eq!(reader.header(), &header);
         let mut merged = Film::new(21, 13);
-        reader.add_to(&mut merged).unwrap();
+        reader.add_to(&mut merged, None).unwrap();
         assert_eq!(merged, film);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    /// AOV sums of `set` for the part `header` over the crop window alone, with awkward values.
+    fn aov_window_for(header: &PartHeader, set: AovSet) -> AovFilm {
+        use crate::aov::AovSample;
+        use crate::math::Vec3;
+        let c = header.coverage.crop;
+        let mut aov = AovFilm::window(set, c.x0, c.y0, c.x1 - c.x0, c.y1 - c.y0);
+        for y in c.y0..c.y1 {
+            for x in c.x0..c.x1 {
+                let i = aov.index_of(x, y);
+                for s in header.coverage.samples.0..header.coverage.samples.1 {
+                    let traced = AovSample {
+                        albedo: Color::new(x as f32 * 0.1, y as f32 * 1e-7, s as f32),
+                        normal: Vec3::new(-1.0, 0.5, s as f32),
+                        first_hit: (x % 3 != 0).then(|| (1e6 * y as f32, Vec3::splat(x as f32))),
+                    };
+                    let radiance = Color::new(x as f32, 2.0, -(s as f32));
+                    aov.add_sample(i, Some(&traced), radiance, 0.5, 7 + x as u64);
+                }
+                aov.set_ids(i, (y % 2 == 0).then_some((x, 2 * y)));
+            }
+        }
+        aov
+    }
+
+    #[test]
+    fn a_part_with_aovs_carries_their_exact_sums_for_its_crop() {
+        let set = AovSet::all();
+        let header = PartHeader::new(&identity(SCENE), coverage(3, 2, 20, 9, 1, 5)).with_aovs(set);
+        let film = film_for(&header);
+        let window = aov_window_for(&header, set);
+        let bytes = to_bytes(&header, &film, Some(&window)).unwrap();
+        // the set is in the header, after the nine numbers
+        let at = header_length(&bytes) - 6;
+        assert_eq!(u16::from_le_bytes([bytes[at], bytes[at + 1]]), set.bits());
+        let (back, decoded, aov) = decode(&bytes).unwrap();
+        assert_eq!((back, decoded), (header.clone(), film.clone()));
+        // the whole image's AOV film, holding exactly the window's sums at the crop
+        let mut expected = AovFilm::new(set, 21, 13);
+        expected.merge_block(3, 2, &window);
+        assert_eq!(aov.as_ref(), Some(&expected));
+        // the writer refuses AOVs the header does not name, and a header naming absent ones
+        assert!(matches!(
+            to_bytes(&header, &film, None),
+            Err(PartProblem::Incomplete(m)) if m.contains("AOVs none, the part names albedo")
+        ));
+        let plain = PartHeader::new(&identity(SCENE), header.coverage);
+        assert!(to_bytes(&plain, &film, Some(&window)).is_err());
+        // merging it into films without (or with other) AOVs is refused
+        let mut whole = Film::new(21, 13);
+        let reader = PartReader::new(bytes.as_slice()).unwrap();
+        assert!(matches!(
+            reader.add_to(&mut whole, None),
+            Err(PartProblem::Corrupt(m)) if m.contains("merged as one with none")
+        ));
+        // every cut is a truncation, every flipped bit is caught
+        for length in 1..bytes.len() {
+            assert!(
+                matches!(decode(&bytes[..length]), Err(PartProblem::Truncated(_))),
+                "{length} bytes"
+            );
+        }
+        for position in (0..bytes.len()).step_by(7) {
+            let mut damaged = bytes.clone();
+            damaged[position] ^= 0x10;
+            assert!(decode(&damaged).is_err(), "flip at {position}");
+        }
+        // parts with other AOV sets belong to other renders
+        let depth = header.clone().with_aovs(AovSet::parse("depth").unwrap());
+        assert!(!header.same_render(&depth));
+        assert_eq!(
+            header.differences(&depth),
+            vec![format!(
+                "AOVs (--aov): the first part {set}, this part depth"
+            )]
+        );
+    }
+
+    /// Bytes up to and including the header checksum.
+    fn header_length(bytes: &[u8]) -> usize {
+        let version = u16::from_le_bytes([bytes[12], bytes[13]]) as usize;
+        let at = 14 + version;
+        let identity = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        at + 4 + identity + 9 * 4 + 2 + 4
     }
 
     #[test]
@@ -653,10 +857,10 @@ mod tests {
         let mut film = Film::new(21, 13);
         film.pixel_mut(0, 0)
             .add_sample(Color::new(1.0, -1.0, 0.0), 1.0);
-        let bytes = to_bytes(&header, &film).unwrap();
+        let bytes = to_bytes(&header, &film, None).unwrap();
         let version = env!("CARGO_PKG_VERSION").as_bytes();
         let mut expected = b"GLINTPRT".to_vec();
-        expected.extend(1u32.to_le_bytes());
+        expected.extend(2u32.to_le_bytes());
         expected.extend((version.len() as u16).to_le_bytes());
         expected.extend(version);
         expected.extend((id.to_bytes().len() as u32).to_le_bytes());
@@ -664,6 +868,7 @@ mod tests {
         for v in [21u32, 13, 6, 0, 0, 1, 1, 0, 1] {
             expected.extend(v.to_le_bytes());
         }
+        expected.extend(0u16.to_le_bytes()); // no AOVs
         expected.extend(crc32fast::hash(&expected).to_le_bytes());
         // 1.0 is 2^40 in fixed point: zig-zag 2^41, in LEB128 (7 bits a byte, low first) five
         // bytes of zeros then bit 6 of the sixth; -1.0 zig-zags to 2^41 - 1: 41 ones; 0 is 0;
@@ -681,7 +886,7 @@ mod tests {
     #[test]
     fn every_truncation_and_every_damaged_byte_is_refused() {
         let header = PartHeader::new(&identity(SCENE), coverage(0, 0, 21, 13, 0, 6));
-        let bytes = to_bytes(&header, &film_for(&header)).unwrap();
+        let bytes = to_bytes(&header, &film_for(&header), None).unwrap();
         // every length: inside the magic, the header, the sums, the checksum
         for length in 0..bytes.len() {
             let problem = decode(&bytes[..length]).expect_err(&format!("{length} bytes"));
@@ -702,10 +907,16 @@ mod tests {
         longer.push(0);
         assert!(matches!(decode(&longer), Err(PartProblem::Corrupt(m)) if m.contains("after")));
         let mut future = bytes.clone();
-        future[8] = 2;
+        future[8] = 3;
         assert!(matches!(
             decode(&future),
-            Err(PartProblem::UnsupportedVersion(2))
+            Err(PartProblem::UnsupportedVersion(3))
+        ));
+        let mut old = bytes.clone();
+        old[8] = 1;
+        assert!(matches!(
+            decode(&old),
+            Err(PartProblem::UnsupportedVersion(1))
         ));
         assert!(matches!(
             decode(b"P6 not a part at all"),
@@ -740,11 +951,11 @@ mod tests {
         let mut film = film_for(&header);
         film.pixel_mut(3, 3).count -= 1;
         assert!(matches!(
-            to_bytes(&header, &film),
+            to_bytes(&header, &film, None),
             Err(PartProblem::Incomplete(m)) if m.contains("pixel (3, 3)")
         ));
         let dir = tempfile::tempdir().unwrap();
-        assert!(write(&dir.path().join("p.glpart"), &header, &film).is_err());
+        assert!(write(&dir.path().join("p.glpart"), &header, &film, None).is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 

@@ -1,18 +1,21 @@
-//! `glint merge PART... -o OUT.png|OUT.exr [--allow-incomplete]`: adds the parts of a render
-//! into one film and writes the image, the exact bytes a one-machine render would have written.
+//! `glint merge PART... -o OUT.png|OUT.exr [--heatmap H.png] [--allow-incomplete]`: adds the
+//! parts of a render into one film (and, for parts rendered with `--aov`, one AOV film) and
+//! writes the image and its AOVs, the exact bytes a one-machine render would have written.
 //!
 //! Every part's header is read and checked first (same render, no overlaps, full coverage), so a
 //! refusal costs no sums; then the parts are streamed one at a time into the film. Memory is one
-//! film plus one part's read buffer.
+//! film (and its AOV sums) plus one part's read buffer.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use glint::aov::{Aov, AovFilm};
 use glint::farm::coverage::{first_overlap, missing, Coverage};
 use glint::farm::part::{PartHeader, PartReader};
 use glint::film::Film;
-use glint::image_io::{write_image, ImageFormat};
+use glint::image_io::ImageFormat;
 
+use crate::render_aov::write_film_outputs;
 use crate::Failure;
 
 /// How many missing regions an error lists before summing up the rest.
@@ -31,6 +34,10 @@ pub struct MergeArgs {
     /// normalised by the samples it has, and pixels without any are black.
     #[arg(long)]
     pub allow_incomplete: bool,
+    /// Also write the rays traced per pixel as a colour-mapped PNG heat map with a legend (the
+    /// parts must have been rendered with `--aov cost`).
+    #[arg(long, value_name = "FILE.png")]
+    pub heatmap: Option<PathBuf>,
     /// No summary line.
     #[arg(long)]
     pub quiet: bool,
@@ -57,6 +64,22 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
     }
     let headers = read_headers(&args.parts)?;
     let first = &headers[0];
+    if let Some(heatmap) = &args.heatmap {
+        if !first.aovs.contains(Aov::Cost) {
+            return Err(Failure::usage(format!(
+                "--heatmap {}: needs the ray counts, but the parts were rendered without \
+                 `--aov cost` (their AOVs: {})",
+                heatmap.display(),
+                first.aovs
+            )));
+        }
+        if ImageFormat::from_path(heatmap) != Some(ImageFormat::Png) {
+            return Err(Failure::usage(format!(
+                "--heatmap {}: the heat map is a PNG (use a .png name)",
+                heatmap.display()
+            )));
+        }
+    }
     let full = Coverage::full(first.width, first.height, first.spp);
     let coverages: Vec<Coverage> = headers.iter().map(|h| h.coverage).collect();
     if let Some((i, j)) = first_overlap(&coverages) {
@@ -108,16 +131,16 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
     }
 
     let mut film = Film::new(first.width, first.height);
+    let mut aov =
+        (!first.aovs.is_empty()).then(|| AovFilm::new(first.aovs, first.width, first.height));
     for path in &args.parts {
         // opened again: only one part is open, and buffered, at a time
         let reader = PartReader::open(path).map_err(Failure::usage)?;
         reader
-            .add_to(&mut film)
+            .add_to(&mut film, aov.as_mut())
             .map_err(|problem| Failure::usage(format!("{}: {problem}", path.display())))?;
     }
-    let pixels = film.to_rgb();
-    drop(film);
-    write_image(output, first.width, first.height, &pixels).map_err(Failure::runtime)?;
+    write_film_outputs(output, args.heatmap.as_deref(), &film, aov.as_ref())?;
     if !args.quiet {
         eprintln!(
             "glint: merged {} parts into {} ({}x{}, {} spp) in {:.2} s",

@@ -62,18 +62,26 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             )));
         }
     }
-    for (flag, given) in [
-        ("--aov", args.aov.is_some()),
-        ("--heatmap", args.heatmap.is_some()),
-        ("--preview-every", args.preview_every.is_some()),
+    // a part is no image: it has nothing to preview, and its heat map is drawn by the merge
+    for (flag, given, instead) in [
+        (
+            "--heatmap",
+            args.heatmap.is_some(),
+            "give --aov cost to the parts and --heatmap to `glint merge`",
+        ),
+        (
+            "--preview-every",
+            args.preview_every.is_some(),
+            "render the image with --preview-every instead",
+        ),
     ] {
         if given {
             return Err(Failure::usage(format!(
-                "{flag} is not available when rendering parts yet (parts carry the image's sums \
-                 only); render the image with {flag} instead"
+                "{flag} is not available when rendering parts (a part is not an image); {instead}"
             )));
         }
     }
+    let aovs = args.aov.unwrap_or_default();
     for piece in &pieces {
         check_output_folder(&piece.output)?;
     }
@@ -111,10 +119,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             sample_range: Some(coverage.samples),
             cancel: Some(&cancel),
             progress: Some(&count_passes),
+            aovs,
             ..RenderOptions::default()
         };
         // the film of the crop alone: a 4K part of a few tiles need not hold 4K of sums
-        let state = RenderState::for_crop(&scene, coverage.crop, coverage.samples.0);
+        let state =
+            RenderState::for_crop_with_aovs(&scene, coverage.crop, coverage.samples.0, aovs);
         let result = render(&scene, &options, Some(state)).map_err(Failure::usage)?;
         if result.outcome != Outcome::Complete || cancel.load(Ordering::SeqCst) {
             return Err(Failure {
@@ -125,8 +135,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 ),
             });
         }
-        let header = PartHeader::new(&identity, coverage);
-        part::write(&piece.output, &header, &result.state.film).map_err(Failure::runtime)?;
+        let header = PartHeader::new(&identity, coverage).with_aovs(aovs);
+        let state = &result.state;
+        part::write(&piece.output, &header, &state.film, state.aov.as_ref())
+            .map_err(Failure::runtime)?;
         if !args.quiet {
             eprintln!(
                 "glint: wrote {} ({coverage} of {width}x{height}, {spp} spp) in {:.2} s",

@@ -3,8 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use glint::aov::AovFilm;
 use glint::aov::{Aov, AovSet};
 use glint::aov_image::{png_path_for, write_aov_pngs, write_exr_with_aovs, write_heatmap};
+use glint::film::Film;
 use glint::image_io::{write_image, ImageFormat};
 use glint::render::RenderState;
 use glint::scene::Scene;
@@ -39,12 +41,22 @@ pub(crate) fn write_outputs(
     heatmap: Option<&Path>,
     state: &RenderState,
 ) -> Result<(), Failure> {
-    let (width, height) = (state.film.width(), state.film.height());
-    let pixels = state.film.to_rgb();
-    let Some(aov) = &state.aov else {
+    write_film_outputs(output, heatmap, &state.film, state.aov.as_ref())
+}
+
+/// [`write_outputs`] of a film and its AOV sums (`glint merge` has no render state).
+pub(crate) fn write_film_outputs(
+    output: &Path,
+    heatmap: Option<&Path>,
+    film: &Film,
+    aov: Option<&AovFilm>,
+) -> Result<(), Failure> {
+    let (width, height) = (film.width(), film.height());
+    let pixels = film.to_rgb();
+    let Some(aov) = aov else {
         return write_image(output, width, height, &pixels).map_err(Failure::runtime);
     };
-    let layers = aov.resolve(&state.film);
+    let layers = aov.resolve(film);
     if ImageFormat::from_path(output) == Some(ImageFormat::Exr) {
         write_exr_with_aovs(output, width, height, &pixels, &layers).map_err(Failure::runtime)?;
     } else {
