@@ -452,3 +452,266 @@ fn previews_rewrite_the_output_and_end_with_the_final_image() {
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp-")), "{names:?}");
 }
+
+/// A sphere in front of a wall and open sky at the top: hits, misses and two objects, so every
+/// AOV varies across the image; a wide filter so that samples cross the crop boundaries.
+const PARTS: &str = r#"
+    [render]
+    width = 20
+    height = 14
+    spp = 6
+    filter = "gaussian"
+    filter_radius = 1.5
+    background = [0.2, 0.3, 0.5]
+    [camera]
+    position = [0, 1, 6]
+    look_at = [0, 0.5, 0]
+    [materials.red]
+    kd = [0.8, 0.1, 0.1]
+    [materials.wall]
+    kd = [0.3, 0.6, 0.3]
+    [[lights]]
+    type = "point"
+    position = [3, 4, 4]
+    intensity = 30
+    [[objects]]
+    type = "sphere"
+    center = [0, 0.5, 0]
+    radius = 1
+    material = "red"
+    [[objects]]
+    type = "plane"
+    point = [0, 0, 0]
+    normal = [0, 1, 0]
+    material = "wall"
+"#;
+
+fn succeed(args: &[&str], dir: &Path) {
+    let out = glint(args, dir);
+    assert!(
+        out.status.success(),
+        "glint {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn fail(args: &[&str], dir: &Path) -> String {
+    let out = glint(args, dir);
+    assert_eq!(out.status.code(), Some(2), "glint {}", args.join(" "));
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn merged_parts_with_aovs_give_the_bytes_of_one_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), PARTS).unwrap();
+    let q = ["--quiet", "--aov", "all"];
+    let with = |args: &[&'static str]| -> Vec<&'static str> {
+        let mut v = vec!["render", "s.toml"];
+        v.extend_from_slice(&q);
+        v.extend_from_slice(args);
+        v
+    };
+    succeed(&with(&["-o", "whole.exr", "--threads", "2"]), d);
+    // 2 x 2 crops (boundaries inside the 16-pixel tiles) in one process
+    succeed(
+        &with(&[
+            "--piece",
+            "0,0,7,5:*:a.glpart",
+            "--piece",
+            "7,0,20,5:*:b.glpart",
+            "--piece",
+            "0,5,7,14:*:c.glpart",
+            "--piece",
+            "7,5,20,14:*:d.glpart",
+            "--threads",
+            "1",
+        ]),
+        d,
+    );
+    succeed(
+        &[
+            "merge",
+            "d.glpart",
+            "b.glpart",
+            "a.glpart",
+            "c.glpart",
+            "-o",
+            "crops.exr",
+            "--quiet",
+        ],
+        d,
+    );
+    // two sample ranges, in two processes
+    succeed(&with(&["--sample-range", "0..2", "-o", "s0.glpart"]), d);
+    succeed(&with(&["--sample-range", "2..6", "-o", "s1.glpart"]), d);
+    succeed(
+        &[
+            "merge",
+            "s1.glpart",
+            "s0.glpart",
+            "-o",
+            "samples.exr",
+            "--quiet",
+        ],
+        d,
+    );
+    let whole = std::fs::read(d.join("whole.exr")).unwrap();
+    assert_eq!(
+        std::fs::read(d.join("crops.exr")).unwrap(),
+        whole,
+        "2x2 crops"
+    );
+    assert_eq!(
+        std::fs::read(d.join("samples.exr")).unwrap(),
+        whole,
+        "sample ranges"
+    );
+    // the EXR has every AOV channel, and they vary (the test is not vacuous)
+    let image = exr::prelude::read_first_flat_layer_from_file(d.join("samples.exr")).unwrap();
+    let channel = |name: &str| -> Vec<f32> {
+        image
+            .layer_data
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .unwrap_or_else(|| panic!("no channel {name}"))
+            .sample_data
+            .values_as_f32()
+            .collect()
+    };
+    assert!(
+        channel("Z").iter().any(|z| z.is_infinite()) && channel("Z").iter().any(|z| z.is_finite())
+    );
+    let objects = channel("object");
+    assert!(
+        [-1.0, 0.0, 1.0].iter().all(|id| objects.contains(id)),
+        "{objects:?}"
+    );
+    assert!(channel("samples").iter().all(|&s| s == 6.0));
+    assert!(channel("variance.R").iter().any(|&v| v > 0.0));
+
+    // PNG side files and the heat map: merge writes the same files as render
+    succeed(&with(&["-o", "whole.png", "--heatmap", "heat.png"]), d);
+    succeed(
+        &[
+            "merge",
+            "s0.glpart",
+            "s1.glpart",
+            "-o",
+            "merged.png",
+            "--heatmap",
+            "mheat.png",
+            "--quiet",
+        ],
+        d,
+    );
+    let read = |name: &str| std::fs::read(d.join(name)).unwrap();
+    assert_eq!(read("merged.png"), read("whole.png"));
+    assert_eq!(read("mheat.png"), read("heat.png"));
+    for aov in Aov::ALL {
+        let (ours, theirs) = (
+            glint::aov_image::png_path_for(Path::new("merged.png"), aov),
+            glint::aov_image::png_path_for(Path::new("whole.png"), aov),
+        );
+        assert_eq!(
+            read(ours.to_str().unwrap()),
+            read(theirs.to_str().unwrap()),
+            "{aov:?}"
+        );
+    }
+}
+
+#[test]
+fn parts_with_other_aov_sets_do_not_merge_and_heat_maps_need_cost() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), PARTS).unwrap();
+    succeed(
+        &[
+            "render",
+            "s.toml",
+            "--quiet",
+            "--aov",
+            "depth",
+            "--crop",
+            "0,0,10,14",
+            "-o",
+            "l.glpart",
+        ],
+        d,
+    );
+    succeed(
+        &[
+            "render",
+            "s.toml",
+            "--quiet",
+            "--crop",
+            "10,0,20,14",
+            "-o",
+            "r.glpart",
+        ],
+        d,
+    );
+    let message = fail(&["merge", "l.glpart", "r.glpart", "-o", "m.exr"], d);
+    assert!(
+        message.contains(
+            "r.glpart: belongs to a different render than l.glpart (AOVs (--aov): the first \
+             part depth, this part none)"
+        ),
+        "{message}"
+    );
+    assert!(!d.join("m.exr").exists());
+    succeed(
+        &[
+            "render",
+            "s.toml",
+            "--quiet",
+            "--aov",
+            "depth",
+            "--crop",
+            "10,0,20,14",
+            "-o",
+            "r.glpart",
+        ],
+        d,
+    );
+    let message = fail(
+        &[
+            "merge",
+            "l.glpart",
+            "r.glpart",
+            "-o",
+            "m.png",
+            "--heatmap",
+            "h.png",
+        ],
+        d,
+    );
+    assert!(
+        message.contains("--heatmap h.png: needs the ray counts"),
+        "{message}"
+    );
+    assert!(!d.join("m.png").exists());
+    succeed(
+        &["merge", "l.glpart", "r.glpart", "-o", "m.png", "--quiet"],
+        d,
+    );
+    assert!(d.join("m.png").exists() && d.join("m.depth.png").exists());
+    // a part is no image: no heat map or previews of its own
+    for flag in [["--heatmap", "h.png"], ["--preview-every", "1"]] {
+        let mut args = vec!["render", "s.toml", "--aov", "cost", "-o", "p.glpart"];
+        args.extend(flag);
+        let message = fail(&args, d);
+        assert!(
+            message.contains(&format!(
+                "{} is not available when rendering parts",
+                flag[0]
+            )),
+            "{message}"
+        );
+    }
+}

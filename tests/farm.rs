@@ -526,7 +526,7 @@ fn allow_incomplete_normalises_each_pixel_by_its_own_samples() {
     let mut film = glint::film::Film::new(40, 36);
     for name in ["top.glpart", "few.glpart"] {
         let bytes = std::fs::read(dir.join(name)).unwrap();
-        let (_, part) = glint::farm::part::decode(&bytes).unwrap();
+        let (_, part, _) = glint::farm::part::decode(&bytes).unwrap();
         film.merge(&part);
     }
     assert_eq!(merged, film.to_rgb());
