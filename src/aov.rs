@@ -684,6 +684,39 @@ mod tests {
     }
 
     #[test]
+    fn a_window_takes_image_coordinates_and_stored_sums_add_like_blocks() {
+        let set = AovSet::parse("depth,cost,object").unwrap();
+        let sample = AovSample {
+            first_hit: Some((2.5, Vec3::ONE)),
+            ..AovSample::default()
+        };
+        let mut tile = AovFilm::new(set, 2, 1);
+        tile.add_sample(1, Some(&sample), Color::ONE, 1.0, 4);
+        tile.set_ids(1, Some((6, 0)));
+        // a 3 x 2 window at (10, 20) of the image: the tile at (11, 21) lands in its last row
+        let mut window = AovFilm::window(set, 10, 20, 3, 2);
+        window.merge_block(11, 21, &tile);
+        assert_eq!((window.origin(), window.index_of(12, 21)), ((10, 20), 5));
+        assert!(window.contains(12, 21) && !window.contains(13, 21) && !window.contains(9, 20));
+        assert_eq!(window.cost(), &[0, 0, 0, 0, 0, 4]);
+        let n = window.fixed_per_pixel();
+        assert_eq!(n, 2, "depth and the hit weight");
+        let (fixed, ids) = (
+            window.fixed_sums()[5 * n..].to_vec(),
+            window.id_slots()[5..].to_vec(),
+        );
+        assert_eq!(fixed, vec![to_fixed(2.5), FIXED_ONE as i128]);
+        assert_eq!(ids, vec![8], "id 6 stored as 6 + 2");
+        // adding the stored values again doubles the sums and keeps the first id
+        window.add_stored(5, &fixed, &[3], 4);
+        assert_eq!(
+            window.fixed_sums()[5 * n..],
+            [2 * to_fixed(2.5), 2 * FIXED_ONE as i128]
+        );
+        assert_eq!((window.id_slots()[5], window.cost()[5]), (8, 8));
+    }
+
+    #[test]
     fn blocks_merge_in_any_order_to_the_same_sums() {
         let set = AovSet::parse("albedo,depth,variance,cost,object").unwrap();
         let sample = |i: u32| AovSample {
