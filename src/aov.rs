@@ -275,11 +275,14 @@ const ID_UNSET: u32 = 0;
 /// Id value stored for the background.
 const ID_NONE: u32 = 1;
 
-/// Exact per-pixel AOV sums over a width × height grid (the whole image, or one tile's block).
+/// Exact per-pixel AOV sums over a width × height grid (the whole image, one tile's block, or a
+/// farm part's crop window at an origin, see [`AovFilm::window`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct AovFilm {
     set: AovSet,
     layout: Layout,
+    /// Image coordinates of the grid's top-left pixel (`(0, 0)` but for windows).
+    origin: (u32, u32),
     width: u32,
     height: u32,
     fixed: Vec<i128>,
@@ -300,11 +303,19 @@ impl AovFilm {
 
     /// Empty sums for `set` over `width × height` pixels.
     pub fn new(set: AovSet, width: u32, height: u32) -> AovFilm {
+        AovFilm::window(set, 0, 0, width, height)
+    }
+
+    /// Empty sums for `set` over the `width × height` window whose top-left pixel is `(x0, y0)`
+    /// of the image: [`AovFilm::merge_block`] then takes image coordinates, so that a farm part
+    /// holds the sums of its crop alone.
+    pub fn window(set: AovSet, x0: u32, y0: u32, width: u32, height: u32) -> AovFilm {
         let layout = Layout::of(set);
         let pixels = width as usize * height as usize;
         AovFilm {
             set,
             layout,
+            origin: (x0, y0),
             width,
             height,
             fixed: vec![0; pixels * layout.fixed],
@@ -316,6 +327,23 @@ impl AovFilm {
     /// The AOVs kept.
     pub fn set(&self) -> AovSet {
         self.set
+    }
+
+    /// Image coordinates of the top-left pixel (`(0, 0)` but for [`AovFilm::window`]).
+    pub fn origin(&self) -> (u32, u32) {
+        self.origin
+    }
+
+    /// True when pixel `(x, y)` of the image lies in the grid.
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        let (x0, y0) = self.origin;
+        x >= x0 && y >= y0 && x - x0 < self.width && y - y0 < self.height
+    }
+
+    /// The row-major index of image pixel `(x, y)`, which must lie in the grid.
+    pub fn index_of(&self, x: u32, y: u32) -> usize {
+        debug_assert!(self.contains(x, y));
+        ((y - self.origin.1) * self.width + x - self.origin.0) as usize
     }
 
     /// Width in pixels.
@@ -468,14 +496,33 @@ impl AovFilm {
         }
     }
 
-    /// Adds a block (a tile's sums, same set) at `(x0, y0)`.
+    /// Adds a block (a tile's sums, same set) at image pixel `(x0, y0)`.
     pub fn merge_block(&mut self, x0: u32, y0: u32, block: &AovFilm) {
         debug_assert_eq!(self.set, block.set);
         for y in 0..block.height {
             for x in 0..block.width {
-                let to = ((y0 + y) * self.width + x0 + x) as usize;
+                let to = self.index_of(x0 + x, y0 + y);
                 self.merge_pixel(to, block, (y * block.width + x) as usize);
             }
+        }
+    }
+
+    /// Adds the stored sums of one pixel (`fixed_per_pixel` sums, `ids_per_pixel` id slots and
+    /// the ray count, as [`AovFilm::fixed_sums`], [`AovFilm::id_slots`] and [`AovFilm::cost`]
+    /// hold them) to pixel `index`, as merging a block would: sums add, a set id is kept.
+    pub fn add_stored(&mut self, index: usize, fixed: &[i128], ids: &[u32], rays: u64) {
+        let n = self.layout.fixed;
+        for (a, &b) in self.fixed[index * n..(index + 1) * n].iter_mut().zip(fixed) {
+            *a = a.saturating_add(b);
+        }
+        let k = self.layout.ids;
+        for (a, &b) in self.ids[index * k..(index + 1) * k].iter_mut().zip(ids) {
+            if *a == ID_UNSET {
+                *a = b;
+            }
+        }
+        if let Some(cost) = self.cost.get_mut(index) {
+            *cost = cost.saturating_add(rays);
         }
     }
 
@@ -634,6 +681,39 @@ mod tests {
         assert_eq!(layers[4].data, vec![-1.0]);
         assert_eq!(layers[7].data, vec![0.0; 3], "one sample has no variance");
         assert_eq!(PixelSum::default().count, 0);
+    }
+
+    #[test]
+    fn a_window_takes_image_coordinates_and_stored_sums_add_like_blocks() {
+        let set = AovSet::parse("depth,cost,object").unwrap();
+        let sample = AovSample {
+            first_hit: Some((2.5, Vec3::ONE)),
+            ..AovSample::default()
+        };
+        let mut tile = AovFilm::new(set, 2, 1);
+        tile.add_sample(1, Some(&sample), Color::ONE, 1.0, 4);
+        tile.set_ids(1, Some((6, 0)));
+        // a 3 x 2 window at (10, 20) of the image: the tile at (11, 21) lands in its last row
+        let mut window = AovFilm::window(set, 10, 20, 3, 2);
+        window.merge_block(11, 21, &tile);
+        assert_eq!((window.origin(), window.index_of(12, 21)), ((10, 20), 5));
+        assert!(window.contains(12, 21) && !window.contains(13, 21) && !window.contains(9, 20));
+        assert_eq!(window.cost(), &[0, 0, 0, 0, 0, 4]);
+        let n = window.fixed_per_pixel();
+        assert_eq!(n, 2, "depth and the hit weight");
+        let (fixed, ids) = (
+            window.fixed_sums()[5 * n..].to_vec(),
+            window.id_slots()[5..].to_vec(),
+        );
+        assert_eq!(fixed, vec![to_fixed(2.5), FIXED_ONE as i128]);
+        assert_eq!(ids, vec![8], "id 6 stored as 6 + 2");
+        // adding the stored values again doubles the sums and keeps the first id
+        window.add_stored(5, &fixed, &[3], 4);
+        assert_eq!(
+            window.fixed_sums()[5 * n..],
+            [2 * to_fixed(2.5), 2 * FIXED_ONE as i128]
+        );
+        assert_eq!((window.id_slots()[5], window.cost()[5]), (8, 8));
     }
 
     #[test]
