@@ -10,7 +10,9 @@
 //! `emit_samples` shadow rays from camera-ray hits and one from deeper hits.
 //!
 //! Within a group a primitive is chosen by a CDF over area (`emit_sampling = "area"`) or over
-//! area × luminance of `ke` at the primitive's centre (`"power"`, the default), then a point on
+//! area × luminance of `ke` (`"power"`, the default: a constant `ke`'s luminance; a textured
+//! one's estimated at four points of each triangle, with a floor so that no primitive gets
+//! probability zero, see [`textured_power`]), then a point on
 //! it uniformly by area (triangles by the square-root parametrisation, disks by the concentric
 //! map, spheres uniformly over the whole sphere). The pdf per unit area `p_i/A_i` is turned into
 //! a solid-angle estimate: the sample's irradiance per unit cosine is
@@ -140,6 +142,7 @@ impl EmitterGroup {
         let areas: Vec<f32> = primitives.iter().map(Primitive::area).collect();
         let mut weights: Vec<f64> = match m.emit_sampling {
             EmitSampling::Area => areas.iter().map(|&a| a as f64).collect(),
+            EmitSampling::Power if m.ke.uses_uv() => textured_power(&primitives, &areas, &m.ke),
             EmitSampling::Power => primitives
                 .iter()
                 .zip(&areas)
@@ -228,6 +231,44 @@ impl EmitterGroup {
             radiance,
         })
     }
+}
+
+/// Share of the mean power that every textured primitive keeps as a floor in its power weight.
+const POWER_FLOOR: f64 = 0.1;
+
+/// Power weights of primitives with a textured `ke`: area × the mean luminance of `ke` at the
+/// centroid and at the three points halfway from it to the corners, plus [`POWER_FLOOR`] × the
+/// area-weighted mean of those luminances. The estimate only steers the choice: the
+/// contribution divides the per-point `ke(uv)` by the probability actually used. The floor
+/// keeps that probability positive on every primitive, so a texture that is dark at the probe
+/// points but bright elsewhere on a triangle is still sampled (no bias), at some variance.
+fn textured_power(primitives: &[Primitive], areas: &[f32], ke: &Texture) -> Vec<f64> {
+    let probes: Vec<f64> = primitives
+        .iter()
+        .map(|p| {
+            let Primitive::Triangle { uv, .. } = *p else {
+                return luminance(ke.evaluate(p.center_uv())).max(0.0) as f64;
+            };
+            let c = (uv[0] + uv[1] + uv[2]) / 3.0;
+            let sum: f64 = [c, (c + uv[0]) * 0.5, (c + uv[1]) * 0.5, (c + uv[2]) * 0.5]
+                .iter()
+                .map(|&t| luminance(ke.evaluate(t)).max(0.0) as f64)
+                .sum();
+            sum / 4.0
+        })
+        .collect();
+    let total_area: f64 = areas.iter().map(|&a| a as f64).sum();
+    let mean = probes
+        .iter()
+        .zip(areas)
+        .map(|(l, &a)| l * a as f64)
+        .sum::<f64>()
+        / total_area.max(f64::MIN_POSITIVE);
+    probes
+        .iter()
+        .zip(areas)
+        .map(|(l, &a)| a as f64 * (l + POWER_FLOOR * mean))
+        .collect()
 }
 
 /// Every emitting surface of a scene, grouped by material.
@@ -610,7 +651,8 @@ mod tests {
             ),
         ];
         let power = EmitterGroup::new(MaterialId(1), &m, prims.clone());
-        assert!((power.cdf[0] - 0.9).abs() < 1e-6, "{:?}", power.cdf);
+        // probes 9 and 1, mean 5, floor 0.5: (9.5, 1.5) of 11
+        assert!((power.cdf[0] - 9.5 / 11.0).abs() < 1e-5, "{:?}", power.cdf);
         let area = EmitterGroup::new(
             MaterialId(1),
             &Material {
@@ -655,5 +697,34 @@ mod tests {
         let (p, n, _) = s.sample_point(Vec2::new(0.2, 0.7));
         assert!(((p - Vec3::ONE).length() - 3.0).abs() < 1e-5);
         assert!((n.length() - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_textured_primitive_dark_at_its_probes_keeps_a_positive_probability() {
+        // the second triangle's probes all read the checker's black: the floor still picks it
+        let m = Material {
+            ke: Texture::Checker {
+                even: Color::splat(9.0),
+                odd: Color::ZERO,
+                size: 1.0,
+            },
+            emit_sampling: EmitSampling::Power,
+            ..Material::default()
+        };
+        let uv_a = [Vec2::splat(0.1), Vec2::new(0.4, 0.1), Vec2::new(0.1, 0.4)];
+        let uv_b = uv_a.map(|v| v + Vec2::X);
+        let prims = vec![
+            triangle([Vec3::ZERO, Vec3::X, Vec3::Y], uv_a),
+            triangle(
+                [Vec3::X, Vec3::new(2.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0)],
+                uv_b,
+            ),
+        ];
+        let g = EmitterGroup::new(MaterialId(1), &m, prims);
+        // weights 0.5·(9 + 0.1·4.5) and 0.5·(0 + 0.1·4.5)
+        assert!((g.cdf[0] - 9.45 / 9.9).abs() < 1e-5, "{:?}", g.cdf);
+        let (i, p, _) = g.pick(0.99);
+        assert_eq!(i, 1);
+        assert!((p - 0.45 / 9.9).abs() < 1e-5, "{p}");
     }
 }

@@ -285,3 +285,86 @@ fn emissive_renders_are_the_same_bytes_on_one_and_two_threads() {
     let one = render("1");
     assert_eq!(one, render("2"));
 }
+
+/// A 2 × 1 PNG, red left (u < ½) and blue right: sRGB 255 and 0 decode to 1 and 0 exactly.
+fn red_blue_png(dir: &std::path::Path) {
+    image::RgbImage::from_raw(2, 1, vec![255, 0, 0, 0, 0, 255])
+        .unwrap()
+        .save(dir.join("rb.png"))
+        .unwrap();
+}
+
+/// The lamp square as a quad whose `u` runs along +x: x < 0 is the red texel, x > 0 the blue one.
+const RED_BLUE_LAMP: &str = "[materials.rb]\n\
+    ke = { type = \"image\", file = \"rb.png\", filter = \"nearest\" }\nemit_samples = 16\n\
+    [[objects]]\ntype = \"quad\"\ncorner = [-1, 1, -1]\nedge1 = [2, 0, 0]\nedge2 = [0, 0, 2]\n\
+    material = \"rb\"\n";
+
+#[test]
+fn a_two_colour_emissive_texture_is_seen_at_its_texels() {
+    let dir = tempfile::tempdir().unwrap();
+    red_blue_png(dir.path());
+    let toml = format!(
+        "{FLOOR}\n{RED_BLUE_LAMP}[materials.mirror]\nkm = [1, 1, 1]\n\
+         [[objects]]\ntype = \"quad\"\ncorner = [-5, 0.5, 6]\nedge1 = [10, 0, 0]\nedge2 = [0, 0, 4]\nmaterial = \"mirror\"\n"
+    );
+    let s = scene_in(dir.path(), &toml, &[]);
+    let red = Color::new(1.0, 0.0, 0.0);
+    let blue = Color::new(0.0, 0.0, 1.0);
+    // camera rays straight up: exactly the texel (no kd, ambient 0), close to the seam too
+    for (x, want) in [
+        (-0.9, red),
+        (-0.5, red),
+        (-0.02, red),
+        (0.02, blue),
+        (0.6, blue),
+    ] {
+        for z in [-0.8, 0.0, 0.7] {
+            let got = radiance_between(&s, Vec3::new(x, 0.2, z), Vec3::new(x, 1.0, z));
+            assert_eq!(got, want, "at x = {x}, z = {z}");
+        }
+    }
+    // mirror rays: aimed at (x, 0, 0), the ray reflected at y = 0.5 arrives at (x, 1, 0)
+    for (x, want) in [(-0.4, red), (0.4, blue)] {
+        let eye = Vec3::new(x, 0.9, 11.0);
+        let target = Vec3::new(x, 0.0, 0.0);
+        let on_mirror = eye + (target - eye) * (4.0 / 9.0);
+        assert!(on_mirror.z > 6.0 && on_mirror.z < 10.0);
+        assert_close(radiance_between(&s, eye, on_mirror), want, 1e-5);
+    }
+}
+
+#[test]
+fn a_half_red_half_blue_emitter_gives_each_half_its_own_lamberts_formula() {
+    let dir = tempfile::tempdir().unwrap();
+    red_blue_png(dir.path());
+    let s = scene_in(dir.path(), &format!("{FLOOR}\n{RED_BLUE_LAMP}"), &[]);
+    assert_eq!(s.emitters().primitive_count(), 2);
+    let left = [
+        Vec3::new(-1.0, 1.0, -1.0),
+        Vec3::new(0.0, 1.0, -1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+        Vec3::new(-1.0, 1.0, 1.0),
+    ];
+    let right = left.map(|v| v + Vec3::X);
+    // each triangle of the quad spans both texels: an averaged `ke` would give red = blue here
+    for p in [
+        Vec3::new(-0.6, 0.0, 0.1),
+        Vec3::new(0.7, 0.0, -0.4),
+        Vec3::new(2.5, 0.0, 1.0),
+    ] {
+        let eye = p + Vec3::new(0.3, 0.5, 3.0);
+        let got = mean_radiance(&s, Ray::new(eye, (p - eye).normalize()), 256);
+        // kd = 1: the floor's radiance is the irradiance, per channel from its own half
+        let e_red = polygon_irradiance(p, Vec3::Y, &left, 1.0);
+        let e_blue = polygon_irradiance(p, Vec3::Y, &right, 1.0);
+        assert_eq!(got.y, 0.0);
+        for (channel, got, want) in [("red", got.x as f64, e_red), ("blue", got.z as f64, e_blue)] {
+            // 4096 stratified samples: within 2 % (a sharp edge in the integrand)
+            assert!(
+                (got - want).abs() < 0.02 * want,
+                "{channel} at {p}: {got} vs {want}"
+            );
+        }
+    }
+}

@@ -814,10 +814,10 @@ fn verbose_prints_the_importers_notes() {
     assert!(String::from_utf8_lossy(&check.stdout).contains(note));
 }
 
-/// metallicRoughnessTexture (B = metal, G = roughness, linear) and emissiveTexture (sRGB) are
-/// baked as their means into glint's per-material `km`, `gloss` and `ke`.
+/// metallicRoughnessTexture (B = metal, G = roughness, linear) gives the per-material `km` and
+/// `gloss` at its mean; emissiveTexture (sRGB) × emissiveFactor is `ke`, read per hit.
 #[test]
-fn metallic_roughness_and_emissive_textures_are_baked_as_means() {
+fn metallic_roughness_means_and_a_per_hit_emissive_texture() {
     let dir = tempfile::tempdir().unwrap();
     // two texels: metal 1 and 0 (mean 0.5); roughness 1 and 0 (mean 0.5)
     image::RgbImage::from_raw(2, 1, vec![0, 255, 255, 0, 0, 0])
@@ -848,12 +848,20 @@ fn metallic_roughness_and_emissive_textures_are_baked_as_means() {
     // m = 0.5, ρ = 1: km = (1 − m)·0.04 + m = 0.52; r = 0.5, α = 0.25: gloss = 2α = 0.5
     assert!((m.km.x - 0.52).abs() < 1e-5, "{:?}", m.km);
     assert!((m.gloss - 0.5).abs() < 1e-5, "{}", m.gloss);
-    let glint::material::Texture::Constant(ke) = m.ke else {
-        panic!("baked emission is a constant: {:?}", m.ke)
+    // the emission is read per hit: factor 2 × the texel (bilinear at texel centres is exact)
+    let glint::material::Texture::Image(_) = &m.ke else {
+        panic!("emission is an image texture: {:?}", m.ke)
     };
+    let at = |u: f32| m.ke.evaluate(glint::math::Vec2::new(u, 0.5));
     assert!(
-        (ke - Color::new(2.0, 1.0, 0.0)).abs().max_element() < 1e-5,
-        "{ke:?}"
+        (at(0.25) - Color::new(2.0, 2.0, 0.0)).abs().max_element() < 1e-5,
+        "{:?}",
+        at(0.25)
+    );
+    assert!(
+        (at(0.75) - Color::new(2.0, 0.0, 0.0)).abs().max_element() < 1e-5,
+        "{:?}",
+        at(0.75)
     );
     // and the plan ships both images
     assert_eq!(

@@ -14,7 +14,7 @@
 //! | `gloss` | min(2α, 1) | the reflected lobe turns by twice the microfacet normal's tilt (≈ α) |
 //! | `ks`, `shininess` | F·(p + 8)/(8π), p = 2/α² − 2 (≤ 10⁴) | the highlight of delta lights: normalised Blinn–Phong |
 //! | `kt`, `ior` | t(1 − m)·ρ, η | `KHR_materials_transmission`, `KHR_materials_ior` |
-//! | `ke` | emissiveFactor × emissiveStrength | emission (unlit: baseColor, with `emit_samples = 0`) |
+//! | `ke` | emissiveFactor × emissiveStrength × emissiveTexture (per hit) | emission (unlit: baseColor, with `emit_samples = 0`) |
 //!
 //! Check of the 1/π: a white (ρ = 1) dielectric under a uniform white environment of radiance L
 //! receives E = πL, so its diffuse term is (1 − F0)·ρ/π·πL = (1 − F0)L, and its mirror term
@@ -56,6 +56,9 @@ pub struct PbrParameters {
     pub ior: f32,
     /// emissiveFactor × `KHR_materials_emissive_strength`.
     pub emissive: Color,
+    /// emissiveTexture (sRGB), with its transform and sampler (its factor is set by the
+    /// mapping to [`PbrParameters::emissive`]), if any.
+    pub emissive_texture: Option<ImageMap>,
     /// `KHR_materials_unlit`.
     pub unlit: bool,
     /// alphaMode BLEND.
@@ -148,9 +151,21 @@ pub fn map_material(p: &PbrParameters) -> Material {
         kt: c.kt,
         ior: c.ior,
         gloss: c.gloss,
-        ke: Texture::Constant(p.emissive),
+        ke: emission(p),
         maps: boxed(maps),
         ..Material::default()
+    }
+}
+
+/// `ke`: emissiveFactor × strength, times the emissive texture evaluated per hit when there is
+/// one (a zero factor keeps the material dark whatever the texture, as glTF says).
+fn emission(p: &PbrParameters) -> Texture {
+    match &p.emissive_texture {
+        Some(map) if p.emissive != Color::ZERO => Texture::Image(ImageMap {
+            factor: p.emissive,
+            ..map.clone()
+        }),
+        _ => Texture::Constant(p.emissive),
     }
 }
 
@@ -206,6 +221,7 @@ pub fn read_material(
             transmission: 0.0,
             ior: 1.5,
             emissive: Color::ZERO,
+            emissive_texture: None,
             unlit: false,
             blend: false,
             metal_rough: None,
@@ -259,15 +275,19 @@ pub fn read_material(
         finite(eg, "emissiveFactor")?,
         finite(eb, "emissiveFactor")?,
     ) * finite(strength, "extensions.KHR_materials_emissive_strength")?;
-    // `ke` is one colour in glint: the emissive texture's mean (sRGB-decoded) scales the factor
-    let emissive = match material.emissive_texture() {
+    // evaluated per hit and per emitter sample point (crate::emitters), like kd
+    let emissive_texture = match material.emissive_texture() {
         Some(info) => {
             let tkey = format!("{key}.emissiveTexture");
-            let image = doc.image(info.texture().source().index(), true, &tkey)?;
-            let [r, g, b, _] = image.mean();
-            emissive * Color::new(r, g, b)
+            Some(texture_map(
+                doc,
+                &info.texture(),
+                info.texture_transform(),
+                &tkey,
+                true,
+            )?)
         }
-        None => emissive,
+        None => None,
     };
     let metal_rough = match pbr.metallic_roughness_texture() {
         Some(info) => {
@@ -343,6 +363,7 @@ pub fn read_material(
         transmission,
         ior,
         emissive,
+        emissive_texture,
         unlit: material.unlit(),
         blend: cut == AlphaCut::Blend,
         metal_rough,
@@ -431,6 +452,7 @@ mod tests {
             transmission: 0.0,
             ior: 1.5,
             emissive: Color::ZERO,
+            emissive_texture: None,
             unlit: false,
             blend: false,
             metal_rough: None,
