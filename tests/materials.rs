@@ -295,3 +295,27 @@ fn material_maps_change_the_scene_identity() {
     let ray = Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::Y);
     assert_eq!(common::radiance(&with, ray), Color::ZERO);
 }
+
+/// The AOV first-hit query passes through the cut-away texels like camera rays do: it reports
+/// the floor (object 0) under a cut-away texel and the quad (object 1) under an opaque one, with
+/// the `t` of the surface it returns.
+#[test]
+fn the_aov_first_hit_query_passes_through_cut_outs() {
+    let dir = tempfile::tempdir().unwrap();
+    checker_alpha(dir.path());
+    let s = load(dir.path(), CUT_OUT_SCENE);
+    for (x, z) in [(-0.8f32, -0.8f32), (-0.3, -0.8), (0.2, 0.7), (0.7, 0.7)] {
+        let ray = Ray::new(Vec3::new(x, 5.0, z), -Vec3::Y);
+        let (object, hit) = s.intersect_with_object(&ray, f32::INFINITY).unwrap();
+        let plain = s.intersect(&ray, f32::INFINITY).unwrap();
+        if covered(x, z) {
+            assert_eq!(object, 1, "at ({x}, {z})");
+            assert!((hit.t - 4.0).abs() < 1e-4, "{}", hit.t);
+        } else {
+            assert_eq!(object, 0, "at ({x}, {z})");
+            assert!((hit.t - 5.0).abs() < 1e-4, "{}", hit.t);
+        }
+        assert_eq!(hit.t, plain.t);
+        assert_eq!(hit.material, plain.material);
+    }
+}

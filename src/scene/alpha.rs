@@ -50,6 +50,37 @@ impl Scene {
         hit
     }
 
+    /// [`Scene::past_cut_outs`] for [`Scene::intersect_with_object`]: the same walk, keeping the
+    /// top-level object index of the hit that is finally returned.
+    pub(super) fn past_cut_outs_indexed<'a>(
+        &'a self,
+        ray: &Ray,
+        t_max: f32,
+        mut hit: Option<(u32, Hit<'a>)>,
+    ) -> Option<(u32, Hit<'a>)> {
+        let mut current = *ray;
+        let mut travelled = 0.0f32;
+        for _ in 0..MAX_CUT_OUT_LAYERS {
+            let (object, mut h) = hit?;
+            let Some(mask) = self.material(h.material).alpha_mask() else {
+                h.t += travelled;
+                return Some((object, h));
+            };
+            let surface = h.surface_with(true);
+            if mask.covers(surface.uv, h.vertex_color()) {
+                h.t += travelled;
+                return Some((object, h));
+            }
+            let (next, step) = continue_past(&current, &surface);
+            travelled += step;
+            current = next;
+            hit = self
+                .top
+                .intersect_indexed(&self.geometries, &current, t_max - travelled);
+        }
+        hit
+    }
+
     /// Whether a shadow ray is blocked in a scene with cut-outs, once the any-hit query has found
     /// a blocker; hits on `skip` (the light aimed at) do not block.
     pub(super) fn occluded_past_cut_outs(

@@ -156,9 +156,15 @@ impl Scene {
     }
 
     /// [`Scene::intersect`], also giving the index of the top-level object hit (in
-    /// [`Scene::objects`] order): the stable object id of the AOVs ([`crate::aov`]).
+    /// [`Scene::objects`] order): the stable object id of the AOVs ([`crate::aov`]). Passes
+    /// through alpha cut-outs as [`Scene::intersect`] does.
     pub fn intersect_with_object(&self, ray: &Ray, t_max: f32) -> Option<(u32, Hit<'_>)> {
-        self.top.intersect_indexed(&self.geometries, ray, t_max)
+        let hit = self.top.intersect_indexed(&self.geometries, ray, t_max);
+        if self.alpha_masked {
+            self.past_cut_outs_indexed(ray, t_max, hit)
+        } else {
+            hit
+        }
     }
 
     /// True when anything blocks `ray` within `(0, t_max)`: the any-hit query for shadow rays
