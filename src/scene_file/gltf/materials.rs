@@ -112,8 +112,9 @@ pub fn map_material(p: &PbrParameters) -> Material {
             ka: scaled(p, coverage),
             kt: Color::splat(blend_pass),
             ior: if blend_pass > 0.0 { 1.0 } else { 1.5 },
-            // shown by the rays that hit it, but not a light: unlit is a look, not a lamp
-            ke: Texture::Constant(rho_mean),
+            // shown by the rays that hit it, but not a light: unlit is a look, not a lamp; the
+            // base texture is read per hit, like kd
+            ke: scaled(p, coverage),
             emit_samples: 0,
             maps: boxed(maps),
             ..Material::default()
@@ -514,6 +515,38 @@ mod tests {
         assert_eq!(m.kt, Color::splat(0.75));
         assert_eq!(m.ior, 1.0, "blended surfaces let light straight through");
         assert!((constant(&m.ka).x - 0.25 * 0.96).abs() < 1e-6);
+    }
+
+    #[test]
+    fn unlit_shows_its_base_texture_per_hit_and_is_not_a_light() {
+        use crate::texture::{ColorSpace, ImageTexture, Sampler, UvTransform};
+        // a 2×1 texture: left texel white, right texel black (sRGB 255 and 0 decode exactly)
+        let image = ImageTexture::from_rgba8(
+            "t",
+            2,
+            1,
+            vec![255, 255, 255, 255, 0, 0, 0, 255],
+            ColorSpace::Srgb,
+        )
+        .unwrap();
+        let p = PbrParameters {
+            unlit: true,
+            base_color: Color::new(0.5, 0.25, 1.0),
+            base_texture: Some(ImageMap {
+                image: std::sync::Arc::new(image),
+                factor: Color::ONE,
+                transform: UvTransform::default(),
+                sampler: Sampler::default(),
+            }),
+            ..white()
+        };
+        let m = map_material(&p);
+        assert_eq!(m.emit_samples, 0);
+        assert_eq!(m.ks, Color::ZERO);
+        let left = m.ke.evaluate(crate::math::Vec2::new(0.25, 0.5));
+        let right = m.ke.evaluate(crate::math::Vec2::new(0.75, 0.5));
+        assert_eq!(left, Color::new(0.5, 0.25, 1.0));
+        assert_eq!(right, Color::ZERO);
     }
 
     #[test]
