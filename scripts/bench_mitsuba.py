@@ -100,9 +100,16 @@ def _cpu_seconds(who: int) -> float:
 class GlintRunner:
     """Runs the glint binary with the CLI of issue 2 and reads its --stats JSON."""
 
-    name = "glint"
-
-    def __init__(self, binary: str, scene: Path, out_dir: Path, threads: int | None, env: dict):
+    def __init__(
+        self,
+        binary: str,
+        scene: Path,
+        out_dir: Path,
+        threads: int | None,
+        env: dict,
+        name: str = "glint",
+    ):
+        self.name = name
         self.binary = binary
         self.scene = scene
         self.out_dir = out_dir
@@ -113,7 +120,7 @@ class GlintRunner:
 
     def run(self, width: int, height: int, spp: int, seed: int) -> dict[str, float]:
         """One render; returns stats wall seconds, process seconds and CPU seconds."""
-        image = self.out_dir / f"{self.scene.stem}-glint-{width}x{height}-{spp}spp.exr"
+        image = self.out_dir / f"{self.scene.stem}-{self.name}-{width}x{height}-{spp}spp.exr"
         with tempfile.TemporaryDirectory(prefix="glint-stats-") as stats_dir:
             stats_path = Path(stats_dir) / "stats.json"
             command = [
@@ -273,7 +280,7 @@ def run_configuration(
         for runner in order:
             measurement = runner.run(width, height, spp, seed + 1 + repetition)
             timed[runner.name].append(measurement)
-            main_key = "wall_seconds" if runner.name == "glint" else "render_seconds"
+            main_key = "wall_seconds" if isinstance(runner, GlintRunner) else "render_seconds"
             print(
                 f"[{width}x{height} {spp} spp] rep {repetition + 1}/{repetitions} "
                 f"{runner.name}: {measurement[main_key]:.3f} s",
@@ -281,33 +288,46 @@ def run_configuration(
             )
     result: dict[str, Any] = {}
     for runner in runners:
-        entry: dict[str, Any] = {"first": first[runner.name], **summarize(timed[runner.name])}
-        if runner.name != "glint":
+        entry: dict[str, Any] = {
+            "first": first[runner.name],
+            **summarize(timed[runner.name]),
+        }
+        if isinstance(runner, MitsubaRunner):
             entry["load_seconds"] = runner.load_seconds[(width, height, spp)]
         result[runner.name] = entry
     return result
 
 
 def ratios(result: dict[str, Any]) -> dict[str, float]:
-    """glint / Mitsuba time ratios from one configuration's medians (< 1: glint faster)."""
+    """glint / Mitsuba time ratios from one configuration's medians (< 1: glint faster).
+
+    With a baseline glint (`--glint-baseline`) the same ratios are given for it under the prefix
+    `glint_baseline_`, and `glint_over_glint_baseline_{wall,cpu}` compare the two glints.
+    """
     out: dict[str, float] = {}
-    if "glint" not in result:
-        return out
-    glint = result["glint"]
-    for variant in VARIANTS:
-        if variant not in result:
+    for name in ("glint", "glint_baseline"):
+        if name not in result:
             continue
-        mitsuba = result[variant]
-        render = mitsuba["render_seconds"]["median"]
-        out[f"glint_wall_over_{variant}_render"] = glint["wall_seconds"]["median"] / render
-        out[f"glint_process_over_{variant}_load_plus_render"] = glint["process_seconds"][
-            "median"
-        ] / (mitsuba["load_seconds"] + render)
-        # CPU time is less disturbed by other processes on a shared machine than wall time
-        # (glint's includes its whole process: start-up, parsing, BVH build, image writing).
-        out[f"glint_cpu_over_{variant}_render_cpu"] = (
-            glint["cpu_seconds"]["median"] / mitsuba["cpu_seconds"]["median"]
-        )
+        glint = result[name]
+        for variant in VARIANTS:
+            if variant not in result:
+                continue
+            mitsuba = result[variant]
+            render = mitsuba["render_seconds"]["median"]
+            out[f"{name}_wall_over_{variant}_render"] = glint["wall_seconds"]["median"] / render
+            out[f"{name}_process_over_{variant}_load_plus_render"] = glint["process_seconds"][
+                "median"
+            ] / (mitsuba["load_seconds"] + render)
+            # CPU time is less disturbed by other processes on a shared machine than wall time
+            # (glint's includes its whole process: start-up, parsing, BVH build, image writing).
+            out[f"{name}_cpu_over_{variant}_render_cpu"] = (
+                glint["cpu_seconds"]["median"] / mitsuba["cpu_seconds"]["median"]
+            )
+    if "glint" in result and "glint_baseline" in result:
+        for key, short in (("wall_seconds", "wall"), ("cpu_seconds", "cpu")):
+            out[f"glint_over_glint_baseline_{short}"] = (
+                result["glint"][key]["median"] / result["glint_baseline"][key]["median"]
+            )
     return out
 
 
@@ -327,7 +347,13 @@ def main(argv: list[str] | None = None) -> int:
         help="glint binary (default: $CARGO_TARGET_DIR or target/ release/glint, else PATH)",
     )  # fmt: skip
     parser.add_argument(
-        "--build", action="store_true", help="run `cargo build --release` first and use that"
+        "--glint-baseline", default=None, metavar="PATH",
+        help="a second glint binary (say, an older build) timed in the same rotation",
+    )  # fmt: skip
+    parser.add_argument(
+        "--build",
+        action="store_true",
+        help="run `cargo build --release` first and use that",
     )
     parser.add_argument("--skip-glint", action="store_true", help="time Mitsuba only")
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
@@ -386,8 +412,25 @@ def main(argv: list[str] | None = None) -> int:
     runners: list[Any] = []
     if glint_binary:
         runners.append(
-            GlintRunner(glint_binary, args.scene.resolve(), args.out_dir, args.threads, child_env)
+            GlintRunner(
+                glint_binary,
+                args.scene.resolve(),
+                args.out_dir,
+                args.threads,
+                child_env,
+            )
         )
+        if args.glint_baseline:
+            runners.append(
+                GlintRunner(
+                    args.glint_baseline,
+                    args.scene.resolve(),
+                    args.out_dir,
+                    args.threads,
+                    child_env,
+                    name="glint_baseline",
+                )
+            )
     for variant in args.variants:
         runners.append(MitsubaRunner(variant, args.scene, options))
 
@@ -413,6 +456,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed": args.seed,
             "jit_cache": args.jit_cache,
             "glint": glint_binary,
+            "glint_baseline": args.glint_baseline,
         },
         "configurations": [],
     }
@@ -446,7 +490,7 @@ def main(argv: list[str] | None = None) -> int:
                 configuration["mitsuba_warnings"] = runner.warnings
             else:
                 exr = runner.last_image
-                configuration["glint_stats"] = runner.last_stats
+                configuration[f"{runner.name}_stats"] = runner.last_stats
                 try:
                     png_from_exr(exr)
                 except Exception as error:  # noqa: BLE001  (a PNG is a convenience only)
