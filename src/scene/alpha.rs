@@ -74,9 +74,7 @@ impl Scene {
             let (next, step) = continue_past(&current, &surface);
             travelled += step;
             current = next;
-            hit = self
-                .top
-                .intersect_indexed(&self.geometries, &current, t_max - travelled);
+            hit = self.intersect_surfaces_indexed(&current, t_max - travelled);
         }
         hit
     }

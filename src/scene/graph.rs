@@ -5,7 +5,7 @@
 //! their objects. An instance stores only its transform and a geometry index, so placing a mesh
 //! many times costs one copy of the mesh.
 
-use super::hit::{Hit, Leaf};
+use super::hit::{Candidate, Closest, Leaf};
 use super::DEFAULT_MATERIAL;
 use crate::accel::{Aabb, BuildOptions, Bvh, MeshAccel};
 use crate::animation::ObjectMotion;
@@ -94,6 +94,8 @@ pub struct ObjectSet {
     unbounded: Vec<u32>,
     bvh: Bvh,
     bounds: Option<Aabb>,
+    /// Whether any object of the set has a velocity or a keyframed motion.
+    moving: bool,
 }
 
 /// A named piece of geometry that instances place.
@@ -196,7 +198,9 @@ impl ObjectSet {
         let bounds = unbounded
             .is_empty()
             .then(|| boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)));
+        let moving = !motions.is_empty() || objects.iter().any(|o| o.velocity != Vec3::ZERO);
         ObjectSet {
+            moving,
             objects,
             motions,
             bounded,
@@ -210,7 +214,7 @@ impl ObjectSet {
         self.bvh.memory_bytes() + (self.bounded.len() + self.unbounded.len()) * 4
     }
 
-    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`.
+    /// Closest hit within `t_max`; updates `closest` and returns the new `t_max`.
     #[inline]
     pub(super) fn intersect<'a>(
         &'a self,
@@ -218,54 +222,101 @@ impl ObjectSet {
         ray: &Ray,
         t_max: f32,
         material: Option<MaterialId>,
-        best: &mut Option<Hit<'a>>,
+        closest: &mut Closest<'a>,
     ) -> f32 {
-        let mut closest = t_max;
-        for &index in &self.unbounded {
-            let (object, motion) = (&self.objects[index as usize], self.motion(index as usize));
-            closest = object.intersect(scene, ray, closest, material, motion, best);
+        // sets where nothing moves skip the motion work per object tested
+        if self.moving {
+            self.intersect_with::<true>(scene, ray, t_max, material, closest)
+        } else {
+            self.intersect_with::<false>(scene, ray, t_max, material, closest)
         }
-        self.bvh.closest_hit(ray, closest, |prim, t_max| {
-            let index = self.bounded[prim as usize] as usize;
-            let (object, motion) = (&self.objects[index], self.motion(index));
-            let t = object.intersect(scene, ray, t_max, material, motion, best);
-            (t < t_max).then_some(t)
-        })
     }
 
-    /// Like [`ObjectSet::intersect`] from the top, also returning the index of the object hit
-    /// (for the object-id AOV, [`crate::aov`]; not on the shading path).
-    pub(super) fn intersect_indexed<'a>(
+    #[inline(always)]
+    fn intersect_with<'a, const MOVING: bool>(
         &'a self,
         scene: &'a [Geometry],
         ray: &Ray,
         t_max: f32,
-    ) -> Option<(u32, Hit<'a>)> {
-        let mut best = None;
-        let mut found = None;
-        let mut closest = t_max;
+        material: Option<MaterialId>,
+        closest: &mut Closest<'a>,
+    ) -> f32 {
+        let mut nearest = t_max;
         for &index in &self.unbounded {
-            let motion = self.motion(index as usize);
-            let t = self.objects[index as usize]
-                .intersect(scene, ray, closest, None, motion, &mut best);
-            if t < closest {
-                closest = t;
-                found = Some(index);
+            nearest = self.intersect_at::<MOVING>(scene, index, ray, nearest, material, closest);
+        }
+        self.bvh.closest_hit(ray, nearest, |prim, t_max| {
+            let index = self.bounded[prim as usize];
+            let t = self.intersect_at::<MOVING>(scene, index, ray, t_max, material, closest);
+            (t < t_max).then_some(t)
+        })
+    }
+
+    /// [`Object::intersect`] on object `index`.
+    #[inline(always)]
+    fn intersect_at<'a, const MOVING: bool>(
+        &'a self,
+        scene: &'a [Geometry],
+        index: u32,
+        ray: &Ray,
+        t_max: f32,
+        material: Option<MaterialId>,
+        closest: &mut Closest<'a>,
+    ) -> f32 {
+        let object = &self.objects[index as usize];
+        let motion = if MOVING {
+            self.motion(index as usize)
+        } else {
+            None
+        };
+        object.intersect::<MOVING>(index, scene, ray, t_max, material, motion, closest)
+    }
+
+    /// The closest hit on object `index` alone, as [`ObjectSet::intersect`] would record it.
+    pub(super) fn intersect_object<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        index: u32,
+        ray: &Ray,
+        t_max: f32,
+        closest: &mut Closest<'a>,
+    ) -> f32 {
+        if self.moving {
+            self.intersect_at::<true>(scene, index, ray, t_max, None, closest)
+        } else {
+            self.intersect_at::<false>(scene, index, ray, t_max, None, closest)
+        }
+    }
+
+    /// The leaf-to-world transform of a hit reached through `path` (the indices of the enclosing
+    /// objects, innermost first, the last one in this set) at ray time `time`: the same
+    /// compositions, in the same order, as the transforms were once composed during traversal
+    /// (instance placement, keyframed motion, velocity; inner objects first), so the same bits.
+    pub(super) fn compose_path(&self, scene: &[Geometry], path: &[u32], time: f32) -> Transform {
+        let Some((&index, inner)) = path.split_last() else {
+            return Transform::IDENTITY;
+        };
+        let object = &self.objects[index as usize];
+        let mut composed = Transform::IDENTITY;
+        if !inner.is_empty() {
+            let (ObjectKind::Mesh(g) | ObjectKind::Instance { geometry: g, .. }) = &object.kind
+            else {
+                unreachable!("a hit path leads through placed geometry");
+            };
+            if let Geometry::Group(set) = &scene[g.0 as usize] {
+                composed = set.compose_path(scene, inner, time);
             }
         }
-        self.bvh.closest_hit(ray, closest, |prim, t_max| {
-            let index = self.bounded[prim as usize];
-            let motion = self.motion(index as usize);
-            let t =
-                self.objects[index as usize].intersect(scene, ray, t_max, None, motion, &mut best);
-            if t < t_max {
-                found = Some(index);
-                Some(t)
-            } else {
-                None
-            }
-        });
-        Some((found?, best?))
+        if let ObjectKind::Instance { transform, .. } = &object.kind {
+            composed = transform.then_inner(&composed);
+        }
+        if let Some(m) = self.motion(index as usize) {
+            composed = m.transform_at(time).then_inner(&composed);
+        }
+        if object.velocity != Vec3::ZERO {
+            composed = object.motion(time).then_inner(&composed);
+        }
+        composed
     }
 
     /// Any hit within `t_max`, ignoring the object with index `skip` (`u32::MAX`: none).
@@ -306,44 +357,51 @@ impl Object {
         }
     }
 
-    /// Closest hit within `t_max`; updates `best` and returns the new `t_max`. `outer` is the
-    /// material override of an enclosing instance, which wins over everything inside it.
+    /// Closest hit within `t_max`; updates `closest` and returns the new `t_max`. `outer` is the
+    /// material override of an enclosing instance, which wins over everything inside it;
+    /// `index` is the object's index in its set (for the hit's path). Without `MOVING`, the
+    /// object's velocity and motion are known to be none.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn intersect<'a>(
+    fn intersect<'a, const MOVING: bool>(
         &'a self,
+        index: u32,
         scene: &'a [Geometry],
         ray: &Ray,
         t_max: f32,
         outer: Option<MaterialId>,
         motion: Option<&ObjectMotion>,
-        best: &mut Option<Hit<'a>>,
+        closest: &mut Closest<'a>,
     ) -> f32 {
-        let mut local = self.unmoved_ray(ray);
-        // the keyframed transform of this ray's instant, outside the object's own placement
-        let keyed = motion.map(|m| m.transform_at(ray.time));
-        if let Some(k) = &keyed {
-            local = k.ray_to_object(&local);
+        let mut local = if MOVING { self.unmoved_ray(ray) } else { *ray };
+        let moved = MOVING && (motion.is_some() || self.velocity != Vec3::ZERO);
+        if MOVING {
+            // the keyframed transform of this ray's instant, outside the object's own placement
+            if let Some(m) = motion {
+                local = m.transform_at(ray.time).ray_to_object(&local);
+            }
         }
-        let found = match &self.kind {
+        let (found, placed) = match &self.kind {
             ObjectKind::Shape(shape) => match shape.intersect(&local, t_max) {
                 Some(h) => {
-                    *best = Some(Hit::on_leaf(
-                        h.t,
-                        Leaf::Shape(shape, h),
-                        local,
-                        outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
-                        self.emission,
-                    ));
-                    h.t
+                    closest.set_leaf(Candidate {
+                        t: h.t,
+                        leaf: Leaf::Shape(shape, h),
+                        local_ray: local,
+                        material: outer.or(self.material).unwrap_or(DEFAULT_MATERIAL),
+                        emission: self.emission,
+                    });
+                    (h.t, false)
                 }
                 None => return t_max,
             },
             ObjectKind::Mesh(g) => {
-                let t = intersect_geometry(scene, *g, &local, t_max, outer.or(self.material), best);
+                let t =
+                    intersect_geometry(scene, *g, &local, t_max, outer.or(self.material), closest);
                 if t >= t_max {
                     return t_max;
                 }
-                t
+                (t, false)
             }
             ObjectKind::Instance {
                 geometry,
@@ -356,25 +414,15 @@ impl Object {
                     &object_ray,
                     t_max,
                     outer.or(self.material),
-                    best,
+                    closest,
                 );
                 if t >= t_max {
                     return t_max;
                 }
-                if let Some(hit) = best.as_mut() {
-                    hit.compose_outer(transform);
-                }
-                t
+                (t, true)
             }
         };
-        if let (Some(k), Some(hit)) = (&keyed, best.as_mut()) {
-            hit.compose_outer(k);
-        }
-        if self.velocity != Vec3::ZERO {
-            if let Some(hit) = best.as_mut() {
-                hit.compose_outer(&self.motion(ray.time));
-            }
-        }
+        closest.enclosed_by(index, placed || moved);
         found
     }
 
@@ -408,36 +456,36 @@ fn intersect_geometry<'a>(
     ray: &Ray,
     t_max: f32,
     outer: Option<MaterialId>,
-    best: &mut Option<Hit<'a>>,
+    closest: &mut Closest<'a>,
 ) -> f32 {
     match &scene[id.0 as usize] {
         Geometry::Shape(shape, own) => match shape.intersect(ray, t_max) {
             Some(h) => {
-                *best = Some(Hit::on_leaf(
-                    h.t,
-                    Leaf::Shape(shape, h),
-                    *ray,
-                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
-                    Color::ZERO,
-                ));
+                closest.set_leaf(Candidate {
+                    t: h.t,
+                    leaf: Leaf::Shape(shape, h),
+                    local_ray: *ray,
+                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    emission: Color::ZERO,
+                });
                 h.t
             }
             None => t_max,
         },
         Geometry::Mesh(mesh, own) => match mesh.accel.intersect(ray, t_max) {
             Some(h) => {
-                *best = Some(Hit::on_leaf(
-                    h.t,
-                    Leaf::Mesh(mesh, h),
-                    *ray,
-                    outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
-                    Color::ZERO,
-                ));
+                closest.set_leaf(Candidate {
+                    t: h.t,
+                    leaf: Leaf::Mesh(mesh, h),
+                    local_ray: *ray,
+                    material: outer.or(*own).unwrap_or(DEFAULT_MATERIAL),
+                    emission: Color::ZERO,
+                });
                 h.t
             }
             None => t_max,
         },
-        Geometry::Group(set) => set.intersect(scene, ray, t_max, outer, best),
+        Geometry::Group(set) => set.intersect(scene, ray, t_max, outer, closest),
     }
 }
 
@@ -462,14 +510,14 @@ impl ObjectSet {
         skip: u32,
     ) -> Option<(usize, f32)> {
         let mut closest: Option<(usize, f32)> = None;
-        for (index, object) in self.objects.iter().enumerate() {
+        for index in 0..self.objects.len() {
             if index as u32 == skip {
                 continue;
             }
             let limit = closest.map_or(t_max, |(_, t)| t);
-            let mut best = None;
-            let t = object.intersect(scene, ray, limit, None, self.motion(index), &mut best);
-            if best.is_some() && t < limit {
+            let mut found = Closest::new();
+            let t = self.intersect_object(scene, index as u32, ray, limit, &mut found);
+            if found.hit.is_some() && t < limit {
                 closest = Some((index, t));
             }
         }

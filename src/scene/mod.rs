@@ -149,17 +149,27 @@ impl Scene {
     /// The closest hit of any surface, alpha cut-outs included.
     #[inline]
     fn intersect_surfaces(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
-        let mut best = None;
+        let mut closest = hit::Closest::new();
         self.top
-            .intersect(&self.geometries, ray, t_max, None, &mut best);
-        best
+            .intersect(&self.geometries, ray, t_max, None, &mut closest);
+        closest.into_hit(self, ray)
+    }
+
+    /// [`Scene::intersect_surfaces`], with the index of the top-level object hit.
+    #[inline]
+    fn intersect_surfaces_indexed(&self, ray: &Ray, t_max: f32) -> Option<(u32, Hit<'_>)> {
+        let mut closest = hit::Closest::new();
+        self.top
+            .intersect(&self.geometries, ray, t_max, None, &mut closest);
+        let index = closest.top_index()?;
+        Some((index, closest.into_hit(self, ray)?))
     }
 
     /// [`Scene::intersect`], also giving the index of the top-level object hit (in
     /// [`Scene::objects`] order): the stable object id of the AOVs ([`crate::aov`]). Passes
     /// through alpha cut-outs as [`Scene::intersect`] does.
     pub fn intersect_with_object(&self, ray: &Ray, t_max: f32) -> Option<(u32, Hit<'_>)> {
-        let hit = self.top.intersect_indexed(&self.geometries, ray, t_max);
+        let hit = self.intersect_surfaces_indexed(ray, t_max);
         if self.alpha_masked {
             self.past_cut_outs_indexed(ray, t_max, hit)
         } else {
