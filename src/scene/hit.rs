@@ -237,11 +237,18 @@ impl<'a> Hit<'a> {
     /// [`Shape::surface_with`]).
     #[inline]
     pub fn surface_with(&self, with_uv: bool) -> SurfaceHit {
+        if self.frame.len == 0 {
+            // most hits: the leaf's surface is the world's, and no transform is built
+            return leaf_surface(self.leaf, &self.local_ray, with_uv);
+        }
+        self.placed_surface(with_uv)
+    }
+
+    /// [`Hit::surface_with`] of a hit under instance transforms or motion.
+    #[inline(never)]
+    fn placed_surface(&self, with_uv: bool) -> SurfaceHit {
         let (leaf, local_ray, transform) = self.resolved();
-        let local = match leaf {
-            Leaf::Shape(shape, h) => shape.surface_with(&local_ray, &h, with_uv),
-            Leaf::Mesh(mesh, h) => mesh.data.surface(&h),
-        };
+        let local = leaf_surface(leaf, &local_ray, with_uv);
         let transform = match &transform {
             Some(t) if !t.is_identity() => t,
             _ => return local,
@@ -300,6 +307,15 @@ impl<'a> Hit<'a> {
             Leaf::Shape(shape, _) => shape.type_name(),
             Leaf::Mesh(..) => "mesh",
         }
+    }
+}
+
+/// The surface of a leaf hit in the leaf's own space.
+#[inline(always)]
+fn leaf_surface(leaf: Leaf<'_>, local_ray: &Ray, with_uv: bool) -> SurfaceHit {
+    match leaf {
+        Leaf::Shape(shape, h) => shape.surface_with(local_ray, &h, with_uv),
+        Leaf::Mesh(mesh, h) => mesh.data.surface(&h),
     }
 }
 
