@@ -38,12 +38,13 @@ use crate::explain::observer::{
     Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
 };
 pub use crate::explain::observer::{NoObserver, RayObserver};
+use crate::accel::PACKET;
 use crate::light::LightSample;
 use crate::material::schlick_reflectance;
-use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec3};
+use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
 use crate::sampler::SampleStream;
-use crate::scene::Scene;
+use crate::scene::{Scene, ShadowPacket};
 
 /// Rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -379,76 +380,34 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         counters: &mut RayCounters,
     ) -> Color {
         let mut total = Color::ZERO;
-        let shade = |sample: &LightSample,
-                     stream_counters: &mut RayCounters,
-                     emitter: bool,
-                     light_index: usize|
-         -> Color {
-            let cosine = n.dot(sample.wi);
-            if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
-                self.observer
-                    .light_sample(&light_record(sample, cosine, None, Some(Color::ZERO)));
-                return Color::ZERO;
-            }
-            let origin = offset_ray_origin(point, ng, error, sample.wi);
-            let limit = if sample.distance.is_finite() {
-                shadow_ray_limit(
-                    (point + sample.wi * sample.distance - origin).length(),
-                    point + sample.wi * sample.distance,
-                )
-            } else {
-                f32::INFINITY
-            };
-            let ray = Ray::with_time(origin, sample.wi, time);
-            let blocked = if emitter {
-                // the ray stops short of the sampled point, so the emitter does not shadow itself
-                stream_counters.emitter += 1;
-                stream_counters.shadow += 1;
-                self.scene.occluded(&ray, limit)
-            } else {
-                stream_counters.shadow += 1;
-                self.scene.occluded_towards_light(&ray, limit, light_index)
-            };
-            let shadow = Some(ShadowTest {
-                ray,
-                limit,
-                blocked,
-            });
-            if blocked {
-                self.observer.light_sample(&light_record(
-                    sample,
-                    cosine,
-                    shadow,
-                    Some(Color::ZERO),
-                ));
-                return Color::ZERO;
-            }
-            let half = (sample.wi - d).normalize_or_zero();
-            let specular = if ks == Color::ZERO {
-                Color::ZERO
-            } else {
-                ks * n.dot(half).max(0.0).powf(shininess)
-            };
-            let value = sample.radiance * (kd * cosine + specular);
-            self.observer.light_sample(&LightSampleRecord {
-                diffuse: kd * cosine,
-                specular,
-                ..light_record(sample, cosine, shadow, Some(value))
-            });
-            value
+        let mut surface = ShadowOrigin {
+            point,
+            ng,
+            error,
+            time,
+            origin: None,
+        };
+        let shading = SampleShading {
+            n,
+            ng,
+            d,
+            kd,
+            ks,
+            shininess,
         };
         for (light_index, light) in self.scene.lights().iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
             self.observer
                 .light_begin(LightSource::Light(light_index), count);
             let set = stream.next_2d_set(count);
-            let mut sum = Color::ZERO;
-            for u in set.points() {
-                let Some(sample) = light.sample(point, u) else {
-                    continue;
-                };
-                sum += shade(&sample, counters, false, light_index);
-            }
+            let sum = self.shadowed_samples(
+                set.points().take(count as usize),
+                |u| light.sample(point, u),
+                Some(light_index),
+                &mut surface,
+                &shading,
+                counters,
+            );
             total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
@@ -460,13 +419,15 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer
                 .light_begin(LightSource::Emitter(group.material), count);
             let set = stream.next_2d_set(count);
-            let mut sum = Color::ZERO;
-            for u in set.points() {
-                let Some(sample) = group.sample(point, u, ke) else {
-                    continue;
-                };
-                sum += shade(&sample, counters, true, usize::MAX);
-            }
+            // the ray stops short of the sampled point, so the emitter does not shadow itself
+            let sum = self.shadowed_samples(
+                set.points().take(count as usize),
+                |u| group.sample(point, u, ke),
+                None,
+                &mut surface,
+                &shading,
+                counters,
+            );
             total += sum / count as f32;
         }
         if let Some(environment) = self.scene.environment() {
@@ -487,6 +448,112 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             );
         }
         total
+    }
+
+    /// The shadow loop of [`Integrator::direct_light`] for one light (`light`: its index) or one
+    /// emitter group (`None`): the sum over the points `u` of `sample(u)`'s shaded, unshadowed
+    /// values. The shadow rays of up to [`PACKET`] samples go through the scene as one packet
+    /// ([`Scene::occluded_packet`], each answered as alone); the observer then hears of every
+    /// sample in order, as when each was traced by itself.
+    #[inline]
+    fn shadowed_samples(
+        &self,
+        mut points: impl Iterator<Item = Vec2>,
+        sample: impl Fn(Vec2) -> Option<LightSample>,
+        light: Option<usize>,
+        surface: &mut ShadowOrigin,
+        shading: &SampleShading,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let SampleShading {
+            n,
+            ng,
+            d,
+            kd,
+            ks,
+            shininess,
+        } = *shading;
+        let mut sum = Color::ZERO;
+        loop {
+            // draw up to PACKET samples; lane[k] is the packet lane of lit sample k
+            let mut samples = [None::<(LightSample, f32)>; PACKET];
+            let mut lane = [usize::MAX; PACKET];
+            let mut packet = ShadowPacket::new();
+            let mut drawn = 0;
+            for slot in samples.iter_mut() {
+                let Some(u) = points.next() else { break };
+                drawn += 1;
+                let Some(s) = sample(u) else { continue };
+                *slot = Some((s, n.dot(s.wi)));
+            }
+            if drawn == 0 {
+                return sum;
+            }
+            for (k, entry) in samples.iter().enumerate() {
+                let Some((s, cosine)) = entry else { continue };
+                if *cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                    continue;
+                }
+                let origin = surface.origin(s.wi);
+                let limit = if s.distance.is_finite() {
+                    shadow_ray_limit(
+                        (surface.point + s.wi * s.distance - origin).length(),
+                        surface.point + s.wi * s.distance,
+                    )
+                } else {
+                    f32::INFINITY
+                };
+                lane[k] = packet.push(Ray::with_time(origin, s.wi, surface.time), limit);
+            }
+            counters.shadow += packet.len() as u64;
+            if light.is_none() {
+                counters.emitter += packet.len() as u64;
+            }
+            let blocked_lanes = self.scene.occluded_packet(&packet, light);
+            for (k, entry) in samples.iter().enumerate() {
+                let Some((s, cosine)) = entry else { continue };
+                let (s, cosine) = (s, *cosine);
+                if lane[k] == usize::MAX {
+                    self.observer
+                        .light_sample(&light_record(s, cosine, None, Some(Color::ZERO)));
+                    sum += Color::ZERO;
+                    continue;
+                }
+                let (ray, limit) = packet.ray(lane[k]);
+                let blocked = blocked_lanes & (1 << lane[k]) != 0;
+                let shadow = Some(ShadowTest {
+                    ray: *ray,
+                    limit,
+                    blocked,
+                });
+                if blocked {
+                    self.observer.light_sample(&light_record(
+                        s,
+                        cosine,
+                        shadow,
+                        Some(Color::ZERO),
+                    ));
+                    sum += Color::ZERO;
+                    continue;
+                }
+                let half = (s.wi - d).normalize_or_zero();
+                let specular = if ks == Color::ZERO {
+                    Color::ZERO
+                } else {
+                    ks * n.dot(half).max(0.0).powf(shininess)
+                };
+                let value = s.radiance * (kd * cosine + specular);
+                self.observer.light_sample(&LightSampleRecord {
+                    diffuse: kd * cosine,
+                    specular,
+                    ..light_record(s, cosine, shadow, Some(value))
+                });
+                sum += value;
+            }
+            if drawn < PACKET {
+                return sum;
+            }
+        }
     }
 
     /// The environment's share of [`Integrator::direct_light`]: `samples` shadow rays (one past
@@ -576,6 +643,52 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         }
         sum / count as f32
     }
+}
+
+/// Where the shadow rays of one shading point start: the surface point moved out of its error
+/// box along the geometric normal, computed once for all of them.
+struct ShadowOrigin {
+    point: Vec3,
+    /// Geometric normal on the incoming side.
+    ng: Vec3,
+    error: Vec3,
+    time: f32,
+    origin: Option<Vec3>,
+}
+
+impl ShadowOrigin {
+    /// The origin of a shadow ray towards `wi`, which must satisfy `ng·wi > 0`.
+    /// [`offset_ray_origin`] depends on the direction only through the sign of `ng·wi`, the
+    /// same for every shadow ray traced from this point, so the first one's origin serves all.
+    #[inline]
+    fn origin(&mut self, wi: Vec3) -> Vec3 {
+        debug_assert!(self.ng.dot(wi) > 0.0);
+        let (point, ng, error) = (self.point, self.ng, self.error);
+        let origin = *self
+            .origin
+            .get_or_insert_with(|| offset_ray_origin(point, ng, error, wi));
+        debug_assert_eq!(
+            origin.to_array().map(f32::to_bits),
+            offset_ray_origin(point, ng, error, wi)
+                .to_array()
+                .map(f32::to_bits)
+        );
+        origin
+    }
+}
+
+/// What shading a light sample at one point needs besides the sample.
+#[derive(Clone, Copy)]
+struct SampleShading {
+    /// Shading normal on the incoming side.
+    n: Vec3,
+    /// Geometric normal on the incoming side.
+    ng: Vec3,
+    /// The incoming ray's direction.
+    d: Vec3,
+    kd: Color,
+    ks: Color,
+    shininess: f32,
 }
 
 /// The observer's record of a light sample, with no shading yet (zero diffuse and specular).

@@ -8,6 +8,7 @@ use super::build::{build_binary, BuildOptions, PrimRef};
 use super::wide::{
     self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
 };
+use super::packet::{self, PACKET};
 use super::Aabb;
 use crate::math::Ray;
 
@@ -71,6 +72,12 @@ impl Bvh {
             .fold(Aabb::EMPTY, |a, b| a.union(&b))
     }
 
+    /// True when traversal takes the AVX2 kernels (chosen when the BVH was built).
+    #[inline]
+    pub fn uses_avx2(&self) -> bool {
+        self.use_avx2
+    }
+
     /// Bytes held by the nodes and index list.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<WideNode>() + self.indices.len() * 4
@@ -105,6 +112,71 @@ impl Bvh {
             return unsafe { self.any_hit_avx2(ray, t_max, occludes) };
         }
         self.any_hit_with::<Portable>(ray, t_max, occludes)
+    }
+
+    /// The any-hit query for a packet of rays ([`super::packet`]): `occludes(primitive, lanes)`
+    /// returns the lanes among `lanes` that the primitive blocks (lane `i` is `rays[i]` within
+    /// `t_max[i]`). Returns the blocked lanes of `lanes`, each exactly as [`Bvh::any_hit`] would
+    /// answer for that ray alone with the same test.
+    #[inline]
+    pub fn any_hit_packet(
+        &self,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        occludes: impl FnMut(u32, u32) -> u32,
+    ) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: as above.
+            return unsafe { self.any_hit_packet_avx2(rays, t_max, lanes, occludes) };
+        }
+        self.any_hit_packet_with::<Portable>(rays, t_max, lanes, occludes)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn any_hit_packet_avx2(
+        &self,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        occludes: impl FnMut(u32, u32) -> u32,
+    ) -> u32 {
+        self.any_hit_packet_with::<wide::avx2::Avx2>(rays, t_max, lanes, occludes)
+    }
+
+    /// [`Bvh::any_hit_packet`] with the node kernels `K`; a leaf's primitives are tested in order
+    /// until every lane that entered it is blocked.
+    #[inline(always)]
+    pub(super) fn any_hit_packet_with<K: NodeKernels>(
+        &self,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        mut occludes: impl FnMut(u32, u32) -> u32,
+    ) -> u32 {
+        packet::any_hit::<K>(&self.nodes, rays, t_max, lanes, |reference, lanes| {
+            let mut open = lanes;
+            for &prim in &self.indices[leaf_range(reference)] {
+                open &= !occludes(prim, open);
+                if open == 0 {
+                    break;
+                }
+            }
+            lanes & !open
+        })
+    }
+
+    /// The single-ray any-hit query with the node kernels `K` (for comparing kernels and packets).
+    #[cfg(test)]
+    pub(super) fn any_hit_single_with<K: NodeKernels>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        occludes: impl FnMut(u32, f32) -> bool,
+    ) -> bool {
+        self.any_hit_with::<K>(ray, t_max, occludes)
     }
 
     #[cfg(target_arch = "x86_64")]

@@ -12,6 +12,8 @@ mod build;
 mod bvh;
 pub mod kernels;
 mod mesh_accel;
+pub mod packet;
+pub mod packet_shapes;
 pub(crate) mod watertight;
 mod wide;
 
@@ -23,3 +25,5 @@ pub use build::BuildOptions;
 pub use bvh::{Bvh, LEAF_SIZE};
 pub use kernels::{active_kernels, kernels, set_kernels, Kernels, KERNELS_VARIABLE};
 pub use mesh_accel::{MeshAccel, TriangleHit, MESH_BUILD_OPTIONS};
+pub use packet::PACKET;
+pub use packet_shapes::PacketRays;

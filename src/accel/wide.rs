@@ -90,6 +90,12 @@ impl WideNode {
     pub(super) fn is_used(&self, slot: usize) -> bool {
         self.used & (1 << slot) != 0
     }
+
+    /// The bit mask of slots that hold a child (bit `slot` for `slot`).
+    #[inline(always)]
+    pub(super) fn used_mask(&self) -> u32 {
+        self.used
+    }
 }
 
 /// A leaf reference naming `count` (1..=[`MAX_LEAF_ITEMS`]) items starting at `first`.
@@ -111,6 +117,7 @@ pub(super) fn leaf_range(reference: u32) -> std::ops::Range<usize> {
 }
 
 /// The per-ray constants of traversal.
+#[derive(Clone, Copy)]
 pub(super) struct TraversalRay {
     origin: [f32; 3],
     inv_dir: [f32; 3],
@@ -293,7 +300,7 @@ pub(super) mod avx2 {
 /// A stack entry: entry distance in the high half (non-negative floats order like their bits), the
 /// child reference in the low half, so sorting entries sorts by distance.
 #[inline(always)]
-fn stack_entry(distance: f32, reference: u32) -> u64 {
+pub(super) fn stack_entry(distance: f32, reference: u32) -> u64 {
     ((distance.to_bits() as u64) << 32) | reference as u64
 }
 

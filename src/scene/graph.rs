@@ -90,9 +90,9 @@ pub struct ObjectSet {
     /// Keyframed motions by object index: empty when nothing in the set is keyframed (the
     /// common case costs one length check per object tested).
     motions: Vec<Option<Box<ObjectMotion>>>,
-    bounded: Vec<u32>,
-    unbounded: Vec<u32>,
-    bvh: Bvh,
+    pub(super) bounded: Vec<u32>,
+    pub(super) unbounded: Vec<u32>,
+    pub(super) bvh: Bvh,
     bounds: Option<Aabb>,
 }
 
@@ -378,8 +378,9 @@ impl Object {
         found
     }
 
+    /// Any hit within `t_max` (the any-hit query of [`ObjectSet::occluded`] for one object).
     #[inline]
-    fn occluded(
+    pub(super) fn occluded(
         &self,
         scene: &[Geometry],
         ray: &Ray,

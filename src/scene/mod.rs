@@ -17,6 +17,7 @@ mod checks;
 pub mod graph;
 pub mod hit;
 pub mod identity;
+pub mod occlusion;
 pub mod settings;
 pub mod stats;
 
@@ -24,6 +25,7 @@ pub use builder::{Limits, SceneBuilder};
 pub use graph::{Geometry, GeometryDraft, GeometryId, Mesh, Object, ObjectKind, ObjectSet};
 pub use hit::Hit;
 pub use identity::{ContentHash, IDENTITY_VERSION};
+pub use occlusion::ShadowPacket;
 pub use settings::RenderSettings;
 pub use stats::{SceneCounts, ACCEL_BYTES_PER_TRIANGLE};
 
@@ -184,12 +186,7 @@ impl Scene {
     /// shadow itself).
     #[inline]
     pub fn occluded_towards_light(&self, ray: &Ray, t_max: f32, light: usize) -> bool {
-        let skip = self
-            .light_objects
-            .get(light)
-            .copied()
-            .flatten()
-            .unwrap_or(u32::MAX);
+        let skip = self.light_object(light);
         let blocked = self.top.occluded(&self.geometries, ray, t_max, skip);
         if blocked && self.alpha_masked {
             let shape = match self.top.objects.get(skip as usize).map(|o| &o.kind) {
@@ -200,6 +197,16 @@ impl Scene {
         } else {
             blocked
         }
+    }
+
+    /// The top-level object index of light `light`'s emitting surface (`u32::MAX`: none).
+    #[inline]
+    fn light_object(&self, light: usize) -> u32 {
+        self.light_objects
+            .get(light)
+            .copied()
+            .flatten()
+            .unwrap_or(u32::MAX)
     }
 
     /// The index of the top-level object ([`Scene::objects`]) hit first along `ray` within

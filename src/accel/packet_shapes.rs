@@ -1,0 +1,441 @@
+//! Any-hit shape tests across the lanes of a shadow-ray packet: spheres, quads and triangles
+//! tested against up to eight rays at once (AVX2), each lane giving the same boolean as the
+//! shape's own single-ray test.
+//!
+//! The portable twin *is* the single-ray test, lane by lane ([`crate::geometry::Sphere::intersect`],
+//! [`crate::geometry::Quad::intersect`], [`crate::geometry::Triangle::intersect`]). The AVX2
+//! kernels repeat those tests operation for operation on eight lanes (same order, no fused
+//! multiply-add, ordered comparisons negated where the scalar code returns early, so NaNs go the
+//! same way), and an edge function that rounds to zero is redone in `f64` for that lane, as the
+//! watertight test does. The per-ray constants of the watertight test ([`RayShear`]) are made once
+//! per packet, when its first quad or triangle is met, instead of once per shape test.
+
+use super::packet::PACKET;
+use super::watertight::RayShear;
+use crate::geometry::{Quad, Sphere, Triangle};
+use crate::math::{Ray, Vec3};
+
+/// A packet's rays as planes of lanes, with the watertight test's per-ray constants.
+pub struct PacketRays {
+    rays: [Ray; PACKET],
+    t_max: [f32; PACKET],
+    /// The lanes that hold rays.
+    lanes: u32,
+    origin: [[f32; PACKET]; 3],
+    direction: [[f32; PACKET]; 3],
+    shear: Option<ShearPlanes>,
+    use_avx2: bool,
+}
+
+/// [`RayShear`] of every lane, as planes; `select[k][axis]` is all ones in the lanes whose `k`-th
+/// permuted axis (`kx`, `ky`, `kz`) is `axis` (1 or 2; axis 0 is what is left).
+#[derive(Clone, Copy)]
+struct ShearPlanes {
+    select: [[[u32; PACKET]; 2]; 3],
+    s: [[f32; PACKET]; 3],
+    origin: [[f32; PACKET]; 3],
+}
+
+impl PacketRays {
+    /// The rays of the lanes in `lanes` (at most [`PACKET`]); the other lanes are never tested.
+    /// `use_avx2`: take the AVX2 kernels (only honoured where the CPU has AVX2 and FMA).
+    #[inline]
+    pub fn new(rays: &[Ray; PACKET], t_max: &[f32; PACKET], lanes: u32, use_avx2: bool) -> Self {
+        let mut origin = [[0.0; PACKET]; 3];
+        let mut direction = [[0.0; PACKET]; 3];
+        for lane in 0..PACKET {
+            for axis in 0..3 {
+                origin[axis][lane] = rays[lane].origin[axis];
+                direction[axis][lane] = rays[lane].direction[axis];
+            }
+        }
+        PacketRays {
+            rays: *rays,
+            t_max: *t_max,
+            lanes: lanes & ((1 << PACKET) - 1),
+            origin,
+            direction,
+            shear: None,
+            use_avx2: use_avx2 && crate::math::avx2_available(),
+        }
+    }
+
+    /// The lanes among `lanes` whose ray hits `sphere` within its `t_max`.
+    #[inline]
+    pub fn sphere(&mut self, sphere: &Sphere, lanes: u32) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { avx2::sphere(self, sphere) } & lanes;
+        }
+        self.each_lane(lanes, |ray, t_max| sphere.intersect(ray, t_max).is_some())
+    }
+
+    /// The lanes among `lanes` whose ray hits `quad` within its `t_max`.
+    #[inline]
+    pub fn quad(&mut self, quad: &Quad, lanes: u32) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            let shear = self.shear();
+            let c = quad.corner;
+            let (c1, c2) = (c + quad.edge1, c + quad.edge2);
+            let c12 = c1 + quad.edge2;
+            // SAFETY: as above.
+            return unsafe { avx2::quad(self, &shear, [c, c1, c12, c2], lanes) };
+        }
+        self.each_lane(lanes, |ray, t_max| quad.intersect(ray, t_max).is_some())
+    }
+
+    /// The lanes among `lanes` whose ray hits `triangle` within its `t_max`.
+    #[inline]
+    pub fn triangle(&mut self, triangle: &Triangle, lanes: u32) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            let shear = self.shear();
+            // SAFETY: as above.
+            return unsafe { avx2::triangle(self, &shear, triangle.vertices, lanes) };
+        }
+        self.each_lane(lanes, |ray, t_max| {
+            triangle.intersect(ray, t_max).is_some()
+        })
+    }
+
+    #[inline(always)]
+    fn each_lane(&self, lanes: u32, mut hit: impl FnMut(&Ray, f32) -> bool) -> u32 {
+        let mut blocked = 0;
+        let mut remaining = lanes;
+        while remaining != 0 {
+            let lane = remaining.trailing_zeros() as usize;
+            remaining &= remaining - 1;
+            if hit(&self.rays[lane], self.t_max[lane]) {
+                blocked |= 1 << lane;
+            }
+        }
+        blocked
+    }
+
+    /// The shear planes, made on first use from each lane's [`RayShear`].
+    #[inline]
+    fn shear(&mut self) -> ShearPlanes {
+        if let Some(shear) = self.shear {
+            return shear;
+        }
+        let mut planes = ShearPlanes {
+            select: [[[0; PACKET]; 2]; 3],
+            s: [[0.0; PACKET]; 3],
+            origin: [[0.0; PACKET]; 3],
+        };
+        let mut bits = self.lanes;
+        while bits != 0 {
+            let lane = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let shear = RayShear::new(&self.rays[lane]);
+            for (k, axis) in [shear.kx, shear.ky, shear.kz].into_iter().enumerate() {
+                for choice in 1..3 {
+                    planes.select[k][choice - 1][lane] = if axis == choice { u32::MAX } else { 0 };
+                }
+                planes.origin[k][lane] = shear.origin[k];
+            }
+            planes.s[0][lane] = shear.sx;
+            planes.s[1][lane] = shear.sy;
+            planes.s[2][lane] = shear.sz;
+        }
+        self.shear = Some(planes);
+        planes
+    }
+}
+
+/// The AVX2 kernels. Only called from functions compiled with AVX2 and FMA enabled.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    const SIGN: i32 = i32::MIN;
+
+    #[inline(always)]
+    unsafe fn load(values: &[f32; PACKET]) -> __m256 {
+        _mm256_loadu_ps(values.as_ptr())
+    }
+
+    #[inline(always)]
+    unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+            _mm256_mul_ps(a[2], b[2]),
+        )
+    }
+
+    /// [`Sphere::intersect`] on every lane; returns the lanes hit (all eight: the caller masks).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn sphere(rays: &PacketRays, sphere: &Sphere) -> u32 {
+        let d = [0, 1, 2].map(|axis| load(&rays.direction[axis]));
+        let f = [0, 1, 2].map(|axis| {
+            _mm256_sub_ps(
+                load(&rays.origin[axis]),
+                _mm256_set1_ps(sphere.center[axis]),
+            )
+        });
+        let sign = _mm256_castsi256_ps(_mm256_set1_epi32(SIGN));
+        let r2 = _mm256_set1_ps(sphere.radius * sphere.radius);
+        let a = dot(d, d);
+        let b = _mm256_xor_ps(dot(f, d), sign);
+        let ba = _mm256_div_ps(b, a);
+        let perpendicular = [0, 1, 2].map(|k| _mm256_add_ps(f[k], _mm256_mul_ps(d[k], ba)));
+        let discriminant = _mm256_mul_ps(
+            a,
+            _mm256_sub_ps(r2, dot(perpendicular, perpendicular)),
+        );
+        // `discriminant < 0` returns early in the scalar test; NaN goes on
+        let go_on = _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, _mm256_setzero_ps());
+        let root = _mm256_sqrt_ps(discriminant);
+        let c = _mm256_sub_ps(dot(f, f), r2);
+        let q = _mm256_add_ps(
+            b,
+            _mm256_or_ps(_mm256_andnot_ps(sign, root), _mm256_and_ps(sign, b)),
+        );
+        let q_zero = _mm256_cmp_ps::<_CMP_EQ_OQ>(q, _mm256_setzero_ps());
+        let t0 = _mm256_blendv_ps(_mm256_div_ps(c, q), _mm256_setzero_ps(), q_zero);
+        let t1 = _mm256_blendv_ps(_mm256_div_ps(q, a), _mm256_setzero_ps(), q_zero);
+        let swap = _mm256_cmp_ps::<_CMP_GT_OQ>(t0, t1);
+        let (t0, t1) = (
+            _mm256_blendv_ps(t0, t1, swap),
+            _mm256_blendv_ps(t1, t0, swap),
+        );
+        let near = _mm256_cmp_ps::<_CMP_GT_OQ>(t0, _mm256_setzero_ps());
+        let t = _mm256_blendv_ps(t1, t0, near);
+        let hit = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(&rays.t_max)),
+        );
+        _mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32
+    }
+
+    /// A vertex in every lane's sheared ray space ([`RayShear::vertex`]).
+    #[inline(always)]
+    unsafe fn sheared(shear: &ShearPlanes, p: Vec3) -> [__m256; 3] {
+        let component = |k: usize| {
+            let select = |choice: usize| _mm256_loadu_ps(shear.select[k][choice].as_ptr() as *const f32);
+            let one = _mm256_blendv_ps(_mm256_set1_ps(p.x), _mm256_set1_ps(p.y), select(0));
+            let value = _mm256_blendv_ps(one, _mm256_set1_ps(p.z), select(1));
+            _mm256_sub_ps(value, load(&shear.origin[k]))
+        };
+        let (ax, ay, az) = (component(0), component(1), component(2));
+        [
+            _mm256_sub_ps(ax, _mm256_mul_ps(load(&shear.s[0]), az)),
+            _mm256_sub_ps(ay, _mm256_mul_ps(load(&shear.s[1]), az)),
+            az,
+        ]
+    }
+
+    /// [`super::super::watertight::edge_function`] on every lane of `lanes`.
+    #[inline(always)]
+    unsafe fn edge(ax: __m256, ay: __m256, bx: __m256, by: __m256, lanes: u32) -> __m256 {
+        let e = _mm256_sub_ps(_mm256_mul_ps(ax, by), _mm256_mul_ps(ay, bx));
+        let zero = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(e, _mm256_setzero_ps())) as u32;
+        if zero & lanes == 0 {
+            return e;
+        }
+        let mut values = [0.0f32; PACKET];
+        let mut planes = [[0.0f32; PACKET]; 4];
+        _mm256_storeu_ps(values.as_mut_ptr(), e);
+        for (plane, v) in planes.iter_mut().zip([ax, ay, bx, by]) {
+            _mm256_storeu_ps(plane.as_mut_ptr(), v);
+        }
+        let mut redo = zero & lanes;
+        while redo != 0 {
+            let lane = redo.trailing_zeros() as usize;
+            redo &= redo - 1;
+            values[lane] = super::super::watertight::edge_function(
+                planes[0][lane],
+                planes[1][lane],
+                planes[2][lane],
+                planes[3][lane],
+            );
+        }
+        _mm256_loadu_ps(values.as_ptr())
+    }
+
+    /// [`super::super::watertight::intersect_sheared`]'s verdict on every lane of `lanes`.
+    #[inline(always)]
+    unsafe fn sheared_hit(
+        rays: &PacketRays,
+        shear: &ShearPlanes,
+        [a, b, c]: [[__m256; 3]; 3],
+        lanes: u32,
+    ) -> u32 {
+        let zero = _mm256_setzero_ps();
+        let u = edge(c[0], c[1], b[0], b[1], lanes);
+        let v = edge(a[0], a[1], c[0], c[1], lanes);
+        let w = edge(b[0], b[1], a[0], a[1], lanes);
+        let lt = |x| _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero);
+        let gt = |x| _mm256_cmp_ps::<_CMP_GT_OQ>(x, zero);
+        let outside = _mm256_and_ps(
+            _mm256_or_ps(_mm256_or_ps(lt(u), lt(v)), lt(w)),
+            _mm256_or_ps(_mm256_or_ps(gt(u), gt(v)), gt(w)),
+        );
+        let det = _mm256_add_ps(_mm256_add_ps(u, v), w);
+        let flat = _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero);
+        let sz = load(&shear.s[2]);
+        let t_scaled = _mm256_add_ps(
+            _mm256_add_ps(
+                _mm256_mul_ps(u, _mm256_mul_ps(sz, a[2])),
+                _mm256_mul_ps(v, _mm256_mul_ps(sz, b[2])),
+            ),
+            _mm256_mul_ps(w, _mm256_mul_ps(sz, c[2])),
+        );
+        let sign = _mm256_castsi256_ps(_mm256_set1_epi32(SIGN));
+        let t_signed = _mm256_xor_ps(t_scaled, _mm256_and_ps(det, sign));
+        let det_abs = _mm256_andnot_ps(sign, det);
+        let out_of_range = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_LE_OQ>(t_signed, zero),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(t_signed, _mm256_mul_ps(load(&rays.t_max), det_abs)),
+        );
+        let miss = _mm256_or_ps(_mm256_or_ps(outside, flat), out_of_range);
+        !(_mm256_movemask_ps(miss) as u32) & lanes
+    }
+
+    /// [`Quad::intersect`]'s verdict on every lane of `lanes`, for corners `c, c + e1, c + e1 +
+    /// e2, c + e2` computed as [`Quad`] computes them.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn quad(
+        rays: &PacketRays,
+        shear: &ShearPlanes,
+        [c, c1, c12, c2]: [Vec3; 4],
+        lanes: u32,
+    ) -> u32 {
+        let (c, c1, c12) = (sheared(shear, c), sheared(shear, c1), sheared(shear, c12));
+        let first = sheared_hit(rays, shear, [c, c1, c12], lanes);
+        let rest = lanes & !first;
+        if rest == 0 {
+            return first;
+        }
+        first | sheared_hit(rays, shear, [c, c12, sheared(shear, c2)], rest)
+    }
+
+    /// [`Triangle::intersect`]'s verdict on every lane of `lanes`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn triangle(
+        rays: &PacketRays,
+        shear: &ShearPlanes,
+        [p0, p1, p2]: [Vec3; 3],
+        lanes: u32,
+    ) -> u32 {
+        let vertices = [sheared(shear, p0), sheared(shear, p1), sheared(shear, p2)];
+        sheared_hit(rays, shear, vertices, lanes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::TestRng;
+    use super::*;
+
+    /// Random packets from one origin (and some from several), with directions that are random,
+    /// axis-parallel, or aimed at the shape's corners and edges, lengths random or infinite.
+    fn packets(rng: &mut TestRng, aims: &[Vec3]) -> ([Ray; PACKET], [f32; PACKET]) {
+        let shared = rng.point_in(Vec3::splat(-3.0), Vec3::splat(3.0));
+        let one_origin = rng.next_f32() < 0.7;
+        let rays = std::array::from_fn(|lane| {
+            let origin = if one_origin {
+                shared
+            } else {
+                rng.point_in(Vec3::splat(-3.0), Vec3::splat(3.0))
+            };
+            let direction = match rng.next_u64() % 4 {
+                0 => rng.point_in(Vec3::splat(-1.0), Vec3::splat(1.0)),
+                1 => [Vec3::X, -Vec3::Y, Vec3::Z, Vec3::new(1.0, 1.0, 0.0)][lane % 4],
+                _ => aims[rng.next_u64() as usize % aims.len()] - origin,
+            };
+            Ray::new(origin, direction.normalize_or(Vec3::X))
+        });
+        let t_max = std::array::from_fn(|_| match rng.next_u64() % 3 {
+            0 => f32::INFINITY,
+            _ => rng.range(0.0, 8.0),
+        });
+        (rays, t_max)
+    }
+
+    fn compare(mut test: impl FnMut(&mut PacketRays, u32) -> u32, rng: &mut TestRng, aims: &[Vec3]) -> u32 {
+        let (rays, t_max) = packets(rng, aims);
+        let lanes = rng.next_u64() as u32 & 0xff;
+        let portable = test(&mut PacketRays::new(&rays, &t_max, lanes, false), lanes);
+        let vector = test(&mut PacketRays::new(&rays, &t_max, lanes, true), lanes);
+        assert_eq!(portable, vector, "{rays:?} {t_max:?} lanes {lanes:#b}");
+        assert_eq!(portable & !lanes, 0);
+        portable.count_ones()
+    }
+
+    #[test]
+    fn sphere_lanes_match_the_single_ray_test() {
+        let mut rng = TestRng::new(5);
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let sphere = Sphere {
+                center: rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+                radius: rng.range(0.01, 1.5),
+            };
+            // aims at the silhouette graze the sphere
+            let aims: Vec<Vec3> = (0..6)
+                .map(|k| sphere.center + [Vec3::X, Vec3::Y, Vec3::Z][k % 3] * sphere.radius * if k < 3 { 1.0 } else { 0.5 })
+                .collect();
+            hits += compare(|rays, lanes| rays.sphere(&sphere, lanes), &mut rng, &aims);
+        }
+        assert!(hits > 2000, "{hits}");
+    }
+
+    #[test]
+    fn quad_and_triangle_lanes_match_the_single_ray_test() {
+        let mut rng = TestRng::new(9);
+        let (mut quad_hits, mut triangle_hits) = (0, 0);
+        for k in 0..4000 {
+            let corner = rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0));
+            let (mut edge1, mut edge2) = (
+                rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+                rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+            );
+            if k % 3 == 0 {
+                // axis-aligned walls, like Cornell's
+                edge1 = Vec3::new(edge1.x, 0.0, 0.0);
+                edge2 = Vec3::new(0.0, 0.0, edge2.z);
+            }
+            let quad = Quad { corner, edge1, edge2 };
+            // corners, edge midpoints and the diagonal: the edge functions' zero cases
+            let aims = [
+                corner,
+                corner + edge1,
+                corner + edge2,
+                corner + edge1 + edge2,
+                corner + (edge1 + edge2) * 0.5,
+                corner + edge1 * 0.5,
+            ];
+            quad_hits += compare(|rays, lanes| rays.quad(&quad, lanes), &mut rng, &aims);
+            let triangle = Triangle {
+                vertices: [corner, corner + edge1, corner + edge2],
+            };
+            triangle_hits +=
+                compare(|rays, lanes| rays.triangle(&triangle, lanes), &mut rng, &aims);
+        }
+        assert!(quad_hits > 2000 && triangle_hits > 1000, "{quad_hits} {triangle_hits}");
+    }
+
+    #[test]
+    fn packets_reuse_their_shear_across_shapes() {
+        let mut rng = TestRng::new(2);
+        let aims = [Vec3::ZERO];
+        let (rays, t_max) = packets(&mut rng, &aims);
+        let mut vector = PacketRays::new(&rays, &t_max, 0xff, true);
+        let mut portable = PacketRays::new(&rays, &t_max, 0xff, false);
+        for k in 0..50 {
+            let quad = Quad {
+                corner: Vec3::new(-1.0, -1.0, k as f32 * 0.1 - 2.5),
+                edge1: Vec3::new(2.0, 0.0, 0.0),
+                edge2: Vec3::new(0.0, 2.0, 0.3),
+            };
+            assert_eq!(vector.quad(&quad, 0xff), portable.quad(&quad, 0xff));
+        }
+    }
+}
