@@ -16,6 +16,7 @@
 use super::build::MAX_DEPTH;
 use super::wide::{stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
 use crate::math::Ray;
+use std::mem::MaybeUninit;
 
 /// Rays per packet.
 pub const PACKET: usize = 8;
@@ -85,7 +86,8 @@ pub(super) fn any_hit<K: NodeKernels>(
     let mut live = lanes;
     let mut blocked = 0u32;
     // entries: the lanes entering a subtree in the high half, its reference in the low half
-    let mut stack = [0u64; STACK_SIZE];
+    // (uninitialised: zeroing 3.6 kB per packet would cost more than most traversals)
+    let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
     let mut top = 0usize;
     let mut item = (lanes as u64) << 32;
     let mut entry = [0.0f32; WIDTH];
@@ -113,7 +115,9 @@ pub(super) fn any_hit<K: NodeKernels>(
                 // slot 0 ends on top: the order only decides how soon a blocker is found
                 for slot in (0..WIDTH).rev() {
                     if child_lanes[slot] != 0 {
-                        stack[top] = ((child_lanes[slot] as u64) << 32) | node.children[slot] as u64;
+                        stack[top] = MaybeUninit::new(
+                            ((child_lanes[slot] as u64) << 32) | node.children[slot] as u64,
+                        );
                         top += 1;
                     }
                 }
@@ -130,7 +134,8 @@ pub(super) fn any_hit<K: NodeKernels>(
             return blocked;
         }
         top -= 1;
-        item = stack[top];
+        // SAFETY: every slot below the old `top` has been written.
+        item = unsafe { stack[top].assume_init() };
     }
 }
 
