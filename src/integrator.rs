@@ -400,14 +400,21 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer
                 .light_begin(LightSource::Light(light_index), count);
             let set = stream.next_2d_set(count);
-            let sum = self.shadowed_samples(
-                set.points().take(count as usize),
-                |u| light.sample(point, u),
-                Some(light_index),
-                &mut surface,
-                &shading,
-                counters,
-            );
+            let mut sum = Color::ZERO;
+            let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
+            for u in set.points() {
+                us[drawn] = u;
+                drawn += 1;
+                if drawn == PACKET {
+                    let sample = |u| light.sample(point, u);
+                    let lit = Some(light_index);
+                    self.shadowed_samples(&us, sample, lit, &mut surface, &shading, counters, &mut sum);
+                    drawn = 0;
+                }
+            }
+            let sample = |u| light.sample(point, u);
+            let lit = Some(light_index);
+            self.shadowed_samples(&us[..drawn], sample, lit, &mut surface, &shading, counters, &mut sum);
             total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
@@ -420,14 +427,19 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 .light_begin(LightSource::Emitter(group.material), count);
             let set = stream.next_2d_set(count);
             // the ray stops short of the sampled point, so the emitter does not shadow itself
-            let sum = self.shadowed_samples(
-                set.points().take(count as usize),
-                |u| group.sample(point, u, ke),
-                None,
-                &mut surface,
-                &shading,
-                counters,
-            );
+            let mut sum = Color::ZERO;
+            let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
+            for u in set.points() {
+                us[drawn] = u;
+                drawn += 1;
+                if drawn == PACKET {
+                    let sample = |u| group.sample(point, u, ke);
+                    self.shadowed_samples(&us, sample, None, &mut surface, &shading, counters, &mut sum);
+                    drawn = 0;
+                }
+            }
+            let sample = |u| group.sample(point, u, ke);
+            self.shadowed_samples(&us[..drawn], sample, None, &mut surface, &shading, counters, &mut sum);
             total += sum / count as f32;
         }
         if let Some(environment) = self.scene.environment() {
@@ -450,21 +462,23 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         total
     }
 
-    /// The shadow loop of [`Integrator::direct_light`] for one light (`light`: its index) or one
-    /// emitter group (`None`): the sum over the points `u` of `sample(u)`'s shaded, unshadowed
-    /// values. The shadow rays of up to [`PACKET`] samples go through the scene as one packet
-    /// ([`Scene::occluded_packet`], each answered as alone); the observer then hears of every
-    /// sample in order, as when each was traced by itself.
+    /// The shadow loop of [`Integrator::direct_light`] for up to [`PACKET`] points `us` of one
+    /// light (`light`: its index) or one emitter group (`None`): adds the shaded, unshadowed
+    /// value of each `sample(u)` to `sum`, in order. The shadow rays go through the scene as one
+    /// packet ([`Scene::occluded_packet`], each answered as alone); the observer then hears of
+    /// every sample in order, as when each was traced by itself.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn shadowed_samples(
         &self,
-        mut points: impl Iterator<Item = Vec2>,
+        us: &[Vec2],
         sample: impl Fn(Vec2) -> Option<LightSample>,
         light: Option<usize>,
         surface: &mut ShadowOrigin,
         shading: &SampleShading,
         counters: &mut RayCounters,
-    ) -> Color {
+        sum: &mut Color,
+    ) {
         let SampleShading {
             n,
             ng,
@@ -473,24 +487,22 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             ks,
             shininess,
         } = *shading;
-        let mut sum = Color::ZERO;
-        loop {
-            // draw up to PACKET samples; lane[k] is the packet lane of lit sample k
+        let drawn = us.len();
+        if drawn == 0 {
+            return;
+        }
+        {
+            // lane[k] is the packet lane of lit sample k
             let mut samples = [None::<(LightSample, f32)>; PACKET];
             let mut lane = [usize::MAX; PACKET];
+            for (slot, &u) in samples.iter_mut().zip(us) {
+                *slot = sample(u).map(|s| (s, n.dot(s.wi)));
+            }
             let mut packet = ShadowPacket::new();
-            let mut drawn = 0;
-            for slot in samples.iter_mut() {
-                let Some(u) = points.next() else { break };
-                drawn += 1;
-                let Some(s) = sample(u) else { continue };
-                *slot = Some((s, n.dot(s.wi)));
-            }
-            if drawn == 0 {
-                return sum;
-            }
-            for (k, entry) in samples.iter().enumerate() {
-                let Some((s, cosine)) = entry else { continue };
+            for k in 0..drawn {
+                let Some((s, cosine)) = &samples[k] else {
+                    continue;
+                };
                 if *cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
                     continue;
                 }
@@ -510,13 +522,15 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 counters.emitter += packet.len() as u64;
             }
             let blocked_lanes = self.scene.occluded_packet(&packet, light);
-            for (k, entry) in samples.iter().enumerate() {
-                let Some((s, cosine)) = entry else { continue };
-                let (s, cosine) = (s, *cosine);
+            for k in 0..drawn {
+                let Some((s, cosine)) = &samples[k] else {
+                    continue;
+                };
+                let cosine = *cosine;
                 if lane[k] == usize::MAX {
                     self.observer
                         .light_sample(&light_record(s, cosine, None, Some(Color::ZERO)));
-                    sum += Color::ZERO;
+                    *sum += Color::ZERO;
                     continue;
                 }
                 let (ray, limit) = packet.ray(lane[k]);
@@ -533,7 +547,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                         shadow,
                         Some(Color::ZERO),
                     ));
-                    sum += Color::ZERO;
+                    *sum += Color::ZERO;
                     continue;
                 }
                 let half = (s.wi - d).normalize_or_zero();
@@ -548,10 +562,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                     specular,
                     ..light_record(s, cosine, shadow, Some(value))
                 });
-                sum += value;
-            }
-            if drawn < PACKET {
-                return sum;
+                *sum += value;
             }
         }
     }

@@ -23,6 +23,8 @@ use crate::geometry::TriangleMesh;
 use crate::math::{Ray, Vec3};
 use rayon::prelude::*;
 
+mod packet;
+
 /// Triangles per pack.
 const PACK: usize = 4;
 

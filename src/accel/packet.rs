@@ -73,15 +73,13 @@ pub(super) fn any_hit<K: NodeKernels>(
     if nodes.is_empty() || lanes == 0 {
         return 0;
     }
-    let first = &rays[lanes.trailing_zeros() as usize];
-    // Lanes outside the packet get a copy of a live one: never read, but initialised.
-    let first = TraversalRay::new(first);
-    let mut traversal = [first; PACKET];
-    let mut bits = lanes & (lanes - 1);
+    // only the lanes in `lanes` are made, and only they are read (active lanes are a subset)
+    let mut traversal = [MaybeUninit::<TraversalRay>::uninit(); PACKET];
+    let mut bits = lanes;
     while bits != 0 {
         let lane = bits.trailing_zeros() as usize;
         bits &= bits - 1;
-        traversal[lane] = TraversalRay::new(&rays[lane]);
+        traversal[lane] = MaybeUninit::new(TraversalRay::new(&rays[lane]));
     }
     let mut live = lanes;
     let mut blocked = 0u32;
@@ -102,9 +100,9 @@ pub(super) fn any_hit<K: NodeKernels>(
                 while remaining != 0 {
                     let lane = remaining.trailing_zeros() as usize;
                     remaining &= remaining - 1;
-                    let mask =
-                        K::hit_children(node, &traversal[lane], t_max[lane], &mut entry)
-                            & node.used_mask();
+                    // SAFETY: `lane` is in `active`, a subset of `lanes`, whose rays were made.
+                    let ray = unsafe { traversal[lane].assume_init_ref() };
+                    let mask = K::hit_children(node, ray, t_max[lane], &mut entry) & node.used_mask();
                     let mut visited = visited_children(node, mask, &entry, t_max[lane]);
                     while visited != 0 {
                         let slot = visited.trailing_zeros() as usize;

@@ -16,9 +16,9 @@ use crate::geometry::{Quad, Sphere, Triangle};
 use crate::math::{Ray, Vec3};
 
 /// A packet's rays as planes of lanes, with the watertight test's per-ray constants.
-pub struct PacketRays {
-    rays: [Ray; PACKET],
-    t_max: [f32; PACKET],
+pub struct PacketRays<'a> {
+    rays: &'a [Ray; PACKET],
+    t_max: &'a [f32; PACKET],
     /// The lanes that hold rays.
     lanes: u32,
     origin: [[f32; PACKET]; 3],
@@ -36,23 +36,27 @@ struct ShearPlanes {
     origin: [[f32; PACKET]; 3],
 }
 
-impl PacketRays {
+impl<'a> PacketRays<'a> {
     /// The rays of the lanes in `lanes` (at most [`PACKET`]); the other lanes are never tested.
     /// `use_avx2`: take the AVX2 kernels (only honoured where the CPU has AVX2 and FMA).
     #[inline]
-    pub fn new(rays: &[Ray; PACKET], t_max: &[f32; PACKET], lanes: u32, use_avx2: bool) -> Self {
+    pub fn new(rays: &'a [Ray; PACKET], t_max: &'a [f32; PACKET], lanes: u32, use_avx2: bool) -> Self {
         let mut origin = [[0.0; PACKET]; 3];
         let mut direction = [[0.0; PACKET]; 3];
-        for lane in 0..PACKET {
+        let lanes = lanes & ((1 << PACKET) - 1);
+        let mut bits = lanes;
+        while bits != 0 {
+            let lane = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
             for axis in 0..3 {
                 origin[axis][lane] = rays[lane].origin[axis];
                 direction[axis][lane] = rays[lane].direction[axis];
             }
         }
         PacketRays {
-            rays: *rays,
-            t_max: *t_max,
-            lanes: lanes & ((1 << PACKET) - 1),
+            rays,
+            t_max,
+            lanes,
             origin,
             direction,
             shear: None,

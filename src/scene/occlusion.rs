@@ -4,9 +4,10 @@
 //!
 //! The packet shares the walk through the scene's top level. A leaf's sphere, quad or triangle
 //! that stands still is tested across the lanes at once ([`PacketRays`]: AVX2, or the single-ray
-//! test lane by lane); anything else (moving objects, meshes, instances and groups, boxes,
-//! disks, planes) lane by lane with the single-ray object test, and alpha-masked scenes re-check
-//! each blocked lane with the single-ray cut-out loop. A packet
+//! test lane by lane); a mesh that stands still, placed as it is or by an instance, takes the
+//! packet through its own BVH ([`crate::accel::MeshAccel::occluded_packet`]); anything else
+//! (moving objects, groups, boxes, disks, planes) is tested lane by lane with the single-ray
+//! object test. Alpha-masked scenes re-check each blocked lane with the single-ray cut-out loop. A packet
 //! of one ray takes the single-ray query, which it would only slow down.
 
 use super::graph::{Geometry, ObjectSet};
@@ -144,13 +145,32 @@ impl ObjectSet {
             let i = index as usize;
             let (object, motion) = (&self.objects[i], self.motion(i));
             if object.velocity == Vec3::ZERO && motion.is_none() {
-                if let ObjectKind::Shape(shape) = &object.kind {
-                    match shape {
-                        Shape::Sphere(s) => return soa.sphere(s, lanes),
-                        Shape::Quad(q) => return soa.quad(q, lanes),
-                        Shape::Triangle(t) => return soa.triangle(t, lanes),
-                        _ => {}
+                match &object.kind {
+                    ObjectKind::Shape(Shape::Sphere(s)) => return soa.sphere(s, lanes),
+                    ObjectKind::Shape(Shape::Quad(q)) => return soa.quad(q, lanes),
+                    ObjectKind::Shape(Shape::Triangle(t)) => return soa.triangle(t, lanes),
+                    ObjectKind::Mesh(g) => {
+                        if let Geometry::Mesh(mesh, _) = &scene[g.0 as usize] {
+                            return mesh.accel.occluded_packet(rays, t_max, lanes);
+                        }
                     }
+                    ObjectKind::Instance {
+                        geometry,
+                        transform,
+                    } => {
+                        if let Geometry::Mesh(mesh, _) = &scene[geometry.0 as usize] {
+                            // each lane's ray in object space, as the single-ray test makes it
+                            let mut local = *rays;
+                            let mut remaining = lanes;
+                            while remaining != 0 {
+                                let lane = remaining.trailing_zeros() as usize;
+                                remaining &= remaining - 1;
+                                local[lane] = transform.ray_to_object(&rays[lane]);
+                            }
+                            return mesh.accel.occluded_packet(&local, t_max, lanes);
+                        }
+                    }
+                    _ => {}
                 }
             }
             let mut blocked = 0;
@@ -172,7 +192,10 @@ impl ObjectSet {
         if open == 0 {
             return blocked;
         }
-        blocked | self.bvh.any_hit_packet(rays, t_max, open, test)
+        blocked
+            | self.bvh.any_hit_packet(rays, t_max, open, |prim, lanes| {
+                test(self.bounded[prim as usize], lanes)
+            })
     }
 }
 
