@@ -32,13 +32,13 @@
 //! [`crate::explain`]). Renders use [`NoObserver`], zero-sized with empty hooks, so the render path
 //! is monomorphised to the code it had without them; the hooks only receive values computed anyway.
 
+use crate::accel::PACKET;
 use crate::color::Color;
 use crate::environment::Environment;
 use crate::explain::observer::{
     Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
 };
 pub use crate::explain::observer::{NoObserver, RayObserver};
-use crate::accel::PACKET;
 use crate::light::LightSample;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
@@ -408,13 +408,29 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 if drawn == PACKET {
                     let sample = |u| light.sample(point, u);
                     let lit = Some(light_index);
-                    self.shadowed_samples(&us, sample, lit, &mut surface, &shading, counters, &mut sum);
+                    self.shadowed_samples(
+                        &us,
+                        sample,
+                        lit,
+                        &mut surface,
+                        &shading,
+                        counters,
+                        &mut sum,
+                    );
                     drawn = 0;
                 }
             }
             let sample = |u| light.sample(point, u);
             let lit = Some(light_index);
-            self.shadowed_samples(&us[..drawn], sample, lit, &mut surface, &shading, counters, &mut sum);
+            self.shadowed_samples(
+                &us[..drawn],
+                sample,
+                lit,
+                &mut surface,
+                &shading,
+                counters,
+                &mut sum,
+            );
             total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
@@ -434,12 +450,28 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 drawn += 1;
                 if drawn == PACKET {
                     let sample = |u| group.sample(point, u, ke);
-                    self.shadowed_samples(&us, sample, None, &mut surface, &shading, counters, &mut sum);
+                    self.shadowed_samples(
+                        &us,
+                        sample,
+                        None,
+                        &mut surface,
+                        &shading,
+                        counters,
+                        &mut sum,
+                    );
                     drawn = 0;
                 }
             }
             let sample = |u| group.sample(point, u, ke);
-            self.shadowed_samples(&us[..drawn], sample, None, &mut surface, &shading, counters, &mut sum);
+            self.shadowed_samples(
+                &us[..drawn],
+                sample,
+                None,
+                &mut surface,
+                &shading,
+                counters,
+                &mut sum,
+            );
             total += sum / count as f32;
         }
         if let Some(environment) = self.scene.environment() {
@@ -541,12 +573,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                     blocked,
                 });
                 if blocked {
-                    self.observer.light_sample(&light_record(
-                        s,
-                        cosine,
-                        shadow,
-                        Some(Color::ZERO),
-                    ));
+                    self.observer
+                        .light_sample(&light_record(s, cosine, shadow, Some(Color::ZERO)));
                     *sum += Color::ZERO;
                     continue;
                 }

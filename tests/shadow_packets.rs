@@ -113,7 +113,9 @@ fn check(scene: &Scene, name: &str, points: usize, seed: u64) -> (usize, usize) 
 }
 
 fn example(name: &str) -> Option<Scene> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name);
     match glint::load_scene(&path) {
         Ok(scene) => Some(scene),
         // bunny.toml needs scripts/fetch-assets.sh; the others always load
@@ -249,5 +251,8 @@ fn packets_answer_like_single_rays_through_cut_outs_and_motion() {
     std::fs::write(&path, text).unwrap();
     let scene = glint::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
     let (blocked, free) = check(&scene, "mixed", 3000, 7);
-    assert!(blocked > 100 && free > 100, "{blocked} blocked, {free} free");
+    assert!(
+        blocked > 100 && free > 100,
+        "{blocked} blocked, {free} free"
+    );
 }

@@ -5,10 +5,10 @@
 //! eight objects a ray enters and only those are intersected, nearest box first.
 
 use super::build::{build_binary, BuildOptions, PrimRef};
+use super::packet::{self, PACKET};
 use super::wide::{
     self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
 };
-use super::packet::{self, PACKET};
 use super::Aabb;
 use crate::math::Ray;
 

@@ -102,7 +102,8 @@ pub(super) fn any_hit<K: NodeKernels>(
                     remaining &= remaining - 1;
                     // SAFETY: `lane` is in `active`, a subset of `lanes`, whose rays were made.
                     let ray = unsafe { traversal[lane].assume_init_ref() };
-                    let mask = K::hit_children(node, ray, t_max[lane], &mut entry) & node.used_mask();
+                    let mask =
+                        K::hit_children(node, ray, t_max[lane], &mut entry) & node.used_mask();
                     let mut visited = visited_children(node, mask, &entry, t_max[lane]);
                     while visited != 0 {
                         let slot = visited.trailing_zeros() as usize;
@@ -183,7 +184,14 @@ mod tests {
 
     /// Which (primitive, lane) pairs a packet and eight single rays visit, with a leaf test that
     /// blocks by a fixed hash of the pair (`blocks_one_in` 0: never).
-    fn compare<K: NodeKernels>(bvh: &Bvh, rays: &[Ray; PACKET], t_max: &[f32; PACKET], lanes: u32, seed: u64, blocks_one_in: u64) {
+    fn compare<K: NodeKernels>(
+        bvh: &Bvh,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        seed: u64,
+        blocks_one_in: u64,
+    ) {
         let blocks = |prim: u32, lane: usize| {
             blocks_one_in != 0
                 && (seed ^ (prim as u64).wrapping_mul(0x9e37_79b9) ^ (lane as u64) << 40)
@@ -214,7 +222,12 @@ mod tests {
                 single_visits.push(prim);
                 blocks(prim, lane)
             });
-            assert_eq!(blocked & (1 << lane) != 0, single, "lane {lane}: {:?}", rays[lane]);
+            assert_eq!(
+                blocked & (1 << lane) != 0,
+                single,
+                "lane {lane}: {:?}",
+                rays[lane]
+            );
             if !single {
                 // unblocked: both traversals visit every reachable leaf, and the same ones
                 let mut packet: Vec<u32> = packet_visits
@@ -238,7 +251,14 @@ mod tests {
             for trial in 0..200 {
                 let (rays, t_max) = random_packet(&mut rng);
                 let lanes = (rng.next_u64() as u32 & 0xff) | 1;
-                compare::<K>(&bvh, &rays, &t_max, lanes, trial, [0, 1, 3, 8][trial as usize % 4]);
+                compare::<K>(
+                    &bvh,
+                    &rays,
+                    &t_max,
+                    lanes,
+                    trial,
+                    [0, 1, 3, 8][trial as usize % 4],
+                );
             }
         }
     }
@@ -311,8 +331,14 @@ mod tests {
         let (rays, t_max) = random_packet(&mut TestRng::new(3));
         let bvh = Bvh::build(&[Aabb::new(Vec3::splat(-10.0), Vec3::splat(10.0))]);
         assert_eq!(bvh.any_hit_packet(&rays, &t_max, 0, |_, lanes| lanes), 0);
-        assert_eq!(bvh.any_hit_packet(&rays, &t_max, 0b101, |_, lanes| lanes), 0b101);
+        assert_eq!(
+            bvh.any_hit_packet(&rays, &t_max, 0b101, |_, lanes| lanes),
+            0b101
+        );
         let empty = Bvh::build(&[]);
-        assert_eq!(empty.any_hit_packet(&rays, &t_max, 0xff, |_, lanes| lanes), 0);
+        assert_eq!(
+            empty.any_hit_packet(&rays, &t_max, 0xff, |_, lanes| lanes),
+            0
+        );
     }
 }

@@ -40,7 +40,12 @@ impl<'a> PacketRays<'a> {
     /// The rays of the lanes in `lanes` (at most [`PACKET`]); the other lanes are never tested.
     /// `use_avx2`: take the AVX2 kernels (only honoured where the CPU has AVX2 and FMA).
     #[inline]
-    pub fn new(rays: &'a [Ray; PACKET], t_max: &'a [f32; PACKET], lanes: u32, use_avx2: bool) -> Self {
+    pub fn new(
+        rays: &'a [Ray; PACKET],
+        t_max: &'a [f32; PACKET],
+        lanes: u32,
+        use_avx2: bool,
+    ) -> Self {
         let mut origin = [[0.0; PACKET]; 3];
         let mut direction = [[0.0; PACKET]; 3];
         let lanes = lanes & ((1 << PACKET) - 1);
@@ -102,9 +107,7 @@ impl<'a> PacketRays<'a> {
             // SAFETY: as above.
             return unsafe { avx2::triangle(self, &shear, triangle.vertices, lanes) };
         }
-        self.each_lane(lanes, |ray, t_max| {
-            triangle.intersect(ray, t_max).is_some()
-        })
+        self.each_lane(lanes, |ray, t_max| triangle.intersect(ray, t_max).is_some())
     }
 
     #[inline(always)]
@@ -189,10 +192,7 @@ mod avx2 {
         let b = _mm256_xor_ps(dot(f, d), sign);
         let ba = _mm256_div_ps(b, a);
         let perpendicular = [0, 1, 2].map(|k| _mm256_add_ps(f[k], _mm256_mul_ps(d[k], ba)));
-        let discriminant = _mm256_mul_ps(
-            a,
-            _mm256_sub_ps(r2, dot(perpendicular, perpendicular)),
-        );
+        let discriminant = _mm256_mul_ps(a, _mm256_sub_ps(r2, dot(perpendicular, perpendicular)));
         // `discriminant < 0` returns early in the scalar test; NaN goes on
         let go_on = _mm256_cmp_ps::<_CMP_NLT_UQ>(discriminant, _mm256_setzero_ps());
         let root = _mm256_sqrt_ps(discriminant);
@@ -222,7 +222,8 @@ mod avx2 {
     #[inline(always)]
     unsafe fn sheared(shear: &ShearPlanes, p: Vec3) -> [__m256; 3] {
         let component = |k: usize| {
-            let select = |choice: usize| _mm256_loadu_ps(shear.select[k][choice].as_ptr() as *const f32);
+            let select =
+                |choice: usize| _mm256_loadu_ps(shear.select[k][choice].as_ptr() as *const f32);
             let one = _mm256_blendv_ps(_mm256_set1_ps(p.x), _mm256_set1_ps(p.y), select(0));
             let value = _mm256_blendv_ps(one, _mm256_set1_ps(p.z), select(1));
             _mm256_sub_ps(value, load(&shear.origin[k]))
@@ -363,7 +364,11 @@ mod tests {
         (rays, t_max)
     }
 
-    fn compare(mut test: impl FnMut(&mut PacketRays, u32) -> u32, rng: &mut TestRng, aims: &[Vec3]) -> u32 {
+    fn compare(
+        mut test: impl FnMut(&mut PacketRays, u32) -> u32,
+        rng: &mut TestRng,
+        aims: &[Vec3],
+    ) -> u32 {
         let (rays, t_max) = packets(rng, aims);
         let lanes = rng.next_u64() as u32 & 0xff;
         let portable = test(&mut PacketRays::new(&rays, &t_max, lanes, false), lanes);
@@ -384,7 +389,12 @@ mod tests {
             };
             // aims at the silhouette graze the sphere
             let aims: Vec<Vec3> = (0..6)
-                .map(|k| sphere.center + [Vec3::X, Vec3::Y, Vec3::Z][k % 3] * sphere.radius * if k < 3 { 1.0 } else { 0.5 })
+                .map(|k| {
+                    sphere.center
+                        + [Vec3::X, Vec3::Y, Vec3::Z][k % 3]
+                            * sphere.radius
+                            * if k < 3 { 1.0 } else { 0.5 }
+                })
                 .collect();
             hits += compare(|rays, lanes| rays.sphere(&sphere, lanes), &mut rng, &aims);
         }
@@ -406,7 +416,11 @@ mod tests {
                 edge1 = Vec3::new(edge1.x, 0.0, 0.0);
                 edge2 = Vec3::new(0.0, 0.0, edge2.z);
             }
-            let quad = Quad { corner, edge1, edge2 };
+            let quad = Quad {
+                corner,
+                edge1,
+                edge2,
+            };
             // corners, edge midpoints and the diagonal: the edge functions' zero cases
             let aims = [
                 corner,
@@ -420,10 +434,16 @@ mod tests {
             let triangle = Triangle {
                 vertices: [corner, corner + edge1, corner + edge2],
             };
-            triangle_hits +=
-                compare(|rays, lanes| rays.triangle(&triangle, lanes), &mut rng, &aims);
+            triangle_hits += compare(
+                |rays, lanes| rays.triangle(&triangle, lanes),
+                &mut rng,
+                &aims,
+            );
         }
-        assert!(quad_hits > 2000 && triangle_hits > 1000, "{quad_hits} {triangle_hits}");
+        assert!(
+            quad_hits > 2000 && triangle_hits > 1000,
+            "{quad_hits} {triangle_hits}"
+        );
     }
 
     #[test]

@@ -89,7 +89,13 @@ mod tests {
                     continue;
                 }
                 let single = accel.occluded_kernel::<K>(&rays[lane], t_max[lane]);
-                assert_eq!(bits & (1 << lane) != 0, single, "{:?} to {}", rays[lane], t_max[lane]);
+                assert_eq!(
+                    bits & (1 << lane) != 0,
+                    single,
+                    "{:?} to {}",
+                    rays[lane],
+                    t_max[lane]
+                );
                 if single {
                     blocked += 1;
                 } else {
@@ -105,7 +111,9 @@ mod tests {
         vec![
             MeshAccel::build(&triangle_soup(&mut rng, 3, 0.5)),
             MeshAccel::build(&triangle_soup(&mut rng, 500, 0.2)),
-            MeshAccel::build(&grid_mesh(3, -1.5, |i, j| ((i * 7 + j * 3) % 5) as f32 * 0.05)),
+            MeshAccel::build(&grid_mesh(3, -1.5, |i, j| {
+                ((i * 7 + j * 3) % 5) as f32 * 0.05
+            })),
         ]
     }
 
