@@ -213,7 +213,7 @@ mod avx2 {
         let t = _mm256_blendv_ps(t1, t0, near);
         let hit = _mm256_and_ps(
             _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps()),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(&rays.t_max)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(rays.t_max)),
         );
         _mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32
     }
@@ -297,7 +297,7 @@ mod avx2 {
         let det_abs = _mm256_andnot_ps(sign, det);
         let out_of_range = _mm256_or_ps(
             _mm256_cmp_ps::<_CMP_LE_OQ>(t_signed, zero),
-            _mm256_cmp_ps::<_CMP_GE_OQ>(t_signed, _mm256_mul_ps(load(&rays.t_max), det_abs)),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(t_signed, _mm256_mul_ps(load(rays.t_max), det_abs)),
         );
         let miss = _mm256_or_ps(_mm256_or_ps(outside, flat), out_of_range);
         !(_mm256_movemask_ps(miss) as u32) & lanes
