@@ -189,6 +189,49 @@ impl Camera {
         Ray::with_time(origin, (focus_point - origin).normalize(), time)
     }
 
+    /// The rays of [`Camera::generate_ray`] for the first `count` of `N` camera samples, bit for
+    /// bit the same (lanes from `count` on are left as rays from the eye along the view
+    /// direction). A still pinhole's rays are computed one step at a time over all lanes, so that
+    /// the arithmetic vectorises (the same operations in the same order per lane, hence the same
+    /// bits: Rust never fuses them); the other cameras take one ray at a time.
+    #[inline(always)]
+    pub fn generate_rays<const N: usize>(
+        &self,
+        film: &[Vec2; N],
+        lens: &[Vec2; N],
+        time: &[f32; N],
+        count: usize,
+    ) -> [Ray; N] {
+        let mut rays = [Ray::new(self.position, self.forward); N];
+        let count = count.min(N);
+        if self.motion.is_some() || self.ortho_half_height.is_some() || self.lens_radius > 0.0 {
+            for k in 0..count {
+                rays[k] = self.generate_ray(film[k], lens[k], time[k]);
+            }
+            return rays;
+        }
+        let (mut x, mut y, mut z) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        for k in 0..N {
+            let u = (2.0 * film[k].x - 1.0) * self.tan_half_fov * self.aspect;
+            let v = (1.0 - 2.0 * film[k].y) * self.tan_half_fov;
+            // `(forward + right·u + up·v).normalize()`, spelt out as glam evaluates it
+            let dx = self.forward.x + self.right.x * u + self.up.x * v;
+            let dy = self.forward.y + self.right.y * u + self.up.y * v;
+            let dz = self.forward.z + self.right.z * u + self.up.z * v;
+            let recip = 1.0 / (dx * dx + dy * dy + dz * dz).sqrt();
+            (x[k], y[k], z[k]) = (dx * recip, dy * recip, dz * recip);
+        }
+        let open = self.shutter[1] - self.shutter[0];
+        for k in 0..count {
+            rays[k] = Ray::with_time(
+                self.position,
+                Vec3::new(x[k], y[k], z[k]),
+                self.shutter[0] + open * time[k],
+            );
+        }
+        rays
+    }
+
     /// Where a world point appears on the film (normalised `[0,1]²`), if in front of the camera.
     pub fn project(&self, point: Vec3) -> Option<Vec2> {
         let v = point - self.position;
@@ -274,6 +317,73 @@ mod tests {
             (back.direction - (Vec3::new(1.0, 0.5, 3.0) - cam.position()).normalize()).length()
                 < 1e-5
         );
+    }
+
+    /// Batches of rays equal single rays bit for bit, for every kind of camera, with film
+    /// points anywhere (also outside the film, as wide filters give) and any lens and time.
+    #[test]
+    fn ray_batches_equal_single_rays() {
+        // (a camera in keyframed motion takes the single-ray path as a whole)
+        let cameras = [
+            Camera::new(&description(), 200, 100),
+            Camera::new(
+                &CameraDescription {
+                    aperture: 0.3,
+                    ..description()
+                },
+                64,
+                48,
+            ),
+            Camera::new(
+                &CameraDescription {
+                    projection: Projection::Orthographic { height: 3.0 },
+                    ..description()
+                },
+                50,
+                70,
+            ),
+            Camera::new(
+                &CameraDescription {
+                    position: Vec3::new(1.0, 2.0, 3.0),
+                    look_at: Vec3::new(-0.3, 0.2, -1.0),
+                    fov_degrees: 33.0,
+                    shutter: [0.25, 0.75],
+                    ..description()
+                },
+                640,
+                360,
+            ),
+        ];
+        let mut state = 0x1234_5678_9abc_def1u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for camera in &cameras {
+            for round in 0..500 {
+                let film: [Vec2; 8] =
+                    std::array::from_fn(|_| Vec2::new(next() * 1.4 - 0.2, next() * 1.4 - 0.2));
+                let lens: [Vec2; 8] = std::array::from_fn(|_| Vec2::new(next(), next()));
+                let time: [f32; 8] = std::array::from_fn(|_| next());
+                let count = 1 + round % 8;
+                let rays = camera.generate_rays(&film, &lens, &time, count);
+                for k in 0..count {
+                    let single = camera.generate_ray(film[k], lens[k], time[k]);
+                    for (a, b) in [
+                        (rays[k].origin, single.origin),
+                        (rays[k].direction, single.direction),
+                    ] {
+                        assert_eq!(
+                            a.to_array().map(f32::to_bits),
+                            b.to_array().map(f32::to_bits)
+                        );
+                    }
+                    assert_eq!(rays[k].time.to_bits(), single.time.to_bits());
+                }
+            }
+        }
     }
 
     #[test]

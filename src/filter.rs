@@ -253,6 +253,20 @@ impl Filter {
         (f1(offset.x) * f1(offset.y)) as f32
     }
 
+    /// [`Filter::sample`] of each of `N` points, the same values: the filter's kind is matched
+    /// once for all of them, so that the box filter's lanes vectorise.
+    #[inline]
+    pub fn sample_lanes<const N: usize>(&self, u: &[Vec2; N]) -> [FilterSample; N] {
+        if let (None, FilterKind::Box) = (&self.table, self.kind) {
+            let r = self.radius;
+            return std::array::from_fn(|k| FilterSample {
+                offset: (2.0 * u[k] - Vec2::ONE) * r,
+                weight: 1.0,
+            });
+        }
+        std::array::from_fn(|k| self.sample(u[k]))
+    }
+
     /// Draws a pixel-sample offset from the filter for a uniform `u ∈ [0, 1)²` (the sampler's
     /// first 2-D dimension), with its weight `f/pdf`.
     #[inline]
@@ -531,6 +545,26 @@ mod tests {
         let mitchell_table = Filter::new(FilterKind::Mitchell, None).table.unwrap();
         assert_eq!(mitchell_table.nodes.len(), TABLE_SEGMENTS + 2);
         assert!(mitchell_table.segment_is_negative.iter().any(|&n| n));
+    }
+
+    #[test]
+    fn lanes_sample_like_single_points() {
+        for kind in KINDS {
+            for radius in [None, Some(0.7), Some(3.0)] {
+                let filter = Filter::new(kind, radius);
+                let points: Vec<Vec2> = uniform_points(800, 5).collect();
+                for chunk in points.chunks_exact(8) {
+                    let u: [Vec2; 8] = chunk.try_into().unwrap();
+                    let lanes = filter.sample_lanes(&u);
+                    for (k, lane) in lanes.iter().enumerate() {
+                        let single = filter.sample(u[k]);
+                        let bits = |v: Vec2| v.to_array().map(f32::to_bits);
+                        assert_eq!(bits(lane.offset), bits(single.offset), "{kind:?}");
+                        assert_eq!(lane.weight.to_bits(), single.weight.to_bits());
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -76,27 +76,48 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3
         normal
     };
     let moved = point + side * distance;
-    let away = |p: f32, o: f32| {
-        if o > 0.0 {
-            next_float_up(p)
-        } else if o < 0.0 {
-            next_float_down(p)
-        } else {
-            p
-        }
-    };
     // The ulp step follows the normal's sign, not the offset's: a point computed exactly (a quad
     // at z = 0 has a zero error bound) gets no offset, yet must still leave its plane, or the
     // ray may find its own surface at a rounding-sized t.
     Vec3::new(
-        away(moved.x, side.x),
-        away(moved.y, side.y),
-        away(moved.z, side.z),
+        step_towards_sign(moved.x, side.x),
+        step_towards_sign(moved.y, side.y),
+        step_towards_sign(moved.z, side.z),
     )
 }
 
+/// `p` moved one ulp towards `+∞` when `o > 0`, towards `−∞` when `o < 0`, and left alone when
+/// `o` is zero or NaN: `next_float_up`/`next_float_down` chosen by the sign of `o`, bit for bit
+/// (NaN stays, an infinity in the direction of the step stays, a zero of either sign steps to
+/// the smallest subnormal of `o`'s sign), but in integer selects on the bits instead of the
+/// comparisons and branches of the two functions, which cost the origin of every secondary ray
+/// a hundred instructions.
+#[inline(always)]
+fn step_towards_sign(p: f32, o: f32) -> f32 {
+    const SIGN: u32 = 0x8000_0000;
+    const INFINITY: u32 = 0x7f80_0000;
+    let (bits, o_bits) = (p.to_bits(), o.to_bits());
+    let magnitude = bits & !SIGN;
+    // `o > 0 || o < 0`: a magnitude in 1..=∞ (zero wraps to the top, NaN lies above ∞)
+    let moves = (o_bits & !SIGN).wrapping_sub(1) < INFINITY;
+    // away from zero when p and o have one sign: the magnitude grows, unless it is infinite
+    let outward = (bits ^ o_bits) & SIGN == 0;
+    let stepped = if magnitude == 0 {
+        (o_bits & SIGN) | 1
+    } else if outward {
+        bits + (magnitude != INFINITY) as u32
+    } else {
+        bits - 1
+    };
+    f32::from_bits(if moves && magnitude <= INFINITY {
+        stepped
+    } else {
+        bits
+    })
+}
+
 /// The next `f32` above `v` (`f32::next_up`, which needs a newer Rust than the crate's minimum).
-#[inline]
+#[cfg(test)]
 fn next_float_up(v: f32) -> f32 {
     if v.is_nan() || v == f32::INFINITY {
         return v;
@@ -107,7 +128,7 @@ fn next_float_up(v: f32) -> f32 {
 }
 
 /// The next `f32` below `v`.
-#[inline]
+#[cfg(test)]
 fn next_float_down(v: f32) -> f32 {
     -next_float_up(-v)
 }
@@ -245,6 +266,118 @@ mod tests {
         for v in [0.0f32, -0.0, 1.0, -1.0, 1e-40, -1e-40, 3e38] {
             assert!(next_float_up(v) > v && next_float_down(v) < v, "{v}");
             assert!(next_float_up(next_float_down(v)) == v);
+        }
+    }
+
+    /// The formula `offset_ray_origin` had before its ulp step became integer selects: the
+    /// branches of `next_float_up`/`next_float_down`, component by component.
+    fn offset_ray_origin_by_branches(
+        point: Vec3,
+        normal: Vec3,
+        error: Vec3,
+        direction: Vec3,
+    ) -> Vec3 {
+        let distance = normal.abs().dot(error);
+        let side = if normal.dot(direction) < 0.0 {
+            -normal
+        } else {
+            normal
+        };
+        let moved = point + side * distance;
+        let away = |p: f32, o: f32| {
+            if o > 0.0 {
+                next_float_up(p)
+            } else if o < 0.0 {
+                next_float_down(p)
+            } else {
+                p
+            }
+        };
+        Vec3::new(
+            away(moved.x, side.x),
+            away(moved.y, side.y),
+            away(moved.z, side.z),
+        )
+    }
+
+    #[test]
+    fn the_ulp_step_gives_the_bits_of_the_branching_formula() {
+        let specials = [
+            0.0f32,
+            -0.0,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1.0,
+            -1.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+        ];
+        for &p in &specials {
+            for &o in &specials {
+                let fast = step_towards_sign(p, o).to_bits();
+                let reference = if o > 0.0 {
+                    next_float_up(p)
+                } else if o < 0.0 {
+                    next_float_down(p)
+                } else {
+                    p
+                };
+                assert_eq!(
+                    fast,
+                    reference.to_bits(),
+                    "p {p:e} ({:#x}), o {o:e}",
+                    p.to_bits()
+                );
+            }
+        }
+        // random bit patterns (every class of float), and random geometry
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for round in 0..200_000 {
+            let mut v = || {
+                let bits = next();
+                if round % 2 == 0 {
+                    f32::from_bits(bits as u32)
+                } else {
+                    // ordinary magnitudes with the odd exact zero
+                    let x = (bits >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0;
+                    if bits % 17 == 0 {
+                        0.0
+                    } else {
+                        x * 10f32.powi((bits % 9) as i32 - 4)
+                    }
+                }
+            };
+            let (p, n, e, d) = (
+                Vec3::new(v(), v(), v()),
+                Vec3::new(v(), v(), v()),
+                Vec3::new(v(), v(), v()).abs(),
+                Vec3::new(v(), v(), v()),
+            );
+            let fast = offset_ray_origin(p, n, e, d);
+            let reference = offset_ray_origin_by_branches(p, n, e, d);
+            for axis in 0..3 {
+                // a NaN's payload depends on operand order the compiler picks, not on the formula
+                if reference[axis].is_nan() {
+                    assert!(fast[axis].is_nan(), "{p} {n} {e} {d}");
+                    continue;
+                }
+                assert_eq!(
+                    fast[axis].to_bits(),
+                    reference[axis].to_bits(),
+                    "{p} {n} {e} {d}"
+                );
+            }
         }
     }
 

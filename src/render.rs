@@ -19,7 +19,7 @@ use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
 use crate::math::Vec2;
-use crate::sampler::Sampler;
+use crate::sampler::{Sampler, LANES};
 use crate::scene::Scene;
 
 /// Edge length of a square tile in pixels.
@@ -637,39 +637,56 @@ fn render_tile<const AOV: bool>(
                     film.set_ids(pixel, pass.tracer.ids(&ray));
                 }
             }
-            for index in from..to {
-                let mut stream = sampler.pixel_sample(px, py, index);
-                let filter_sample = filter.sample(stream.next_2d());
-                let film = Vec2::new(
-                    (px as f32 + 0.5 + filter_sample.offset.x) / width,
-                    (py as f32 + 0.5 + filter_sample.offset.y) / height,
-                );
+            // the camera dimensions of up to eight samples at once (the same values as each
+            // sample's own stream), then each sample through the integrator in index order
+            let mut first = from;
+            while first < to {
+                let mut batch = sampler.pixel_batch(px, py, first, to - first);
+                first += batch.len() as u32;
+                let filter_u = batch.next_2d();
                 // unused dimensions are skipped, not drawn: the values would not change the ray
                 let lens = if uses_lens {
-                    stream.next_2d()
+                    batch.next_2d()
                 } else {
-                    stream.skip_dimensions(1);
-                    Vec2::ZERO
+                    batch.skip_dimensions(1);
+                    [Vec2::ZERO; LANES]
                 };
                 let time = if uses_time {
-                    stream.next_1d()
+                    batch.next_1d()
                 } else {
-                    stream.skip_dimensions(1);
-                    0.0
+                    batch.skip_dimensions(1);
+                    [0.0; LANES]
                 };
-                let ray = scene.camera().generate_ray(film, lens, time);
-                let rays_before = if AOV { counters.total() } else { 0 };
-                let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
-                sum.add_sample(radiance, filter_sample.weight);
-                if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
-                    let traced = pass.set.needs_trace().then(|| pass.tracer.trace(&ray));
-                    film.add_sample(
-                        pixel,
-                        traced.as_ref(),
-                        radiance,
-                        filter_sample.weight,
-                        counters.total() - rays_before,
-                    );
+                let filter_samples = filter.sample_lanes(&filter_u);
+                let film: [Vec2; LANES] = std::array::from_fn(|k| {
+                    Vec2::new(
+                        (px as f32 + 0.5 + filter_samples[k].offset.x) / width,
+                        (py as f32 + 0.5 + filter_samples[k].offset.y) / height,
+                    )
+                });
+                let rays = scene
+                    .camera()
+                    .generate_rays(&film, &lens, &time, batch.len());
+                for (lane, (ray, filter_sample)) in rays
+                    .iter()
+                    .zip(&filter_samples)
+                    .take(batch.len())
+                    .enumerate()
+                {
+                    let mut stream = batch.stream(lane);
+                    let rays_before = if AOV { counters.total() } else { 0 };
+                    let radiance = integrator.camera_radiance(ray, &mut stream, counters);
+                    sum.add_sample(radiance, filter_sample.weight);
+                    if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
+                        let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
+                        film.add_sample(
+                            pixel,
+                            traced.as_ref(),
+                            radiance,
+                            filter_sample.weight,
+                            counters.total() - rays_before,
+                        );
+                    }
                 }
             }
         }

@@ -30,6 +30,7 @@
 //! needs no sample count in advance and keeps its stratification for any prefix of samples, so it
 //! is the default.
 
+mod batch;
 mod hash;
 mod sobol;
 mod stratified;
@@ -39,6 +40,8 @@ use hash::{combine, mix64, unit_float};
 use serde::{Deserialize, Serialize};
 use sobol::{sobol_1d, sobol_2d, SobolSeeds};
 use stratified::{stratified_1d, stratified_2d, StrataGrid};
+
+pub use batch::{SampleBatch, LANES};
 
 /// Which point set the sampler draws from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -67,6 +70,8 @@ pub struct Sampler {
     seed: u64,
     samples_per_pixel: u32,
     pixel_grid: StrataGrid,
+    /// The hash of the seed that every pixel's key starts from.
+    seed_key: u64,
 }
 
 impl Sampler {
@@ -80,6 +85,7 @@ impl Sampler {
             seed,
             samples_per_pixel,
             pixel_grid: StrataGrid::for_count(samples_per_pixel),
+            seed_key: mix64(seed ^ 0x243f_6a88_85a3_08d3),
         }
     }
 
@@ -105,12 +111,28 @@ impl Sampler {
         let pixel = ((pixel_y as u64) << 32) | pixel_x as u64;
         SampleStream {
             kind: self.kind,
-            pixel_key: combine(mix64(self.seed ^ 0x243f_6a88_85a3_08d3), pixel),
+            pixel_key: combine(self.seed_key, pixel),
             sample_index,
             samples_per_pixel: self.samples_per_pixel,
             pixel_grid: self.pixel_grid,
             dimension: 0,
         }
+    }
+}
+
+impl Sampler {
+    /// Samples `first_index .. first_index + count` of pixel `(pixel_x, pixel_y)` together
+    /// (`count` clamped to `1..=`[`LANES`]), starting at dimension 0: the same values as their
+    /// [`Sampler::pixel_sample`] streams, drawn one dimension at a time for all of them.
+    #[inline]
+    pub fn pixel_batch(
+        &self,
+        pixel_x: u32,
+        pixel_y: u32,
+        first_index: u32,
+        count: u32,
+    ) -> SampleBatch {
+        SampleBatch::new(self.pixel_sample(pixel_x, pixel_y, first_index), count)
     }
 }
 
