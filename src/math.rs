@@ -79,19 +79,27 @@ pub fn offset_ray_origin(point: Vec3, normal: Vec3, error: Vec3, direction: Vec3
     // The ulp step follows the normal's sign, not the offset's: a point computed exactly (a quad
     // at z = 0 has a zero error bound) gets no offset, yet must still leave its plane, or the
     // ray may find its own surface at a rounding-sized t.
-    Vec3::new(
-        step_towards_sign(moved.x, side.x),
-        step_towards_sign(moved.y, side.y),
-        step_towards_sign(moved.z, side.z),
-    )
+    #[cfg(target_arch = "x86_64")]
+    {
+        step_towards_sign_sse2(moved, side)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec3::new(
+            step_towards_sign(moved.x, side.x),
+            step_towards_sign(moved.y, side.y),
+            step_towards_sign(moved.z, side.z),
+        )
+    }
 }
 
 /// `p` moved one ulp towards `+∞` when `o > 0`, towards `−∞` when `o < 0`, and left alone when
 /// `o` is zero or NaN: `next_float_up`/`next_float_down` chosen by the sign of `o`, bit for bit
 /// (NaN stays, an infinity in the direction of the step stays, a zero of either sign steps to
-/// the smallest subnormal of `o`'s sign), but in integer selects on the bits instead of the
-/// comparisons and branches of the two functions, which cost the origin of every secondary ray
-/// a hundred instructions.
+/// the smallest subnormal of `o`'s sign). The portable twin of [`step_towards_sign_sse2`], in
+/// integer selects on the bits; a zero takes `o`'s sign first and then steps outward like any
+/// other value.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
 #[inline(always)]
 fn step_towards_sign(p: f32, o: f32) -> f32 {
     const SIGN: u32 = 0x8000_0000;
@@ -100,20 +108,63 @@ fn step_towards_sign(p: f32, o: f32) -> f32 {
     let magnitude = bits & !SIGN;
     // `o > 0 || o < 0`: a magnitude in 1..=∞ (zero wraps to the top, NaN lies above ∞)
     let moves = (o_bits & !SIGN).wrapping_sub(1) < INFINITY;
-    // away from zero when p and o have one sign: the magnitude grows, unless it is infinite
-    let outward = (bits ^ o_bits) & SIGN == 0;
-    let stepped = if magnitude == 0 {
-        (o_bits & SIGN) | 1
-    } else if outward {
-        bits + (magnitude != INFINITY) as u32
+    let start = if magnitude == 0 { o_bits & SIGN } else { bits };
+    // towards zero when p and o differ in sign: the magnitude shrinks
+    let inward = (start ^ o_bits) & SIGN != 0;
+    let stepped = if inward {
+        start.wrapping_sub(1)
     } else {
-        bits - 1
+        start + (magnitude != INFINITY) as u32
     };
     f32::from_bits(if moves && magnitude <= INFINITY {
         stepped
     } else {
         bits
     })
+}
+
+/// [`step_towards_sign`] of the three coordinates at once in SSE2 integer lanes (every x86-64
+/// CPU has them): the branches of the scalar steps cost every secondary ray's origin about a
+/// hundred instructions.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn step_towards_sign_sse2(p: Vec3, o: Vec3) -> Vec3 {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of every x86-64 CPU; `lanes` holds the four f32s the unaligned store
+    // writes
+    unsafe {
+        let bits = _mm_castps_si128(_mm_set_ps(0.0, p.z, p.y, p.x));
+        let o_bits = _mm_castps_si128(_mm_set_ps(0.0, o.z, o.y, o.x));
+        let zero = _mm_setzero_si128();
+        let above_infinity = _mm_set1_epi32(0x7f80_0001);
+        let magnitude = _mm_and_si128(bits, _mm_set1_epi32(i32::MAX));
+        let o_magnitude = _mm_and_si128(o_bits, _mm_set1_epi32(i32::MAX));
+        // o is neither zero nor NaN, and p is not NaN (magnitudes compare as signed: they are ≥ 0)
+        let moves = _mm_and_si128(
+            _mm_cmpgt_epi32(o_magnitude, zero),
+            _mm_cmpgt_epi32(above_infinity, o_magnitude),
+        );
+        let apply = _mm_and_si128(moves, _mm_cmpgt_epi32(above_infinity, magnitude));
+        let is_zero = _mm_cmpeq_epi32(magnitude, zero);
+        let o_sign = _mm_and_si128(o_bits, _mm_set1_epi32(i32::MIN));
+        let start = _mm_or_si128(
+            _mm_and_si128(is_zero, o_sign),
+            _mm_andnot_si128(is_zero, bits),
+        );
+        // all ones (−1) where the step goes towards zero, else +1 unless the value is infinite
+        let inward = _mm_srai_epi32::<31>(_mm_xor_si128(start, o_bits));
+        let is_infinite = _mm_cmpeq_epi32(magnitude, _mm_set1_epi32(0x7f80_0000));
+        let outward_step = _mm_andnot_si128(is_infinite, _mm_set1_epi32(1));
+        let delta = _mm_or_si128(inward, _mm_andnot_si128(inward, outward_step));
+        let stepped = _mm_add_epi32(start, delta);
+        let result = _mm_castsi128_ps(_mm_or_si128(
+            _mm_and_si128(apply, stepped),
+            _mm_andnot_si128(apply, bits),
+        ));
+        let mut lanes = [0.0f32; 4];
+        _mm_storeu_ps(lanes.as_mut_ptr(), result);
+        Vec3::new(lanes[0], lanes[1], lanes[2])
+    }
 }
 
 /// The next `f32` above `v` (`f32::next_up`, which needs a newer Rust than the crate's minimum).
@@ -320,6 +371,16 @@ mod tests {
         for &p in &specials {
             for &o in &specials {
                 let fast = step_towards_sign(p, o).to_bits();
+                #[cfg(target_arch = "x86_64")]
+                {
+                    let lanes = step_towards_sign_sse2(Vec3::splat(p), Vec3::new(o, -o, o));
+                    let expected = [o, -o, o].map(|o| step_towards_sign(p, o).to_bits());
+                    assert_eq!(
+                        lanes.to_array().map(f32::to_bits),
+                        expected,
+                        "p {p:e}, o {o:e}"
+                    );
+                }
                 let reference = if o > 0.0 {
                     next_float_up(p)
                 } else if o < 0.0 {

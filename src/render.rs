@@ -18,7 +18,7 @@ use crate::aov_trace::AovTracer;
 use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
-use crate::math::Vec2;
+use crate::math::{Ray, Vec2};
 use crate::sampler::{Sampler, LANES};
 use crate::scene::Scene;
 
@@ -657,35 +657,46 @@ fn render_tile<const AOV: bool>(
                     batch.skip_dimensions(1);
                     [0.0; LANES]
                 };
-                let filter_samples = filter.sample_lanes(&filter_u);
-                let film: [Vec2; LANES] = std::array::from_fn(|k| {
-                    Vec2::new(
-                        (px as f32 + 0.5 + filter_samples[k].offset.x) / width,
-                        (py as f32 + 0.5 + filter_samples[k].offset.y) / height,
-                    )
-                });
-                let rays = scene
-                    .camera()
-                    .generate_rays(&film, &lens, &time, batch.len());
-                for (lane, (ray, filter_sample)) in rays
-                    .iter()
-                    .zip(&filter_samples)
-                    .take(batch.len())
-                    .enumerate()
-                {
+                let mut shade = |lane: usize, ray: &Ray, weight: f32| {
                     let mut stream = batch.stream(lane);
                     let rays_before = if AOV { counters.total() } else { 0 };
                     let radiance = integrator.camera_radiance(ray, &mut stream, counters);
-                    sum.add_sample(radiance, filter_sample.weight);
+                    sum.add_sample(radiance, weight);
                     if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                         let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
                         film.add_sample(
                             pixel,
                             traced.as_ref(),
                             radiance,
-                            filter_sample.weight,
+                            weight,
                             counters.total() - rays_before,
                         );
+                    }
+                };
+                let film_position = |offset: Vec2| {
+                    Vec2::new(
+                        (px as f32 + 0.5 + offset.x) / width,
+                        (py as f32 + 0.5 + offset.y) / height,
+                    )
+                };
+                if batch.len() == LANES {
+                    // a full batch: filter offsets and rays lane by lane, which vectorises
+                    let filter_samples = filter.sample_lanes(&filter_u);
+                    let film = filter_samples.map(|f| film_position(f.offset));
+                    let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
+                    for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
+                        shade(lane, ray, f.weight);
+                    }
+                } else {
+                    // the short batches of a render's first passes: one sample at a time
+                    for lane in 0..batch.len() {
+                        let f = filter.sample(filter_u[lane]);
+                        let ray = scene.camera().generate_ray(
+                            film_position(f.offset),
+                            lens[lane],
+                            time[lane],
+                        );
+                        shade(lane, &ray, f.weight);
                     }
                 }
             }

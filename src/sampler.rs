@@ -38,7 +38,7 @@ mod stratified;
 use glam::Vec2;
 use hash::{combine, mix64, unit_float};
 use serde::{Deserialize, Serialize};
-use sobol::{sobol_1d, sobol_2d, SobolSeeds};
+use sobol::{sobol_1d, sobol_2d, SobolSeeds, CHUNK};
 use stratified::{stratified_1d, stratified_2d, StrataGrid};
 
 pub use batch::{SampleBatch, LANES};
@@ -300,8 +300,12 @@ impl SampleSet2d {
     fn chunk(&self, start: u32) -> ([Vec2; sobol::CHUNK], u32) {
         let used = self.count.saturating_sub(start).min(sobol::CHUNK as u32);
         match self.rule {
-            SetRule::Sobol { first_index, seeds } if used > 1 => (
+            SetRule::Sobol { first_index, seeds } if used > CHUNK as u32 / 2 => (
                 sobol::sobol_2d_chunk(first_index.wrapping_add(start), seeds),
+                used,
+            ),
+            SetRule::Sobol { first_index, seeds } if used > 1 => (
+                sobol::sobol_2d_half_chunk(first_index.wrapping_add(start), seeds),
                 used,
             ),
             _ => {

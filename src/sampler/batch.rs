@@ -67,6 +67,10 @@ impl SampleBatch {
             SamplerKind::Sobol if self.count == 1 => {
                 points[0] = sobol_2d(self.first.sample_index, SobolSeeds::from_key(key));
             }
+            SamplerKind::Sobol if self.count as usize <= LANES / 2 => {
+                let seeds = SobolSeeds::from_key(key);
+                points = sobol::sobol_2d_half_chunk(self.first.sample_index, seeds);
+            }
             SamplerKind::Sobol => {
                 points = sobol::sobol_2d_chunk(self.first.sample_index, SobolSeeds::from_key(key));
             }

@@ -141,25 +141,52 @@ pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
     sobol_2d_lanes(first, seeds)
 }
 
+/// Points `first .. first + 4` of [`sobol_2d`] in the first half of a chunk (the rest zero): the
+/// kernel of [`sobol_2d_chunk`] four lanes wide, for sets of two to four points (an area light's
+/// shadow rays), which would waste half of the eight lanes and their table lookups.
+#[inline]
+pub(crate) fn sobol_2d_half_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
+    #[cfg(target_arch = "x86_64")]
+    if crate::accel::kernels::avx2_enabled() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { sobol_2d_half_chunk_avx2(first, seeds) };
+    }
+    widen(sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds))
+}
+
+/// A half chunk in a whole one.
+#[inline(always)]
+fn widen(half: [Vec2; CHUNK / 2]) -> [Vec2; CHUNK] {
+    let mut points = [Vec2::ZERO; CHUNK];
+    points[..CHUNK / 2].copy_from_slice(&half);
+    points
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn sobol_2d_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
     sobol_2d_lanes(first, seeds)
 }
 
-/// [`sobol_2d`] for eight consecutive indices, one step at a time over all lanes: the table
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sobol_2d_half_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
+    widen(sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds))
+}
+
+/// [`sobol_2d`] for `N` consecutive indices, one step at a time over all lanes: the table
 /// lookups apart, so that the arithmetic steps vectorise.
 #[inline(always)]
-fn sobol_2d_lanes(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    let mut reversed = [0u32; CHUNK];
+fn sobol_2d_lanes<const N: usize>(first: u32, seeds: SobolSeeds) -> [Vec2; N] {
+    let mut reversed = [0u32; N];
     for (lane, r) in reversed.iter_mut().enumerate() {
         *r = reversed_shuffled_index(first.wrapping_add(lane as u32), seeds);
     }
-    let mut dimension_1 = [0u32; CHUNK];
+    let mut dimension_1 = [0u32; N];
     for (d, &r) in dimension_1.iter_mut().zip(&reversed) {
         *d = reversed_sobol_dimension_1(r);
     }
-    let mut points = [Vec2::ZERO; CHUNK];
+    let mut points = [Vec2::ZERO; N];
     for (lane, p) in points.iter_mut().enumerate() {
         *p = scrambled_point(reversed[lane], dimension_1[lane], seeds);
     }
@@ -223,11 +250,19 @@ pub(crate) mod tests {
             let seeds = SobolSeeds::from_key(key);
             let first = if round < 1000 { round * 8 } else { key as u32 };
             let chunk = sobol_2d_chunk(first, seeds);
-            let lanes = sobol_2d_lanes(first, seeds);
+            let lanes = sobol_2d_lanes::<CHUNK>(first, seeds);
+            let half = sobol_2d_half_chunk(first, seeds);
+            let half_lanes = sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds);
             for lane in 0..CHUNK {
                 let single = sobol_2d(first.wrapping_add(lane as u32), seeds);
                 assert_eq!(chunk[lane], single, "first {first} lane {lane}");
                 assert_eq!(lanes[lane], single);
+                if lane < CHUNK / 2 {
+                    assert_eq!(half[lane], single, "first {first} lane {lane} (half)");
+                    assert_eq!(half_lanes[lane], single);
+                } else {
+                    assert_eq!(half[lane], Vec2::ZERO);
+                }
             }
         }
     }
