@@ -18,8 +18,8 @@ use crate::aov_trace::AovTracer;
 use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
-use crate::math::Vec2;
-use crate::sampler::Sampler;
+use crate::math::{Ray, Vec2};
+use crate::sampler::{Sampler, LANES};
 use crate::scene::Scene;
 
 /// Edge length of a square tile in pixels.
@@ -637,39 +637,67 @@ fn render_tile<const AOV: bool>(
                     film.set_ids(pixel, pass.tracer.ids(&ray));
                 }
             }
-            for index in from..to {
-                let mut stream = sampler.pixel_sample(px, py, index);
-                let filter_sample = filter.sample(stream.next_2d());
-                let film = Vec2::new(
-                    (px as f32 + 0.5 + filter_sample.offset.x) / width,
-                    (py as f32 + 0.5 + filter_sample.offset.y) / height,
-                );
+            // the camera dimensions of up to eight samples at once (the same values as each
+            // sample's own stream), then each sample through the integrator in index order
+            let mut first = from;
+            while first < to {
+                let mut batch = sampler.pixel_batch(px, py, first, to - first);
+                first += batch.len() as u32;
+                let filter_u = batch.next_2d();
                 // unused dimensions are skipped, not drawn: the values would not change the ray
                 let lens = if uses_lens {
-                    stream.next_2d()
+                    batch.next_2d()
                 } else {
-                    stream.skip_dimensions(1);
-                    Vec2::ZERO
+                    batch.skip_dimensions(1);
+                    [Vec2::ZERO; LANES]
                 };
                 let time = if uses_time {
-                    stream.next_1d()
+                    batch.next_1d()
                 } else {
-                    stream.skip_dimensions(1);
-                    0.0
+                    batch.skip_dimensions(1);
+                    [0.0; LANES]
                 };
-                let ray = scene.camera().generate_ray(film, lens, time);
-                let rays_before = if AOV { counters.total() } else { 0 };
-                let radiance = integrator.camera_radiance(&ray, &mut stream, counters);
-                sum.add_sample(radiance, filter_sample.weight);
-                if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
-                    let traced = pass.set.needs_trace().then(|| pass.tracer.trace(&ray));
-                    film.add_sample(
-                        pixel,
-                        traced.as_ref(),
-                        radiance,
-                        filter_sample.weight,
-                        counters.total() - rays_before,
-                    );
+                let mut shade = |lane: usize, ray: &Ray, weight: f32| {
+                    let mut stream = batch.stream(lane);
+                    let rays_before = if AOV { counters.total() } else { 0 };
+                    let radiance = integrator.camera_radiance(ray, &mut stream, counters);
+                    sum.add_sample(radiance, weight);
+                    if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
+                        let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
+                        film.add_sample(
+                            pixel,
+                            traced.as_ref(),
+                            radiance,
+                            weight,
+                            counters.total() - rays_before,
+                        );
+                    }
+                };
+                let film_position = |offset: Vec2| {
+                    Vec2::new(
+                        (px as f32 + 0.5 + offset.x) / width,
+                        (py as f32 + 0.5 + offset.y) / height,
+                    )
+                };
+                if batch.len() == LANES {
+                    // a full batch: filter offsets and rays lane by lane, which vectorises
+                    let filter_samples = filter.sample_lanes(&filter_u);
+                    let film = filter_samples.map(|f| film_position(f.offset));
+                    let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
+                    for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
+                        shade(lane, ray, f.weight);
+                    }
+                } else {
+                    // the short batches of a render's first passes: one sample at a time
+                    for lane in 0..batch.len() {
+                        let f = filter.sample(filter_u[lane]);
+                        let ray = scene.camera().generate_ray(
+                            film_position(f.offset),
+                            lens[lane],
+                            time[lane],
+                        );
+                        shade(lane, &ray, f.weight);
+                    }
                 }
             }
         }
