@@ -415,23 +415,30 @@ fn collapse_node(
     let index = nodes.len();
     nodes.push(WideNode::EMPTY);
     let mut children = [0usize; WIDTH];
+    // The surface area of each inner child, computed once when it joins (`None` for a leaf, which
+    // cannot be opened); the choice below is the same as comparing areas afresh each round.
+    let mut areas = [None::<f32>; WIDTH];
+    let openable = |child: usize| {
+        let node = &arena[child];
+        (!node.is_leaf()).then(|| node.bounds.surface_area())
+    };
     children[0] = at + 1;
     children[1] = arena[at].right_or_first as usize;
+    areas[0] = openable(children[0]);
+    areas[1] = openable(children[1]);
     let mut count = 2;
     // Open the largest inner child until there are eight: big boxes are the ones most rays enter.
     while count < WIDTH {
+        // `max_by` keeps the last of equal maxima, as the comparison over the nodes did.
         let widest = (0..count)
-            .filter(|&k| !arena[children[k]].is_leaf())
-            .max_by(|&a, &b| {
-                arena[children[a]]
-                    .bounds
-                    .surface_area()
-                    .total_cmp(&arena[children[b]].bounds.surface_area())
-            });
-        let Some(k) = widest else { break };
+            .filter_map(|k| Some((k, areas[k]?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((k, _)) = widest else { break };
         let opened = children[k];
         children[k] = opened + 1;
         children[count] = arena[opened].right_or_first as usize;
+        areas[k] = openable(children[k]);
+        areas[count] = openable(children[count]);
         count += 1;
     }
     for (slot, &child) in children[..count].iter().enumerate() {
