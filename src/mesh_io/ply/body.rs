@@ -170,10 +170,10 @@ pub(super) struct AsciiSource<'a> {
 
 impl<'a> AsciiSource<'a> {
     /// The next line with any non-whitespace content.
-    fn next_nonblank_line(&mut self) -> Option<&'a [u8]> {
+    pub(super) fn next_nonblank_line(&mut self) -> Option<&'a [u8]> {
         while self.position < self.data.len() {
             let rest = &self.data[self.position..];
-            let length = rest.iter().position(|&byte| byte == b'\n');
+            let length = memchr::memchr(b'\n', rest);
             let line = &rest[..length.unwrap_or(rest.len())];
             self.position += length.map_or(rest.len(), |length| length + 1);
             self.line += 1;

@@ -337,7 +337,7 @@ pub(super) enum VertexSlot {
 
 /// What the parser needs from the header, resolved once: roles of the vertex properties, the face
 /// list, and bounds for reserving memory.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(super) struct Layout {
     pub(super) vertex_element: usize,
     pub(super) vertex_slots: Vec<VertexSlot>,

@@ -11,12 +11,14 @@
 //! number of bytes), and each binary list's length against the bytes left.
 //!
 //! ASCII data is read one element per line, so a line with too few or too many values is an error
-//! at that line rather than a silent misalignment of everything after it.
+//! at that line rather than a silent misalignment of everything after it. Large ASCII bodies are
+//! read in runs of lines on several threads (`parallel`), with the same result.
 
 use std::path::Path;
 
 mod body;
 mod header;
+mod parallel;
 #[cfg(test)]
 mod tests;
 
@@ -29,6 +31,12 @@ pub(super) fn parse_ply(bytes: &[u8], path: &Path) -> Result<RawMesh, MeshError>
     let layout = Layout::new(&header, bytes.len(), path)?;
     match header.encoding {
         Encoding::Ascii => {
+            if parallel::worth_it(&header, &layout) {
+                let lines = parallel::LINES_PER_RUN;
+                if let Some(raw) = parallel::read_ascii_body(bytes, &header, &layout, path, lines) {
+                    return Ok(raw);
+                }
+            }
             let mut source = AsciiSource {
                 data: bytes,
                 position: header.data_offset,
