@@ -12,7 +12,7 @@
 //! time when the CPU has AVX2 and FMA) and as portable array code for every other target. Both give
 //! bit-identical answers; the AVX2 ones are about 1.5 × faster (see `docs/bench-bvh-notes.md`).
 
-use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef};
+use super::build::{advise_huge_pages, build_binary, BinaryTree, BuildOptions, PrimRef};
 use super::watertight::{RayShear, ScalarHit};
 use super::wide::{
     self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
@@ -333,17 +333,20 @@ impl MeshAccel {
             return accel;
         }
         accel.nodes.reserve(tree.prims.len() / 8 + 1);
+        advise_huge_pages(&accel.nodes);
         // The collapse only numbers the packs (one job per pack, in the order the serial packing
         // appended them); the packs themselves, which gather vertices from all over the mesh, are
         // then written in parallel, each straight into its place.
         let mut jobs: Vec<PackJob> = Vec::with_capacity(tree.prims.len() / 2 + 1);
         let mut make_leaf = |at: usize| plan_leaf(&tree, at, &mut jobs);
         wide::collapse(&tree, &mut accel.nodes, &mut make_leaf);
-        accel.packs = jobs
-            .par_iter()
+        let mut packs = Vec::with_capacity(jobs.len());
+        advise_huge_pages(&packs);
+        jobs.par_iter()
             .with_min_len(PACKS_PER_TASK)
             .map(|job| make_pack(&tree, *job, mesh))
-            .collect();
+            .collect_into_vec(&mut packs);
+        accel.packs = packs;
         accel
     }
 
