@@ -259,11 +259,14 @@ mod tests {
         }
     }
 
+    /// Rewrites data line `i` (vertex lines first, then face lines) of a test file.
+    type Mangle = dyn Fn(usize, String) -> String;
+
     /// Whatever the serial reader reports an error or a warning for, the runs give up on, so the
     /// serial reader's words are the ones the user sees.
     #[test]
     fn anything_the_serial_reader_would_report_is_left_to_it() {
-        let cases: [(&str, Box<dyn Fn(usize, String) -> String>); 5] = [
+        let cases: [(&str, Box<Mangle>); 5] = [
             (
                 "malformed value",
                 Box::new(|i, l| {
