@@ -61,7 +61,7 @@ pub fn write_exr_with_aovs(
     let image = Image::from_layer(Layer::new(
         (width as usize, height as usize),
         LayerAttributes::default(),
-        Encoding::FAST_LOSSLESS,
+        crate::image_io::EXR_ENCODING,
         AnyChannels::sort(channels.into()),
     ));
     write_atomically(path, |temporary| {

@@ -154,10 +154,14 @@ pub fn write_image(
             Ok(file.sync_all()?)
         }
         ImageFormat::Exr => {
-            exr::prelude::write_rgb_file(temporary, width as usize, height as usize, |x, y| {
+            use exr::prelude::*;
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let c = pixels[y * width as usize + x];
                 (c.x, c.y, c.z)
-            })?;
+            });
+            Image::from_encoded_channels((width as usize, height as usize), EXR_ENCODING, channels)
+                .write()
+                .to_file(temporary)?;
             // on disk before the rename, like the PNG
             Ok(std::fs::File::open(temporary).and_then(|file| file.sync_all())?)
         }
@@ -167,6 +171,15 @@ pub fn write_image(
         source,
     })
 }
+
+/// How glint's EXR files are encoded: run-length tiles of 64×64 (the exr crate's fast lossless
+/// default) in increasing line order. The default's unspecified order lets the parallel
+/// compressor write tiles as they finish, so the same pixels gave different bytes from run to
+/// run; increasing order makes the file a function of the pixels alone.
+pub(crate) const EXR_ENCODING: exr::prelude::Encoding = exr::prelude::Encoding {
+    line_order: exr::prelude::LineOrder::Increasing,
+    ..exr::prelude::Encoding::FAST_LOSSLESS
+};
 
 /// The PNG bytes of an image (8-bit sRGB).
 pub fn encode_png(width: u32, height: u32, pixels: &[Color]) -> Result<Vec<u8>, WriteError> {
@@ -236,6 +249,31 @@ mod tests {
         assert_eq!(decoded.get_pixel(0, 0).0, [0, 255, linear_to_srgb8(1e-3)]);
         // nothing temporary left behind
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn exr_bytes_depend_on_the_pixels_only() {
+        // 300×200 is 5×4 tiles of 64², compressed in parallel: with the crate's unspecified
+        // line order the tiles landed in the file in the order they finished
+        let (width, height) = (300u32, 200u32);
+        let pixels: Vec<Color> = (0..width * height)
+            .map(|i| Color::new((i % 97) as f32 * 0.25, (i / 311) as f32, (i % 7) as f32))
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let first = dir.path().join("first.exr");
+        write_image(&first, width, height, &pixels).unwrap();
+        let meta = exr::meta::MetaData::read_from_file(&first, false).unwrap();
+        assert_eq!(
+            meta.headers[0].line_order,
+            exr::prelude::LineOrder::Increasing
+        );
+        let expected = std::fs::read(&first).unwrap();
+        for round in 0..8 {
+            let again = dir.path().join(format!("again{round}.exr"));
+            write_image(&again, width, height, &pixels).unwrap();
+            assert!(std::fs::read(&again).unwrap() == expected, "round {round}");
+        }
+        assert_eq!(read_exr(&first).unwrap().2, pixels);
     }
 
     #[test]
