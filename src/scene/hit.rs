@@ -123,7 +123,7 @@ impl<'a> Closest<'a> {
 
     /// The finished hit of a traversal of `scene` along the world-space `ray`.
     #[inline]
-    pub(super) fn into_hit(&self, scene: &'a Scene, ray: &Ray) -> Option<Hit<'a>> {
+    pub(super) fn to_hit(&self, scene: &'a Scene, ray: &Ray) -> Option<Hit<'a>> {
         let c = self.hit?;
         let mut frame = Frame {
             scene,

@@ -152,7 +152,7 @@ impl Scene {
         let mut closest = hit::Closest::new();
         self.top
             .intersect(&self.geometries, ray, t_max, None, &mut closest);
-        closest.into_hit(self, ray)
+        closest.to_hit(self, ray)
     }
 
     /// [`Scene::intersect_surfaces`], with the index of the top-level object hit.
@@ -162,7 +162,7 @@ impl Scene {
         self.top
             .intersect(&self.geometries, ray, t_max, None, &mut closest);
         let index = closest.top_index()?;
-        Some((index, closest.into_hit(self, ray)?))
+        Some((index, closest.to_hit(self, ray)?))
     }
 
     /// [`Scene::intersect`], also giving the index of the top-level object hit (in
