@@ -118,9 +118,7 @@ impl Sampler {
             dimension: 0,
         }
     }
-}
 
-impl Sampler {
     /// Samples `first_index .. first_index + count` of pixel `(pixel_x, pixel_y)` together
     /// (`count` clamped to `1..=`[`LANES`]), starting at dimension 0: the same values as their
     /// [`Sampler::pixel_sample`] streams, drawn one dimension at a time for all of them.
