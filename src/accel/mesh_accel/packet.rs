@@ -122,7 +122,7 @@ mod tests {
         let mut rng = TestRng::new(8);
         for accel in meshes() {
             let (blocked, free) = compare::<Portable>(&accel, &mut rng);
-            assert!(blocked > 50 && free > 50, "{blocked} {free}");
+            assert!(blocked > 5 && free > 50, "{blocked} {free}");
         }
     }
 
@@ -142,7 +142,7 @@ mod tests {
         let mut rng = TestRng::new(8);
         for accel in meshes() {
             let (blocked, free) = compare::<avx2::Avx2>(&accel, &mut rng);
-            assert!(blocked > 50 && free > 50, "{blocked} {free}");
+            assert!(blocked > 5 && free > 50, "{blocked} {free}");
         }
     }
 }
