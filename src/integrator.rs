@@ -519,79 +519,111 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             ks,
             shininess,
         } = *shading;
+        // a lit sample's record and value; `shadow` says what its ray found
+        let finish = |s: &LightSample, cosine: f32, shadow: ShadowTest| -> Color {
+            if shadow.blocked {
+                self.observer.light_sample(&light_record(
+                    s,
+                    cosine,
+                    Some(shadow),
+                    Some(Color::ZERO),
+                ));
+                return Color::ZERO;
+            }
+            let half = (s.wi - d).normalize_or_zero();
+            let specular = if ks == Color::ZERO {
+                Color::ZERO
+            } else {
+                ks * n.dot(half).max(0.0).powf(shininess)
+            };
+            let value = s.radiance * (kd * cosine + specular);
+            self.observer.light_sample(&LightSampleRecord {
+                diffuse: kd * cosine,
+                specular,
+                ..light_record(s, cosine, Some(shadow), Some(value))
+            });
+            value
+        };
+        let ray_towards = |surface: &mut ShadowOrigin, s: &LightSample| {
+            let origin = surface.origin(s.wi);
+            let limit = if s.distance.is_finite() {
+                shadow_ray_limit(
+                    (surface.point + s.wi * s.distance - origin).length(),
+                    surface.point + s.wi * s.distance,
+                )
+            } else {
+                f32::INFINITY
+            };
+            (Ray::with_time(origin, s.wi, surface.time), limit)
+        };
         let drawn = us.len();
-        if drawn == 0 {
-            return;
-        }
-        {
-            // lane[k] is the packet lane of lit sample k
-            let mut samples = [None::<(LightSample, f32)>; PACKET];
-            let mut lane = [usize::MAX; PACKET];
-            for (slot, &u) in samples.iter_mut().zip(us) {
-                *slot = sample(u).map(|s| (s, n.dot(s.wi)));
+        if drawn <= 1 {
+            // one sample (past the first bounce, point lights): no packet to fill, whose eight
+            // lanes would cost more to set up than the one ray
+            let Some(&u) = us.first() else { return };
+            let Some(s) = sample(u) else { return };
+            let cosine = n.dot(s.wi);
+            if cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                self.observer
+                    .light_sample(&light_record(&s, cosine, None, Some(Color::ZERO)));
+                *sum += Color::ZERO;
+                return;
             }
-            let mut packet = ShadowPacket::new();
-            for k in 0..drawn {
-                let Some((s, cosine)) = &samples[k] else {
-                    continue;
-                };
-                if *cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                    continue;
+            let (ray, limit) = ray_towards(surface, &s);
+            counters.shadow += 1;
+            let blocked = match light {
+                None => {
+                    counters.emitter += 1;
+                    self.scene.occluded(&ray, limit)
                 }
-                let origin = surface.origin(s.wi);
-                let limit = if s.distance.is_finite() {
-                    shadow_ray_limit(
-                        (surface.point + s.wi * s.distance - origin).length(),
-                        surface.point + s.wi * s.distance,
-                    )
-                } else {
-                    f32::INFINITY
-                };
-                lane[k] = packet.push(Ray::with_time(origin, s.wi, surface.time), limit);
-            }
-            counters.shadow += packet.len() as u64;
-            if light.is_none() {
-                counters.emitter += packet.len() as u64;
-            }
-            let blocked_lanes = self.scene.occluded_packet(&packet, light);
-            for k in 0..drawn {
-                let Some((s, cosine)) = &samples[k] else {
-                    continue;
-                };
-                let cosine = *cosine;
-                if lane[k] == usize::MAX {
-                    self.observer
-                        .light_sample(&light_record(s, cosine, None, Some(Color::ZERO)));
-                    *sum += Color::ZERO;
-                    continue;
-                }
-                let (ray, limit) = packet.ray(lane[k]);
-                let blocked = blocked_lanes & (1 << lane[k]) != 0;
-                let shadow = Some(ShadowTest {
-                    ray: *ray,
+                Some(light) => self.scene.occluded_towards_light(&ray, limit, light),
+            };
+            *sum += finish(
+                &s,
+                cosine,
+                ShadowTest {
+                    ray,
                     limit,
                     blocked,
-                });
-                if blocked {
-                    self.observer
-                        .light_sample(&light_record(s, cosine, shadow, Some(Color::ZERO)));
-                    *sum += Color::ZERO;
-                    continue;
-                }
-                let half = (s.wi - d).normalize_or_zero();
-                let specular = if ks == Color::ZERO {
-                    Color::ZERO
-                } else {
-                    ks * n.dot(half).max(0.0).powf(shininess)
-                };
-                let value = s.radiance * (kd * cosine + specular);
-                self.observer.light_sample(&LightSampleRecord {
-                    diffuse: kd * cosine,
-                    specular,
-                    ..light_record(s, cosine, shadow, Some(value))
-                });
-                *sum += value;
+                },
+            );
+            return;
+        }
+        // lane[k] is the packet lane of lit sample k
+        let mut samples = [None::<(LightSample, f32)>; PACKET];
+        let mut lane = [usize::MAX; PACKET];
+        for (slot, &u) in samples.iter_mut().zip(us) {
+            *slot = sample(u).map(|s| (s, n.dot(s.wi)));
+        }
+        let mut packet = ShadowPacket::new();
+        for (entry, lane) in samples.iter().zip(lane.iter_mut()).take(drawn) {
+            let Some((s, cosine)) = entry else { continue };
+            if *cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                continue;
             }
+            let (ray, limit) = ray_towards(surface, s);
+            *lane = packet.push(ray, limit);
+        }
+        counters.shadow += packet.len() as u64;
+        if light.is_none() {
+            counters.emitter += packet.len() as u64;
+        }
+        let blocked_lanes = self.scene.occluded_packet(&packet, light);
+        for (entry, &lane) in samples.iter().zip(lane.iter()).take(drawn) {
+            let Some((s, cosine)) = entry else { continue };
+            if lane == usize::MAX {
+                self.observer
+                    .light_sample(&light_record(s, *cosine, None, Some(Color::ZERO)));
+                *sum += Color::ZERO;
+                continue;
+            }
+            let (ray, limit) = packet.ray(lane);
+            let shadow = ShadowTest {
+                ray: *ray,
+                limit,
+                blocked: blocked_lanes & (1 << lane) != 0,
+            };
+            *sum += finish(s, *cosine, shadow);
         }
     }
 
