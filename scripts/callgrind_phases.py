@@ -109,7 +109,7 @@ def read_profile(path: Path) -> tuple[dict[str, int], dict[str, dict[str, int]]]
 
 # Functions that both closest-hit and shadow queries call: their cost goes to the phase of the
 # caller, in proportion to what each caller spent in them.
-SHARED = r"Shape::intersect|watertight|intersect_sheared|TriangleHit|Mesh.*::intersect"
+SHARED = r"geometry::[a-z_]+::[A-Za-z]+::intersect|Shape::intersect|watertight|intersect_sheared|TriangleHit|Mesh.*::intersect"
 
 
 def phase_of(function: str) -> str:
@@ -128,9 +128,11 @@ def phases(profile: tuple[dict[str, int], dict[str, dict[str, int]]]) -> dict[st
     for function, cost in own.items():
         callers = calls.get(function, {})
         total = sum(callers.values())
-        if re.search(SHARED, function) and total > 0:
+        if re.search(SHARED, function):
+            if total == 0:  # no call edge recorded (tail calls): count it with closest hit
+                out["closest hit"] += cost
             for caller, spent in callers.items():
-                out[phase_of(caller)] += cost * spent / total
+                out[phase_of(caller)] += cost * spent / max(total, 1)
         else:
             out[phase_of(function)] += cost
     return out
