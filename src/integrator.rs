@@ -43,7 +43,7 @@ use crate::light::LightSample;
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
-use crate::sampler::SampleStream;
+use crate::sampler::{SampleSet2d, SampleStream};
 use crate::scene::{Scene, ShadowPacket};
 
 /// Rays traced, by kind.
@@ -400,37 +400,9 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer
                 .light_begin(LightSource::Light(light_index), count);
             let set = stream.next_2d_set(count);
-            let mut sum = Color::ZERO;
-            let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
-            for u in set.points() {
-                us[drawn] = u;
-                drawn += 1;
-                if drawn == PACKET {
-                    let sample = |u| light.sample(point, u);
-                    let lit = Some(light_index);
-                    self.shadowed_samples(
-                        &us,
-                        sample,
-                        lit,
-                        &mut surface,
-                        &shading,
-                        counters,
-                        &mut sum,
-                    );
-                    drawn = 0;
-                }
-            }
             let sample = |u| light.sample(point, u);
             let lit = Some(light_index);
-            self.shadowed_samples(
-                &us[..drawn],
-                sample,
-                lit,
-                &mut surface,
-                &shading,
-                counters,
-                &mut sum,
-            );
+            let sum = self.sample_set(&set, sample, lit, &mut surface, &shading, counters);
             total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
@@ -443,35 +415,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 .light_begin(LightSource::Emitter(group.material), count);
             let set = stream.next_2d_set(count);
             // the ray stops short of the sampled point, so the emitter does not shadow itself
-            let mut sum = Color::ZERO;
-            let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
-            for u in set.points() {
-                us[drawn] = u;
-                drawn += 1;
-                if drawn == PACKET {
-                    let sample = |u| group.sample(point, u, ke);
-                    self.shadowed_samples(
-                        &us,
-                        sample,
-                        None,
-                        &mut surface,
-                        &shading,
-                        counters,
-                        &mut sum,
-                    );
-                    drawn = 0;
-                }
-            }
             let sample = |u| group.sample(point, u, ke);
-            self.shadowed_samples(
-                &us[..drawn],
-                sample,
-                None,
-                &mut surface,
-                &shading,
-                counters,
-                &mut sum,
-            );
+            let sum = self.sample_set(&set, sample, None, &mut surface, &shading, counters);
             total += sum / count as f32;
         }
         if let Some(environment) = self.scene.environment() {
@@ -492,6 +437,41 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             );
         }
         total
+    }
+
+    /// The sum of the shaded, unshadowed values of `sample(u)` over the points of `set` of one
+    /// light (`light`: its index) or emitter group (`None`), handed to
+    /// [`Integrator::shadowed_samples`] in packets of up to [`PACKET`] points, in order.
+    #[inline]
+    fn sample_set(
+        &self,
+        set: &SampleSet2d,
+        sample: impl Fn(Vec2) -> Option<LightSample> + Copy,
+        light: Option<usize>,
+        surface: &mut ShadowOrigin,
+        shading: &SampleShading,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let mut sum = Color::ZERO;
+        let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
+        for u in set.points() {
+            us[drawn] = u;
+            drawn += 1;
+            if drawn == PACKET {
+                self.shadowed_samples(&us, sample, light, surface, shading, counters, &mut sum);
+                drawn = 0;
+            }
+        }
+        self.shadowed_samples(
+            &us[..drawn],
+            sample,
+            light,
+            surface,
+            shading,
+            counters,
+            &mut sum,
+        );
+        sum
     }
 
     /// The shadow loop of [`Integrator::direct_light`] for up to [`PACKET`] points `us` of one

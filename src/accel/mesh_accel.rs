@@ -513,7 +513,11 @@ fn make_pack(tree: &BinaryTree, job: PackJob, mesh: &TriangleMesh) -> TrianglePa
     let leaf = tree.nodes[job.leaf as usize];
     let refs = &tree.prims[leaf.right_or_first as usize..][..leaf.count as usize];
     let group = &refs[job.chunk as usize * PACK..];
-    let group = &group[..group.len().min(PACK)];
+    pack_of(&group[..group.len().min(PACK)], mesh)
+}
+
+/// The pack of up to [`PACK`] triangles `group` (non-empty); a short group repeats its last one.
+fn pack_of(group: &[PrimRef], mesh: &TriangleMesh) -> TrianglePack {
     let mut pack = TrianglePack {
         vertices: [[[0.0; PACK]; 3]; 3],
         triangles: [0; PACK],

@@ -356,23 +356,9 @@ fn pack_leaf_serially(
     let leaf = tree.nodes[at];
     let refs = &tree.prims[leaf.right_or_first as usize..][..leaf.count as usize];
     let first = packs.len();
+    // what is checked is where each pack lands; a pack's contents come from the one `pack_of`
     for group in refs.chunks(PACK) {
-        let mut pack = TrianglePack {
-            vertices: [[[0.0; PACK]; 3]; 3],
-            triangles: [0; PACK],
-        };
-        for lane in 0..PACK {
-            let triangle = group[lane.min(group.len() - 1)].index();
-            let corners = mesh.triangles[triangle as usize];
-            for (k, &corner) in corners.iter().enumerate() {
-                let p: Vec3 = mesh.positions[corner as usize];
-                for axis in 0..3 {
-                    pack.vertices[k][axis][lane] = p[axis];
-                }
-            }
-            pack.triangles[lane] = triangle;
-        }
-        packs.push(pack);
+        packs.push(pack_of(group, mesh));
     }
     leaf_reference(first, packs.len() - first)
 }
