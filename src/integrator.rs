@@ -39,7 +39,7 @@ use crate::explain::observer::{
     Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
 };
 pub use crate::explain::observer::{NoObserver, RayObserver};
-use crate::light::LightSample;
+use crate::light::{LightLanes, LightSample, RectSampler};
 use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
@@ -401,8 +401,22 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 .light_begin(LightSource::Light(light_index), count);
             let set = stream.next_2d_set(count);
             let sample = |u| light.sample(point, u);
+            // a rect light's constants, made once for the several samples of a packet
+            let rect = if count > 1 {
+                light.rect_sampler()
+            } else {
+                None
+            };
             let lit = Some(light_index);
-            let sum = self.sample_set(&set, sample, lit, &mut surface, &shading, counters);
+            let sum = self.sample_set(
+                &set,
+                sample,
+                rect.as_ref(),
+                lit,
+                &mut surface,
+                &shading,
+                counters,
+            );
             total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
@@ -416,7 +430,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             let set = stream.next_2d_set(count);
             // the ray stops short of the sampled point, so the emitter does not shadow itself
             let sample = |u| group.sample(point, u, ke);
-            let sum = self.sample_set(&set, sample, None, &mut surface, &shading, counters);
+            let sum = self.sample_set(&set, sample, None, None, &mut surface, &shading, counters);
             total += sum / count as f32;
         }
         if let Some(environment) = self.scene.environment() {
@@ -441,12 +455,15 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
 
     /// The sum of the shaded, unshadowed values of `sample(u)` over the points of `set` of one
     /// light (`light`: its index) or emitter group (`None`), handed to
-    /// [`Integrator::shadowed_samples`] in packets of up to [`PACKET`] points, in order.
+    /// [`Integrator::shadowed_samples`] in packets of up to [`PACKET`] points, in order. `rect`:
+    /// the light's rect sampling constants, when `sample` is a rect light's.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn sample_set(
         &self,
         set: &SampleSet2d,
         sample: impl Fn(Vec2) -> Option<LightSample> + Copy,
+        rect: Option<&RectSampler>,
         light: Option<usize>,
         surface: &mut ShadowOrigin,
         shading: &SampleShading,
@@ -458,13 +475,16 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             us[drawn] = u;
             drawn += 1;
             if drawn == PACKET {
-                self.shadowed_samples(&us, sample, light, surface, shading, counters, &mut sum);
+                self.shadowed_samples(
+                    &us, sample, rect, light, surface, shading, counters, &mut sum,
+                );
                 drawn = 0;
             }
         }
         self.shadowed_samples(
             &us[..drawn],
             sample,
+            rect,
             light,
             surface,
             shading,
@@ -478,13 +498,16 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     /// light (`light`: its index) or one emitter group (`None`): adds the shaded, unshadowed
     /// value of each `sample(u)` to `sum`, in order. The shadow rays go through the scene as one
     /// packet ([`Scene::occluded_packet`], each answered as alone); the observer then hears of
-    /// every sample in order, as when each was traced by itself.
+    /// every sample in order, as when each was traced by itself. Several samples are drawn,
+    /// horizon-tested and given their shadow rays' far ends as lanes ([`LightLanes`]; a rect
+    /// light's, `rect`, by its vector kernel), bit for bit as one by one.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn shadowed_samples(
         &self,
         us: &[Vec2],
         sample: impl Fn(Vec2) -> Option<LightSample>,
+        rect: Option<&RectSampler>,
         light: Option<usize>,
         surface: &mut ShadowOrigin,
         shading: &SampleShading,
@@ -569,31 +592,38 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             );
             return;
         }
-        // lane[k] is the packet lane of lit sample k
-        let mut samples = [None::<(LightSample, f32)>; PACKET];
-        let mut lane = [usize::MAX; PACKET];
-        for (slot, &u) in samples.iter_mut().zip(us) {
-            *slot = sample(u).map(|s| (s, n.dot(s.wi)));
-        }
+        let mut lanes = match rect {
+            Some(rect) => LightLanes::rect(rect, surface.point, us, n, ng),
+            None => LightLanes::from_samples(us, &sample, n, ng),
+        };
+        // packet_lane[k] is the packet lane of lit sample k
+        let mut packet_lane = [usize::MAX; PACKET];
         let mut packet = ShadowPacket::new();
-        for (entry, lane) in samples.iter().zip(lane.iter_mut()).take(drawn) {
-            let Some((s, cosine)) = entry else { continue };
-            if *cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                continue;
+        if lanes.lit != 0 {
+            let first = lanes.sample(lanes.lit.trailing_zeros() as usize);
+            let origin = surface.origin(first.wi);
+            lanes.limits(surface.point, origin);
+            let mut lit = lanes.lit;
+            while lit != 0 {
+                let k = lit.trailing_zeros() as usize;
+                lit &= lit - 1;
+                let ray = Ray::with_time(origin, lanes.sample(k).wi, surface.time);
+                packet_lane[k] = packet.push(ray, lanes.limit[k]);
             }
-            let (ray, limit) = ray_towards(surface, s);
-            *lane = packet.push(ray, limit);
         }
         counters.shadow += packet.len() as u64;
         if light.is_none() {
             counters.emitter += packet.len() as u64;
         }
         let blocked_lanes = self.scene.occluded_packet(&packet, light);
-        for (entry, &lane) in samples.iter().zip(lane.iter()).take(drawn) {
-            let Some((s, cosine)) = entry else { continue };
+        for (k, &lane) in packet_lane.iter().enumerate().take(drawn) {
+            if lanes.valid & (1 << k) == 0 {
+                continue;
+            }
+            let (s, cosine) = (lanes.sample(k), lanes.cosine[k]);
             if lane == usize::MAX {
                 self.observer
-                    .light_sample(&light_record(s, *cosine, None, Some(Color::ZERO)));
+                    .light_sample(&light_record(&s, cosine, None, Some(Color::ZERO)));
                 *sum += Color::ZERO;
                 continue;
             }
@@ -603,7 +633,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 limit,
                 blocked: blocked_lanes & (1 << lane) != 0,
             };
-            *sum += finish(s, *cosine, shadow);
+            *sum += finish(&s, cosine, shadow);
         }
     }
 

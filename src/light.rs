@@ -25,6 +25,9 @@ use crate::color::Color;
 use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling;
 
+mod lanes;
+pub(crate) use lanes::{LightLanes, RectSampler};
+
 /// One sample of the light arriving at a shading point.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
@@ -107,6 +110,22 @@ impl Light {
         }
     }
 
+    /// The rect light's sampling constants, made once for many samples (`None` for other
+    /// lights).
+    #[inline]
+    pub(crate) fn rect_sampler(&self) -> Option<RectSampler> {
+        match *self {
+            Light::Rect {
+                corner,
+                edge1,
+                edge2,
+                radiance,
+                ..
+            } => Some(RectSampler::new(corner, edge1, edge2, radiance)),
+            _ => None,
+        }
+    }
+
     /// Samples the light as seen from `point`, using `u` in `[0, 1)²` for area lights. `None` when
     /// the sample cannot contribute (the point is behind a one-sided emitter, or on it).
     ///
@@ -147,12 +166,7 @@ impl Light {
                 edge2,
                 radiance,
                 ..
-            } => {
-                let target = corner + edge1 * u.x + edge2 * u.y;
-                let cross = edge1.cross(edge2);
-                let area = cross.length();
-                area_sample(point, target, cross / area, area, radiance)
-            }
+            } => RectSampler::new(corner, edge1, edge2, radiance).sample(point, u),
             Light::Disk {
                 center,
                 normal,
