@@ -41,15 +41,15 @@ impl RayShear {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let o = ray.origin;
+        let (d, o) = (padded(d), padded(ray.origin));
         RayShear {
             kz,
             kx,
             ky,
-            sx: d[kx] / d[kz],
-            sy: d[ky] / d[kz],
-            sz: 1.0 / d[kz],
-            origin: [o[kx], o[ky], o[kz]],
+            sx: d[kx & 3] / d[kz & 3],
+            sy: d[ky & 3] / d[kz & 3],
+            sz: 1.0 / d[kz & 3],
+            origin: [o[kx & 3], o[ky & 3], o[kz & 3]],
         }
     }
 
@@ -60,6 +60,13 @@ impl RayShear {
         let (ax, ay, az) = (x - self.origin[0], y - self.origin[1], z - self.origin[2]);
         (ax - self.sx * az, ay - self.sy * az, az)
     }
+}
+
+/// `v`'s coordinates and a zero: indexed by an axis `& 3`, which is always in bounds, the
+/// permutation's gathers need neither a bounds check nor `Vec3`'s three-way index match.
+#[inline(always)]
+fn padded(v: Vec3) -> [f32; 4] {
+    [v.x, v.y, v.z, 0.0]
 }
 
 /// The edge function `ax·by − ay·bx`, redone in `f64` when it rounds to zero in `f32` (the exact
@@ -106,7 +113,8 @@ impl RayShear {
     /// moved once and given to [`intersect_sheared`] for each: the values are the same either way.
     #[inline(always)]
     pub fn vertex(&self, p: Vec3) -> ShearedVertex {
-        let (x, y, z) = self.transform(p[self.kx], p[self.ky], p[self.kz]);
+        let p = padded(p);
+        let (x, y, z) = self.transform(p[self.kx & 3], p[self.ky & 3], p[self.kz & 3]);
         ShearedVertex { x, y, z }
     }
 }
