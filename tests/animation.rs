@@ -6,12 +6,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use common::cli::{glint, ok, strings};
 use glint::math::{Ray, Vec2, Vec3};
 use glint::scene::Scene;
-
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
 
 fn frame_of(toml: &str, frame: Option<u32>) -> Scene {
     glint::scene_file::parse_scene_builder_at(toml, Path::new("anim.toml"), frame)
@@ -278,27 +276,8 @@ fn bad_keyframes_are_refused_with_file_line_and_key() {
 
 // ---- through the binary ----
 
-fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(GLINT)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-#[track_caller]
-fn ok(output: Output) -> Output {
-    assert!(
-        output.status.success(),
-        "exit {:?}: {}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    output
-}
-
 fn example() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/animation.toml")
+    common::scenes::example("animation.toml")
 }
 
 const SMALL: [&str; 7] = ["--width", "24", "--height", "16", "--spp", "3", "--quiet"];
@@ -362,24 +341,14 @@ fn plan_frames_jobs_render_and_merge_to_each_frame() {
     ));
     let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
     for job in plan["jobs"].as_array().unwrap() {
-        let args: Vec<&str> = job["args"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|a| a.as_str().unwrap())
-            .collect();
+        let args = strings(&job["args"]);
         assert!(args.contains(&"--frame"));
         ok(glint(d, &[&args[..], &["--quiet"]].concat()));
     }
     for merge in plan["merges"].as_array().unwrap() {
         let frame = merge["frame"].as_u64().unwrap();
         let out = format!("plan_{frame}.png");
-        let inputs: Vec<&str> = merge["inputs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|a| a.as_str().unwrap())
-            .collect();
+        let inputs = strings(&merge["inputs"]);
         ok(glint(d, &[&["merge"], &inputs[..], &["-o", &out]].concat()));
         let single = format!("single_{frame}.png");
         let frame_text = frame.to_string();

@@ -5,10 +5,12 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
+use common::cli::{files, glint, ok, stderr};
+use common::images::{channel, read_exr_layer};
+use common::render::crop;
 use glint::aov::{Aov, AovLayer, AovSet};
-use glint::render::{render, Crop, RenderOptions, RenderState};
+use glint::render::{render, RenderOptions, RenderState};
 use glint::scene::Scene;
 
 /// An orthographic camera at z = 0 looking down −z (so every camera ray has t = distance to the
@@ -163,12 +165,7 @@ fn a_mirror_in_front_of_a_diffuse_wall_gives_the_walls_albedo_and_normal() {
 
 #[test]
 fn aovs_are_exact_across_threads_crops_and_sample_ranges() {
-    let scene = common::scene_sized(
-        &std::fs::read_to_string("examples/reflection.toml").unwrap(),
-        40,
-        24,
-        6,
-    );
+    let scene = common::scene_sized(&common::scenes::example_text("reflection.toml"), 40, 24, 6);
     let set = AovSet::all();
     let run = |threads, crop, range| {
         let options = RenderOptions {
@@ -190,17 +187,8 @@ fn aovs_are_exact_across_threads_crops_and_sample_ranges() {
     assert_eq!(a.aov, whole.aov, "sample ranges");
     assert_eq!(a.film, whole.film);
     // two crop windows (split off the tile grid)
-    let left = Crop {
-        x0: 0,
-        y0: 0,
-        x1: 13,
-        y1: 24,
-    };
-    let right = Crop {
-        x0: 13,
-        x1: 40,
-        ..left
-    };
+    let left = crop(0, 0, 13, 24);
+    let right = crop(13, 0, 40, 24);
     let mut l = run(2, Some(left), None);
     let r = run(1, Some(right), None);
     l.aov.as_mut().unwrap().merge(r.aov.as_ref().unwrap());
@@ -217,19 +205,12 @@ fn resuming_with_other_aovs_is_refused() {
     assert!(e.to_string().contains("holds the AOVs none"), "{e}");
 }
 
-fn glint(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_glint"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn the_exr_holds_every_aov_as_named_channels() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("plane.toml"), PLANE).unwrap();
-    let out = glint(
+    ok(glint(
+        dir.path(),
         &[
             "render",
             "plane.toml",
@@ -241,24 +222,9 @@ fn the_exr_holds_every_aov_as_named_channels() {
             "--stats",
             "stats.json",
         ],
-        dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let image = exr::prelude::read_first_flat_layer_from_file(dir.path().join("out.exr")).unwrap();
-    let channel = |name: &str| -> Vec<f32> {
-        let c = image
-            .layer_data
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name.to_string() == name)
-            .unwrap_or_else(|| panic!("no channel {name}"));
-        c.sample_data.values_as_f32().collect()
-    };
+    ));
+    let image = read_exr_layer(&dir.path().join("out.exr"));
+    let channel = |name: &str| channel(&image, name);
     let mut names: Vec<String> = image
         .layer_data
         .channel_data
@@ -280,7 +246,7 @@ fn the_exr_holds_every_aov_as_named_channels() {
     assert!(channel("albedo.G").iter().all(|&g| g == 0.4));
     assert!(channel("samples").iter().all(|&s| s == 4.0));
     // the beauty channels are the plain render's
-    let (_, _, beauty) = common::render_exr(PLANE, &[]);
+    let (_, _, beauty) = common::cli::render_exr(PLANE, &[]);
     let r = channel("R");
     assert!(beauty.iter().zip(&r).all(|(c, &r)| c.x == r));
     // --stats lists the ids
@@ -297,7 +263,8 @@ fn the_exr_holds_every_aov_as_named_channels() {
 fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("plane.toml"), PLANE).unwrap();
-    let out = glint(
+    ok(glint(
+        dir.path(),
         &[
             "render",
             "plane.toml",
@@ -309,13 +276,7 @@ fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
             "--heatmap",
             "heat.png",
         ],
-        dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ));
     for name in ["albedo", "normal", "depth", "object", "cost"] {
         let path = dir.path().join(format!("out.{name}.png"));
         let image = image::open(&path).unwrap().to_rgb8();
@@ -330,6 +291,7 @@ fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
     assert!(heat.height() > 6, "the legend sits under the image");
     // a bad heat map name is refused before rendering
     let bad = glint(
+        dir.path(),
         &[
             "render",
             "plane.toml",
@@ -338,13 +300,12 @@ fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
             "--heatmap",
             "heat.jpg",
         ],
-        dir.path(),
     );
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("the heat map is a PNG"));
     assert!(!dir.path().join("b.png").exists());
     // an unknown AOV names the known ones
-    let bad = glint(&["render", "plane.toml", "--aov", "albedo,zz"], dir.path());
+    let bad = glint(dir.path(), &["render", "plane.toml", "--aov", "albedo,zz"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown AOV `zz`"));
 }
@@ -352,18 +313,19 @@ fn a_png_output_gets_one_file_per_aov_and_the_heat_map() {
 #[test]
 fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = std::fs::read_to_string("examples/reflection.toml").unwrap();
+    let scene = common::scenes::example_text("reflection.toml");
     std::fs::write(dir.path().join("s.toml"), scene).unwrap();
     let common_args = [
         "render", "s.toml", "--quiet", "--width", "48", "--height", "32", "--spp", "8", "--aov",
         "all",
     ];
     let whole = glint(
-        &[&common_args[..], &["-o", "whole.exr"]].concat(),
         dir.path(),
+        &[&common_args[..], &["-o", "whole.exr"]].concat(),
     );
     assert!(whole.status.success());
     let stopped = glint(
+        dir.path(),
         &[
             &common_args[..],
             &[
@@ -376,11 +338,11 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
             ],
         ]
         .concat(),
-        dir.path(),
     );
     assert_eq!(stopped.status.code(), Some(130));
     // resuming without the AOVs is refused with a message naming them
     let refused = glint(
+        dir.path(),
         &[
             "render",
             "s.toml",
@@ -396,11 +358,11 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
             "--resume",
             "part.exr.ckpt",
         ],
-        dir.path(),
     );
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("AOVs"));
     let resumed = glint(
+        dir.path(),
         &[
             &common_args[..],
             &[
@@ -413,13 +375,8 @@ fn an_interrupted_render_with_aovs_resumes_to_the_same_bytes() {
             ],
         ]
         .concat(),
-        dir.path(),
     );
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
-    );
+    ok(resumed);
     assert_eq!(
         std::fs::read(dir.path().join("whole.exr")).unwrap(),
         std::fs::read(dir.path().join("part.exr")).unwrap()
@@ -432,24 +389,21 @@ fn previews_rewrite_the_output_and_end_with_the_final_image() {
     std::fs::write(dir.path().join("plane.toml"), PLANE).unwrap();
     let run = |out: &str, extra: &[&str]| {
         let o = glint(
+            dir.path(),
             &[
                 &["render", "plane.toml", "--quiet", "-o", out, "--spp", "64"][..],
                 extra,
             ]
             .concat(),
-            dir.path(),
         );
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        ok(o);
         std::fs::read(dir.path().join(out)).unwrap()
     };
     let plain = run("a.exr", &[]);
     let previewed = run("b.exr", &["--preview-every", "0.000001"]);
     assert_eq!(plain, previewed);
     // no temporary left behind
-    let names: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let names = files(dir.path());
     assert!(names.iter().all(|n| !n.contains(".tmp-")), "{names:?}");
 }
 
@@ -487,19 +441,19 @@ const PARTS: &str = r#"
 "#;
 
 fn succeed(args: &[&str], dir: &Path) {
-    let out = glint(args, dir);
+    let out = glint(dir, args);
     assert!(
         out.status.success(),
         "glint {}: {}",
         args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
+        stderr(&out)
     );
 }
 
 fn fail(args: &[&str], dir: &Path) -> String {
-    let out = glint(args, dir);
+    let out = glint(dir, args);
     assert_eq!(out.status.code(), Some(2), "glint {}", args.join(" "));
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    stderr(&out)
 }
 
 #[test]
@@ -570,19 +524,8 @@ fn merged_parts_with_aovs_give_the_bytes_of_one_render() {
         "sample ranges"
     );
     // the EXR has every AOV channel, and they vary (the test is not vacuous)
-    let image = exr::prelude::read_first_flat_layer_from_file(d.join("samples.exr")).unwrap();
-    let channel = |name: &str| -> Vec<f32> {
-        image
-            .layer_data
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name.to_string() == name)
-            .unwrap_or_else(|| panic!("no channel {name}"))
-            .sample_data
-            .values_as_f32()
-            .collect()
-    };
+    let image = read_exr_layer(&d.join("samples.exr"));
+    let channel = |name: &str| channel(&image, name);
     assert!(
         channel("Z").iter().any(|z| z.is_infinite()) && channel("Z").iter().any(|z| z.is_finite())
     );

@@ -3,13 +3,14 @@
 //! `tests/bad-input/valid/`: hostile but valid scenes (extreme values at the edge of `f32`) that
 //! must render to finite images.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use common::cli::GLINT;
 use serde::Deserialize;
-
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -5,9 +5,8 @@
 mod common;
 
 use std::path::Path;
-use std::process::Output;
 
-use common::glint;
+use common::cli::{assert_status, files, glint, one_line_error, stdout, workspace};
 
 /// A small, quick scene: a lit sphere on a floor.
 const SCENE: &str = r#"
@@ -40,39 +39,6 @@ center = [0, 0.5, 0]
 radius = 0.5
 material = "white"
 "#;
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn workspace(scene: &str) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
-    dir
-}
-
-/// Asserts exit status 2 and exactly one stderr line starting `glint: error:`; returns it.
-#[track_caller]
-fn one_line_error(out: &Output) -> String {
-    let message = stderr(out);
-    assert_eq!(out.status.code(), Some(2), "{message}");
-    assert_eq!(message.lines().count(), 1, "{message:?}");
-    assert!(message.starts_with("glint: error: "), "{message:?}");
-    message
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 #[test]
 fn negative_and_out_of_range_sizes_are_one_line_with_glints_range() {
@@ -141,7 +107,7 @@ fn threads_zero_means_one_per_core_and_gives_the_same_image() {
                 "--quiet",
             ],
         );
-        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        assert_status(&out, 0);
     }
     assert_eq!(
         std::fs::read(ws.path().join("zero.png")).unwrap(),
@@ -213,7 +179,7 @@ fn stats_report_the_whole_run_and_each_part() {
             "--quiet",
         ],
     );
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_status(&out, 0);
     let text = std::fs::read_to_string(ws.path().join("stats.json")).unwrap();
     let stats: serde_json::Value = serde_json::from_str(&text).unwrap();
     let seconds = |key: &str| {
@@ -273,7 +239,7 @@ fn a_missing_mesh_under_assets_names_the_fetch_script() {
 fn check(scene: &str) -> String {
     let ws = workspace(scene);
     let out = glint(ws.path(), &["check", "scene.toml"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_status(&out, 0);
     stdout(&out)
 }
 
@@ -391,7 +357,7 @@ fn the_minimal_scene_in_the_scene_format_guide_renders() {
         ws.path(),
         &["render", "scene.toml", "-o", "out.exr", "--quiet"],
     );
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_status(&out, 0);
     let (w, h, pixels) = glint::image_io::read_exr(&ws.path().join("out.exr")).unwrap();
     assert_eq!((w, h), (320, 240));
     // the comment's I/r² ≈ 1: kd·E peaks at 0.8 · 20 / 4.52² ≈ 0.78 where the ball faces the light

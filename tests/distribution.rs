@@ -4,10 +4,13 @@
 
 mod common;
 
-use common::{assert_close, mean_radiance, render_exr, scene};
+use common::cli::render_exr;
+use common::render::{crop, film};
+use common::scenes::{example_text, WHITE_FLOOR};
+use common::{assert_close, mean_radiance, scene};
 use glint::color::Color;
 use glint::math::{Ray, Vec3};
-use glint::render::{render, Crop, RenderOptions};
+use glint::render::RenderOptions;
 
 /// Irradiance at a point a height `c` below one corner of a parallel `a × b` rectangle of radiance
 /// `L`: `E = L/2 · [X/√(1+X²)·atan(Y/√(1+X²)) + Y/√(1+Y²)·atan(X/√(1+Y²))]`, `X = a/c`, `Y = b/c`
@@ -30,12 +33,7 @@ position = [4, 0.5, 0]
 look_at = [0, 0, 0]
 [materials.white]
 kd = [1, 1, 1]
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-{light}
+{WHITE_FLOOR}{light}
 "#
     ))
 }
@@ -216,23 +214,13 @@ material = "brushed"
 
 #[test]
 fn an_aperture_of_zero_is_exactly_the_pinhole() {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/whitted.toml"
-    ))
-    .unwrap();
+    let base = example_text("whitted.toml");
     let mut pinhole = scene(&base);
     let mut lens = scene(&base.replace("fov = 38", "fov = 38\naperture = 0\nfocus_distance = 3"));
     pinhole.set_resolution(40, 30);
     lens.set_resolution(40, 30);
-    let a = render(&pinhole, &RenderOptions::default(), None)
-        .unwrap()
-        .state
-        .film;
-    let b = render(&lens, &RenderOptions::default(), None)
-        .unwrap()
-        .state
-        .film;
+    let a = film(&pinhole, &RenderOptions::default());
+    let b = film(&lens, &RenderOptions::default());
     assert_eq!(a, b);
 }
 
@@ -284,21 +272,10 @@ samples = 1
     let tan_half = (10f64).to_radians().tan();
     for depth in [5.0f32, 2.5, 10.0] {
         let lens = make(depth, 1.0);
-        let (cx, cy, rms_lens) = spot(
-            65,
-            &render(&lens, &RenderOptions::default(), None)
-                .unwrap()
-                .state
-                .film
-                .to_rgb(),
-        );
+        let (cx, cy, rms_lens) = spot(65, &film(&lens, &RenderOptions::default()).to_rgb());
         let (_, _, rms_pinhole) = spot(
             65,
-            &render(&make(depth, 0.0), &RenderOptions::default(), None)
-                .unwrap()
-                .state
-                .film
-                .to_rgb(),
+            &film(&make(depth, 0.0), &RenderOptions::default()).to_rgb(),
         );
         assert!(
             (cx - 32.5).abs() < 0.3 && (cy - 32.5).abs() < 0.3,
@@ -364,22 +341,13 @@ velocity = [4, 0, 0]
     );
     // and the camera samples the shutter uniformly: the rendered centre pixel converges too
     let small = common::scene_sized(text, 9, 9, 1024);
-    let film = render(
+    let film = film(
         &small,
         &RenderOptions {
-            crop: Some(Crop {
-                x0: 4,
-                y0: 4,
-                x1: 5,
-                y1: 5,
-            }),
+            crop: Some(crop(4, 4, 5, 5)),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
+    );
     let centre = film.pixel(4, 4).value().x;
     assert!((centre - 0.25).abs() < 0.02, "{centre}");
 }
@@ -406,29 +374,20 @@ material = "flat"
     );
     s.set_resolution(32, 32);
     // pixels across the silhouette on the middle row, right side
-    let crop = Crop {
-        x0: 16,
-        y0: 13,
-        x1: 32,
-        y1: 14,
-    };
-    let film = render(
+    let window = crop(16, 13, 32, 14);
+    let film = film(
         &s,
         &RenderOptions {
-            crop: Some(crop),
+            crop: Some(window),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
+    );
     let sphere = glint::geometry::Sphere {
         center: Vec3::ZERO,
         radius: 1.0,
     };
     let mut straddling = 0;
-    for x in crop.x0..crop.x1 {
+    for x in window.x0..window.x1 {
         // brute-force coverage on a 64 × 64 grid of camera rays through the pixel box
         let mut hits = 0;
         for j in 0..64 {
@@ -458,73 +417,40 @@ material = "flat"
 
 #[test]
 fn crops_and_sample_ranges_merge_into_the_full_render_exactly() {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/whitted.toml"
-    ))
-    .unwrap();
+    let base = example_text("whitted.toml");
     let s = common::scene_sized(&base, 48, 36, 6);
-    let full = render(&s, &RenderOptions::default(), None)
-        .unwrap()
-        .state
-        .film;
-    let left = render(
+    let full = film(&s, &RenderOptions::default());
+    let left = film(
         &s,
         &RenderOptions {
-            crop: Some(Crop {
-                x0: 0,
-                y0: 0,
-                x1: 20,
-                y1: 36,
-            }),
+            crop: Some(crop(0, 0, 20, 36)),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
-    let mut right = render(
+    );
+    let mut right = film(
         &s,
         &RenderOptions {
-            crop: Some(Crop {
-                x0: 20,
-                y0: 0,
-                x1: 48,
-                y1: 36,
-            }),
+            crop: Some(crop(20, 0, 48, 36)),
             threads: Some(1),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
+    );
     right.merge(&left);
     assert_eq!(right, full, "two crop windows");
-    let first = render(
+    let first = film(
         &s,
         &RenderOptions {
             sample_range: Some((0, 2)),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
-    let mut second = render(
+    );
+    let mut second = film(
         &s,
         &RenderOptions {
             sample_range: Some((2, 6)),
             ..Default::default()
         },
-        None,
-    )
-    .unwrap()
-    .state
-    .film;
+    );
     second.merge(&first);
     assert_eq!(second, full, "two sample ranges");
 }
@@ -535,8 +461,7 @@ fn penumbra_rms(sampler: &str, samples: u32) -> f64 {
     let make = |sampler: &str, samples: u32| {
         let text = format!(
             "[render]\nsampler = \"{sampler}\"\n[camera]\nposition = [4, 0.5, 0]\nlook_at = [0, 0, 0]\n[materials.white]\nkd = [1, 1, 1]\n\
-             [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\nmaterial = \"white\"\n\
-             [[lights]]\ntype = \"rect\"\ncorner = [-0.5, 2, -0.5]\nedge1 = [1, 0, 0]\nedge2 = [0, 0, 1]\nradiance = [4, 4, 4]\nsamples = {samples}\n\
+             {WHITE_FLOOR}[[lights]]\ntype = \"rect\"\ncorner = [-0.5, 2, -0.5]\nedge1 = [1, 0, 0]\nedge2 = [0, 0, 1]\nradiance = [4, 4, 4]\nsamples = {samples}\n\
              [[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nmaterial = \"white\"\n"
         );
         scene(&text)

@@ -3,6 +3,8 @@
 
 mod common;
 
+use common::cli::render_bytes;
+use common::scenes::WHITE_FLOOR;
 use common::{assert_close, mean_radiance, radiance_between};
 use glint::color::Color;
 use glint::math::{Ray, Vec3};
@@ -33,7 +35,10 @@ fn polygon_irradiance(x: Vec3, n: Vec3, polygon: &[Vec3], l: f64) -> f64 {
     (l / 2.0 * sum).abs()
 }
 
-const FLOOR: &str = r#"
+/// A white (kd = 1) floor, no ambient light, black background; the lamps come after it.
+fn floor() -> String {
+    format!(
+        r#"
 [render]
 background = [0, 0, 0]
 ambient = [0, 0, 0]
@@ -43,12 +48,9 @@ position = [0, 5, 5]
 look_at = [0, 0, 0]
 [materials.white]
 kd = [1, 1, 1]
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-"#;
+{WHITE_FLOOR}"#
+    )
+}
 
 /// A 2 × 2 square at height 1 over the origin, as two triangles of an OBJ mesh, wound downwards.
 const SQUARE_OBJ: &str = "v -1 1 -1\nv 1 1 -1\nv 1 1 1\nv -1 1 1\nf 1 2 3\nf 1 3 4\n";
@@ -64,7 +66,8 @@ fn square() -> [Vec3; 4] {
 
 fn lamp_scene(dir: &std::path::Path, extra_material: &str, object: &str) -> Scene {
     let toml = format!(
-        "{FLOOR}\n[materials.lamp]\nke = [3, 3, 3]\nemit_samples = 16\n{extra_material}\n{object}\n"
+        "{}\n[materials.lamp]\nke = [3, 3, 3]\nemit_samples = 16\n{extra_material}\n{object}\n",
+        floor()
     );
     scene_in(dir, &toml, &[("square.obj", SQUARE_OBJ.to_string())])
 }
@@ -200,7 +203,8 @@ fn area_and_power_sampling_agree_in_mean() {
     let mean = |sampling: &str| {
         let dir = tempfile::tempdir().unwrap();
         let toml = format!(
-            "{FLOOR}\n[materials.lamp]\n{checker}\nemit_sampling = \"{sampling}\"\nemit_samples = 16\n{object}"
+            "{}\n[materials.lamp]\n{checker}\nemit_sampling = \"{sampling}\"\nemit_samples = 16\n{object}",
+            floor()
         );
         let s = scene_in(dir.path(), &toml, &[]);
         floor_radiance(&s, Vec3::new(0.3, 0.0, 0.2))
@@ -244,11 +248,14 @@ fn shadow_rays_to_emitters_are_counted_and_blocked_by_occluders() {
 
 #[test]
 fn an_emissive_plane_is_refused_with_its_object() {
-    let toml = format!("{FLOOR}\n[materials.white2]\nke = [1, 1, 1]\n[[objects]]\ntype = \"plane\"\npoint = [0, 5, 0]\nnormal = [0, -1, 0]\nmaterial = \"white2\"\n");
+    let toml = format!("{}\n[materials.white2]\nke = [1, 1, 1]\n[[objects]]\ntype = \"plane\"\npoint = [0, 5, 0]\nnormal = [0, -1, 0]\nmaterial = \"white2\"\n", floor());
     let e = glint::scene_file::parse_scene(&toml, std::path::Path::new("test.toml")).unwrap_err();
     let text = e.to_string();
     assert!(text.contains("infinite plane cannot emit"), "{text}");
-    let toml = format!("{FLOOR}\n[materials.lamp]\nke = [1, 1, 1]\nemit_sampling = \"best\"\n");
+    let toml = format!(
+        "{}\n[materials.lamp]\nke = [1, 1, 1]\nemit_sampling = \"best\"\n",
+        floor()
+    );
     let e = glint::scene_file::parse_scene(&toml, std::path::Path::new("test.toml")).unwrap_err();
     assert!(e.to_string().contains("emit_sampling"), "{e}");
 }
@@ -258,29 +265,16 @@ fn emissive_renders_are_the_same_bytes_on_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("square.obj"), SQUARE_OBJ).unwrap();
     let toml = format!(
-        "{FLOOR}\n[materials.lamp]\nke = [3, 3, 3]\nemit_samples = 4\n\
-         [[objects]]\ntype = \"mesh\"\nfile = \"square.obj\"\nmaterial = \"lamp\"\n"
+        "{}\n[materials.lamp]\nke = [3, 3, 3]\nemit_samples = 4\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"square.obj\"\nmaterial = \"lamp\"\n",
+        floor()
     );
     std::fs::write(dir.path().join("scene.toml"), toml).unwrap();
     let render = |threads: &str| {
         let out = dir.path().join(format!("out{threads}.png"));
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-            .arg("render")
-            .arg(dir.path().join("scene.toml"))
-            .args([
-                "-o",
-                out.to_str().unwrap(),
-                "--quiet",
-                "--width",
-                "48",
-                "--height",
-                "32",
-            ])
-            .args(["--spp", "4", "--threads", threads])
-            .status()
-            .unwrap();
-        assert!(status.success());
-        std::fs::read(out).unwrap()
+        let size = ["--width", "48", "--height", "32", "--spp", "4"];
+        let extra = [&size[..], &["--threads", threads]].concat();
+        render_bytes(&dir.path().join("scene.toml"), &out, &extra)
     };
     let one = render("1");
     assert_eq!(one, render("2"));
@@ -305,8 +299,9 @@ fn a_two_colour_emissive_texture_is_seen_at_its_texels() {
     let dir = tempfile::tempdir().unwrap();
     red_blue_png(dir.path());
     let toml = format!(
-        "{FLOOR}\n{RED_BLUE_LAMP}[materials.mirror]\nkm = [1, 1, 1]\n\
-         [[objects]]\ntype = \"quad\"\ncorner = [-5, 0.5, 6]\nedge1 = [10, 0, 0]\nedge2 = [0, 0, 4]\nmaterial = \"mirror\"\n"
+        "{}\n{RED_BLUE_LAMP}[materials.mirror]\nkm = [1, 1, 1]\n\
+         [[objects]]\ntype = \"quad\"\ncorner = [-5, 0.5, 6]\nedge1 = [10, 0, 0]\nedge2 = [0, 0, 4]\nmaterial = \"mirror\"\n",
+        floor()
     );
     let s = scene_in(dir.path(), &toml, &[]);
     let red = Color::new(1.0, 0.0, 0.0);
@@ -338,7 +333,7 @@ fn a_two_colour_emissive_texture_is_seen_at_its_texels() {
 fn a_half_red_half_blue_emitter_gives_each_half_its_own_lamberts_formula() {
     let dir = tempfile::tempdir().unwrap();
     red_blue_png(dir.path());
-    let s = scene_in(dir.path(), &format!("{FLOOR}\n{RED_BLUE_LAMP}"), &[]);
+    let s = scene_in(dir.path(), &format!("{}\n{RED_BLUE_LAMP}", floor()), &[]);
     assert_eq!(s.emitters().primitive_count(), 2);
     let left = [
         Vec3::new(-1.0, 1.0, -1.0),

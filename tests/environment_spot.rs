@@ -3,6 +3,8 @@
 
 mod common;
 
+use common::images::write_png;
+use common::scenes::WHITE_FLOOR;
 use common::{assert_close, radiance_between, scene};
 use glint::color::Color;
 use glint::math::Vec3;
@@ -11,7 +13,7 @@ use glint::math::Vec3;
 /// the plane renders L with every cosine-distributed sample (no noise at all).
 #[test]
 fn a_one_over_pi_plane_under_a_uniform_environment_renders_its_radiance() {
-    let s = scene(
+    let s = scene(&format!(
         r#"
 [camera]
 position = [0, 3, 3]
@@ -23,13 +25,8 @@ samples = 8
 [materials.white]
 kd = [0.3183099, 0.3183099, 0.3183099]
 ka = [0, 0, 0]
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-"#,
-    );
+{WHITE_FLOOR}"#
+    ));
     let eye = Vec3::new(0.0, 3.0, 3.0);
     for p in [Vec3::ZERO, Vec3::new(1.0, 0.0, -2.0)] {
         assert_close(radiance_between(&s, eye, p), Color::splat(0.7), 1e-4);
@@ -43,7 +40,7 @@ material = "white"
 /// cone, zero outside the outer one, the smoothstep of the cosine between.
 #[test]
 fn spot_light_through_the_toml() {
-    let s = scene(
+    let s = scene(&format!(
         r#"
 [camera]
 position = [0, 3, 3]
@@ -59,13 +56,8 @@ inner_angle = 20
 outer_angle = 40
 color = [1, 1, 1]
 intensity = 8
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-"#,
-    );
+{WHITE_FLOOR}"#
+    ));
     let eye = Vec3::new(0.0, 3.0, 3.0);
     let light = Vec3::new(0.0, 2.0, 0.0);
     let (ci, co) = (20f32.to_radians().cos(), 40f32.to_radians().cos());
@@ -86,13 +78,6 @@ material = "white"
         let expected = 0.5 * 8.0 * f * cos / r2;
         assert_close(radiance_between(&s, eye, p), Color::splat(expected), 1e-4);
     }
-}
-
-fn write_png(path: &std::path::Path, w: u32, h: u32, rgba: Vec<u8>) {
-    image::RgbaImage::from_raw(w, h, rgba)
-        .unwrap()
-        .save(path)
-        .unwrap();
 }
 
 #[test]

@@ -5,18 +5,18 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
+use common::cli::{glint, ok};
+use common::render::{crop, film};
+use common::scenes::point_lit_white_floor;
 use glint::color::Color;
 use glint::explain::observer::{Fresnel, TracedKind};
 use glint::explain::tree::LobeRole;
 use glint::explain::{Explainer, Outcome, RayNode, SampleTree};
 use glint::film::PixelSum;
 use glint::math::Vec3;
-use glint::render::{render, Crop, RenderOptions};
+use glint::render::RenderOptions;
 use glint::scene::Scene;
-
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
 
 fn bits(c: Color) -> [u32; 3] {
     c.to_array().map(f32::to_bits)
@@ -33,17 +33,11 @@ fn surface(node: &RayNode) -> &glint::explain::tree::SurfaceRecord {
 fn rendered_sample(scene: &Scene, x: u32, y: u32, k: u32) -> PixelSum {
     let options = RenderOptions {
         threads: Some(1),
-        crop: Some(Crop {
-            x0: x,
-            y0: y,
-            x1: x + 1,
-            y1: y + 1,
-        }),
+        crop: Some(crop(x, y, x + 1, y + 1)),
         sample_range: Some((k, k + 1)),
         ..RenderOptions::default()
     };
-    let out = render(scene, &options, None).unwrap();
-    *out.state.film.pixel(x, y)
+    *film(scene, &options).pixel(x, y)
 }
 
 /// Checks one tree: every node re-evaluates to the radiance the integrator returned for it, and
@@ -125,7 +119,11 @@ fn on_every_example_the_tree_sums_to_what_the_renderer_accumulates() {
     assert!(checked >= 25 * 10, "only {checked} samples checked");
 }
 
-const SHADOWED: &str = r#"
+/// A kd 0.5 floor under the point light of intensity 8 at (0, 2, 0), ambient 0.1, seen in a
+/// narrow view from (0, 3, 3); `ball` is for a blocker.
+fn shadowed() -> String {
+    format!(
+        r#"
 [render]
 width = 9
 height = 9
@@ -139,20 +137,14 @@ fov = 5
 kd = [0.5, 0.5, 0.5]
 [materials.ball]
 kd = [0.2, 0.2, 0.2]
-[[lights]]
-type = "point"
-position = [0, 2, 0]
-intensity = 8
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-"#;
+{}"#,
+        point_lit_white_floor()
+    )
+}
 
 #[test]
 fn a_lit_plane_has_the_hand_derived_terms() {
-    let scene = common::scene(SHADOWED);
+    let scene = common::scene(&shadowed());
     let tree = Explainer::new(&scene).sample(4, 4, 1).unwrap();
     check_exact(&scene, &tree, "lit plane");
     let s = surface(&tree.root);
@@ -193,7 +185,8 @@ fn a_lit_plane_has_the_hand_derived_terms() {
 #[test]
 fn a_blocked_shadow_ray_names_its_blocker() {
     let toml = format!(
-        "{SHADOWED}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nmaterial = \"ball\"\n"
+        "{}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nmaterial = \"ball\"\n",
+        shadowed()
     );
     let scene = common::scene(&toml);
     let tree = Explainer::new(&scene).sample(4, 4, 0).unwrap();
@@ -279,24 +272,18 @@ fn a_glass_ball_splits_by_fresnel_and_weighs_the_branches() {
     common::assert_close(flat, tree.radiance, 1e-5);
 }
 
-fn glint(args: &[&str]) -> std::process::Output {
-    Command::new(GLINT).args(args).output().unwrap()
-}
-
 #[test]
 fn the_json_tree_reparses_to_the_exact_radiance() {
-    let out = glint(&[
-        "explain",
-        "examples/whitted.toml",
-        "--pixel",
-        "260,250",
-        "--json",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ok(glint(
+        Path::new("."),
+        &[
+            "explain",
+            "examples/whitted.toml",
+            "--pixel",
+            "260,250",
+            "--json",
+        ],
+    ));
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["version"], 1);
     let sample = &doc["samples"][0];
@@ -323,21 +310,19 @@ fn the_json_tree_reparses_to_the_exact_radiance() {
 fn text_and_svg_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let svg = dir.path().join("tree.svg");
-    let out = glint(&[
-        "explain",
-        "examples/whitted.toml",
-        "--pixel",
-        "250,230",
-        "--samples",
-        "2",
-        "--svg",
-        svg.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ok(glint(
+        Path::new("."),
+        &[
+            "explain",
+            "examples/whitted.toml",
+            "--pixel",
+            "250,230",
+            "--samples",
+            "2",
+            "--svg",
+            svg.to_str().unwrap(),
+        ],
+    ));
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.matches("camera ray, depth 0").count(), 2, "{text}");
     assert_eq!(text.matches("matches bit for bit").count(), 2, "{text}");
@@ -348,15 +333,18 @@ fn text_and_svg_outputs() {
     assert!(drawing.contains("<circle"), "spheres are drawn as circles");
 
     let crop = dir.path().join("crop.svg");
-    let out = glint(&[
-        "explain",
-        "examples/whitted.toml",
-        "--crop",
-        "300,200,304,203",
-        "--json",
-        "--svg",
-        crop.to_str().unwrap(),
-    ]);
+    let out = glint(
+        Path::new("."),
+        &[
+            "explain",
+            "examples/whitted.toml",
+            "--crop",
+            "300,200,304,203",
+            "--json",
+            "--svg",
+            crop.to_str().unwrap(),
+        ],
+    );
     assert!(out.status.success());
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["samples"].as_array().unwrap().len(), 12);
@@ -395,7 +383,7 @@ fn bad_requests_get_one_clear_message() {
     for (extra, message) in cases {
         let mut args = vec!["explain", "examples/whitted.toml"];
         args.extend_from_slice(extra);
-        let out = glint(&args);
+        let out = glint(Path::new("."), &args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(message), "{args:?}: {stderr}");
@@ -404,19 +392,22 @@ fn bad_requests_get_one_clear_message() {
     }
     // an SVG that cannot be written: exit 1, nothing left behind
     let target = dir.path().join("missing").join("tree.svg");
-    let out = glint(&[
-        "explain",
-        "examples/whitted.toml",
-        "--pixel",
-        "1,1",
-        "--svg",
-        target.to_str().unwrap(),
-    ]);
+    let out = glint(
+        Path::new("."),
+        &[
+            "explain",
+            "examples/whitted.toml",
+            "--pixel",
+            "1,1",
+            "--svg",
+            target.to_str().unwrap(),
+        ],
+    );
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot write"));
     assert!(!target.exists());
     // a missing scene
-    let out = glint(&["explain", "nope.toml", "--pixel", "1,1"]);
+    let out = glint(Path::new("."), &["explain", "nope.toml", "--pixel", "1,1"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
 }

@@ -6,41 +6,17 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-use common::{glint, GLINT};
+use common::cli::{files, glint, ok, refused, strings, GLINT};
+use common::render::{crop, film};
+use common::scenes::example;
 
 /// The Cornell box (area light, mirror, glass, rough metal) made small.
 const SIZE: [&str; 6] = ["--width", "40", "--height", "36", "--spp", "7"];
 
 fn cornell() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell.toml")
-}
-
-#[track_caller]
-fn ok(output: Output) -> Output {
-    assert!(
-        output.status.success(),
-        "exit {:?}: {}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    output
-}
-
-/// Exit status 2, with a one-line message containing every `needle`; returns the message.
-#[track_caller]
-fn refused(output: Output, needles: &[&str]) -> String {
-    let message = String::from_utf8_lossy(&output.stderr)
-        .trim_end()
-        .to_string();
-    assert_eq!(output.status.code(), Some(2), "{message}");
-    assert_eq!(message.lines().count(), 1, "{message}");
-    assert!(message.starts_with("glint: error: "), "{message}");
-    for needle in needles {
-        assert!(message.contains(needle), "`{needle}` not in: {message}");
-    }
-    message
+    example("cornell.toml")
 }
 
 /// `glint render` of the small Cornell box with `extra` arguments.
@@ -158,13 +134,7 @@ fn run_plan(dir: &Path, by: &str, parts: &str) -> serde_json::Value {
     args.extend(SIZE);
     let plan: serde_json::Value = serde_json::from_slice(&ok(glint(dir, &args)).stdout).unwrap();
     for job in plan["jobs"].as_array().unwrap() {
-        let job_args: Vec<&str> = job["args"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|a| a.as_str().unwrap())
-            .collect();
-        let mut with = job_args.clone();
+        let mut with = strings(&job["args"]);
         with.extend(["--quiet", "--threads", "1"]);
         ok(glint(dir, &with));
         for output in job["outputs"].as_array().unwrap() {
@@ -193,12 +163,7 @@ fn plans_by_tiles_and_by_samples_merge_exactly_and_list_their_inputs() {
         assert_eq!(jobs.len(), parts.parse::<usize>().unwrap());
         let merges = plan["merges"].as_array().unwrap();
         assert_eq!(merges.len(), 1);
-        let inputs: Vec<&str> = merges[0]["inputs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap())
-            .collect();
+        let inputs = strings(&merges[0]["inputs"]);
         assert_merges_exactly(dir, &inputs, &expected);
         for input in inputs {
             std::fs::remove_file(dir.join(input)).unwrap();
@@ -234,12 +199,7 @@ fn auto_gives_processes_several_pieces_when_parts_are_too_small_and_they_merge_e
     assert!(plan["estimated_fixed_seconds"].as_f64().unwrap() > 0.0);
     let mut outputs = Vec::new();
     for job in jobs {
-        let job_args: Vec<&str> = job["args"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|a| a.as_str().unwrap())
-            .collect();
+        let job_args = strings(&job["args"]);
         assert!(
             job_args.contains(&"--piece") && !job_args.contains(&"-o"),
             "{job}"
@@ -256,12 +216,7 @@ fn auto_gives_processes_several_pieces_when_parts_are_too_small_and_they_merge_e
         jobs[0]["outputs"][1],
         format!("part-f0000-j{:04}.glpart", jobs.len())
     );
-    let merge_inputs: Vec<&str> = plan["merges"][0]["inputs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
+    let merge_inputs = strings(&plan["merges"][0]["inputs"]);
     outputs.sort();
     assert_eq!(outputs, merge_inputs);
     let mut reference = vec!["render", scene, "-o", "reference.png", "--quiet"];
@@ -609,7 +564,7 @@ fn part_flags_are_checked_before_rendering() {
 /// gives the one-piece film exactly (the progressive passes' boundaries play no part).
 #[test]
 fn any_sample_split_and_any_crop_edge_sums_to_the_same_film() {
-    use glint::render::{render, Crop, RenderOptions};
+    use glint::render::{Crop, RenderOptions};
     let text = std::fs::read_to_string(cornell()).unwrap();
     let mut builder = glint::scene_file::parse_scene_builder(&text, &cornell()).unwrap();
     builder.settings.width = 12;
@@ -623,7 +578,7 @@ fn any_sample_split_and_any_crop_edge_sums_to_the_same_film() {
             sample_range: Some(samples),
             ..RenderOptions::default()
         };
-        render(&scene, &options, None).unwrap().state.film
+        film(&scene, &options)
     };
     let whole = piece(None, (0, 9), 2);
     for k in 1..9 {
@@ -632,49 +587,13 @@ fn any_sample_split_and_any_crop_edge_sums_to_the_same_film() {
         assert!(film == whole, "samples split at {k}");
     }
     for x in 1..12 {
-        let mut film = piece(
-            Some(Crop {
-                x0: 0,
-                y0: 0,
-                x1: x,
-                y1: 10,
-            }),
-            (0, 9),
-            1,
-        );
-        film.merge(&piece(
-            Some(Crop {
-                x0: x,
-                y0: 0,
-                x1: 12,
-                y1: 10,
-            }),
-            (0, 9),
-            2,
-        ));
+        let mut film = piece(Some(crop(0, 0, x, 10)), (0, 9), 1);
+        film.merge(&piece(Some(crop(x, 0, 12, 10)), (0, 9), 2));
         assert!(film == whole, "crop edge at x = {x}");
     }
     for y in 1..10 {
-        let mut film = piece(
-            Some(Crop {
-                x0: 0,
-                y0: y,
-                x1: 12,
-                y1: 10,
-            }),
-            (0, 9),
-            2,
-        );
-        film.merge(&piece(
-            Some(Crop {
-                x0: 0,
-                y0: 0,
-                x1: 12,
-                y1: y,
-            }),
-            (0, 9),
-            1,
-        ));
+        let mut film = piece(Some(crop(0, y, 12, 10)), (0, 9), 2);
+        film.merge(&piece(Some(crop(0, 0, 12, y)), (0, 9), 1));
         assert!(film == whole, "crop edge at y = {y}");
     }
 }
@@ -708,11 +627,7 @@ fn an_interrupted_part_render_keeps_finished_pieces_and_writes_no_unfinished_one
         message.contains("second.glpart was not written"),
         "{message}"
     );
-    let left: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert_eq!(left, vec!["first.glpart".to_string()]);
+    assert_eq!(files(dir), vec!["first.glpart".to_string()]);
 }
 
 /// Parts rendered with the portable kernels forced (`GLINT_KERNELS=portable`, the library issue's

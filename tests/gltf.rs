@@ -19,7 +19,7 @@ use glint::math::{Ray, Vec3};
 use glint::sampler::Sampler;
 use glint::scene::Scene;
 
-use common::GLINT;
+use common::cli::GLINT;
 
 fn external() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets-external")
@@ -52,7 +52,7 @@ fn render(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 }
 
 fn render_exr(file: &Path) -> (u32, u32, Vec<Color>) {
-    common::render_file_exr(file, &["--width", "64", "--height", "48"])
+    common::cli::render_file_exr(file, &["--width", "64", "--height", "48"])
 }
 
 const VALID: &[&str] = &[
@@ -388,7 +388,7 @@ fn white_quad_under_one_lux_renders_one_over_pi() {
         (scene.settings().width, scene.settings().height),
         (480, 480)
     );
-    let (w, _, pixels) = common::render_file_exr(&file, &["--width", "30", "--height", "30"]);
+    let (w, _, pixels) = common::cli::render_file_exr(&file, &["--width", "30", "--height", "30"]);
     // the quad spans x ∈ [−1, 1] of the 3-unit view: pixels 5..25 of 30
     let row = &pixels[15 * w as usize..16 * w as usize];
     assert_eq!(row[2], Color::ZERO);
@@ -486,7 +486,7 @@ geometry = "quad"
 "#;
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, toml).unwrap();
-    let (w, h, pixels) = common::render_file_exr(&path, &[]);
+    let (w, h, pixels) = common::cli::render_file_exr(&path, &[]);
     assert_eq!((w, h), (40, 20));
     // 8 × 4 units over 40 × 20 pixels: the 2 × 2 quad covers columns 15..25 and rows 5..15
     let lit = |x: usize, y: usize| pixels[y * w as usize + x].x > 0.1;

@@ -2,13 +2,14 @@
 //! portable kernels resume with the AVX2 ones to the same bytes (and the other way round), and
 //! the identity of a grouped, moving scene survives a change of BVH build parameters.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::cli::{assert_status, ok, render_command};
 use glint::checkpoint::RenderIdentity;
 use glint::scene_file::parse_scene_builder;
-
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
 
 /// A mesh (read from `quad.obj`), an instanced group that moves, a glossy material (many Sobol
 /// dimensions) and soft shadows: every vector kernel is on the path of some ray.
@@ -64,26 +65,14 @@ const QUAD_OBJ: &str = "v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\n
                         f 1 2 3\nf 1 3 4\n";
 
 fn workspace() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let dir = common::cli::workspace(SCENE);
     std::fs::write(dir.path().join("quad.obj"), QUAD_OBJ).unwrap();
     dir
 }
 
 fn run(dir: &Path, kernels: &str, output: &str, extra: &[&str]) -> Output {
-    Command::new(GLINT)
-        .current_dir(dir)
+    render_command(dir, output, extra)
         .env("GLINT_KERNELS", kernels)
-        .args([
-            "render",
-            "scene.toml",
-            "-o",
-            output,
-            "--threads",
-            "2",
-            "--quiet",
-        ])
-        .args(extra)
         .output()
         .unwrap()
 }
@@ -103,20 +92,10 @@ fn has_avx2() -> bool {
 fn interrupted_then_resumed(dir: &Path, first: &str, second: &str) -> Vec<u8> {
     let output = format!("{first}-{second}.png");
     let out = run(dir, first, &output, &["--test-cancel-after", "4"]);
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_status(&out, 130);
     let checkpoint = format!("{output}.ckpt");
     assert!(dir.join(&checkpoint).exists());
-    let out = run(dir, second, &output, &["--resume", &checkpoint]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(run(dir, second, &output, &["--resume", &checkpoint]));
     std::fs::read(dir.join(&output)).unwrap()
 }
 
@@ -127,17 +106,12 @@ fn checkpoints_move_between_the_portable_and_the_avx2_kernels_to_identical_bytes
         return;
     }
     let dir = workspace();
-    let out = run(
+    ok(run(
         dir.path(),
         "auto",
         "reference.png",
         &["--stats", "auto.json"],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ));
     let reference = std::fs::read(dir.path().join("reference.png")).unwrap();
     let stats = std::fs::read_to_string(dir.path().join("auto.json")).unwrap();
     assert!(stats.contains(r#""kernels": "avx2""#), "{stats}");

@@ -117,8 +117,8 @@ fn a_mirroring_transform_keeps_normals_outward() {
 
 #[test]
 fn instanced_glass_refracts_like_the_original() {
-    let direct = scene(
-        r#"
+    // the same sky, camera, light and floor; the ball placed directly or through a group
+    let setting = r#"
 [render]
 background = [0.2, 0.5, 0.9]
 [camera]
@@ -138,47 +138,31 @@ type = "plane"
 point = [0, -2, 0]
 normal = [0, 1, 0]
 material = "floor"
+"#;
+    let direct = scene(&format!(
+        r#"{setting}
 [[objects]]
 type = "sphere"
 center = [1, 0.5, 0]
 radius = 2
 material = "glass"
-"#,
-    );
-    let instanced = scene(
-        r#"
-[render]
-background = [0.2, 0.5, 0.9]
-[camera]
-position = [0, 0, 10]
-look_at = [0, 0, 0]
-[materials.glass]
-kt = [1, 1, 1]
-ior = 1.5
-[materials.floor]
-kd = { type = "checker", even = [1, 1, 1], odd = [0, 0, 0], size = 0.5 }
-[[lights]]
-type = "point"
-position = [0, 5, 5]
-intensity = 20
+"#
+    ));
+    let instanced = scene(&format!(
+        r#"{setting}
+[[objects]]
+type = "instance"
+geometry = "pair"
+transform = [ {{ translate = [1, 0.5, 0] }} ]
 [geometry.unit]
 type = "sphere"
 center = [0, 0, 0]
 radius = 1
 [geometry.pair]
 type = "group"
-objects = [ { type = "instance", geometry = "unit", material = "glass", transform = [ { scale = 2 } ] } ]
-[[objects]]
-type = "plane"
-point = [0, -2, 0]
-normal = [0, 1, 0]
-material = "floor"
-[[objects]]
-type = "instance"
-geometry = "pair"
-transform = [ { translate = [1, 0.5, 0] } ]
-"#,
-    );
+objects = [ {{ type = "instance", geometry = "unit", material = "glass", transform = [ {{ scale = 2 }} ] }} ]
+"#
+    ));
     let eye = Vec3::new(0.0, 0.0, 10.0);
     for target in [
         Vec3::new(1.0, 0.5, 0.0),

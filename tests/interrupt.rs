@@ -5,11 +5,13 @@
 //! damaged or foreign checkpoint is refused with exit status 2 and nothing is written; a killed
 //! process never leaves a half-written output.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const GLINT: &str = env!("CARGO_BIN_EXE_glint");
+use common::cli::{assert_status, files, render_command, stderr, workspace};
 
 /// Mirror, glass and a checkered floor: every kind of secondary ray, small enough to be quick.
 const SCENE: &str = r#"
@@ -80,9 +82,9 @@ struct Workspace {
 
 impl Workspace {
     fn new(scene: &str) -> Self {
-        let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
-        Workspace { dir }
+        Workspace {
+            dir: workspace(scene),
+        }
     }
 
     fn path(&self, name: &str) -> PathBuf {
@@ -90,20 +92,7 @@ impl Workspace {
     }
 
     fn command(&self, output: &str, extra: &[&str]) -> Command {
-        let mut command = Command::new(GLINT);
-        command
-            .current_dir(self.dir.path())
-            .args([
-                "render",
-                "scene.toml",
-                "-o",
-                output,
-                "--threads",
-                "2",
-                "--quiet",
-            ])
-            .args(extra);
-        command
+        render_command(self.dir.path(), output, extra)
     }
 
     fn run(&self, output: &str, extra: &[&str]) -> Output {
@@ -120,27 +109,10 @@ impl Workspace {
 
     /// Names in the folder other than the scene, sorted.
     fn files(&self) -> Vec<String> {
-        let mut names: Vec<String> = std::fs::read_dir(self.dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n != "scene.toml")
-            .collect();
-        names.sort();
+        let mut names = files(self.dir.path());
+        names.retain(|n| n != "scene.toml");
         names
     }
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-fn assert_status(output: &Output, status: i32) {
-    assert_eq!(
-        output.status.code(),
-        Some(status),
-        "stderr: {}",
-        stderr(output)
-    );
 }
 
 fn signal(child: &Child, name: &str) {

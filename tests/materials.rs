@@ -5,35 +5,12 @@ mod common;
 
 use std::path::Path;
 
+use common::images::{checker_alpha, write_png};
+use common::scenes::load_in;
 use common::{assert_close, radiance_between};
 use glint::color::Color;
 use glint::math::{Ray, Vec3};
 use glint::scene::Scene;
-
-fn write_png(path: &Path, w: u32, h: u32, rgba: Vec<u8>) {
-    image::RgbaImage::from_raw(w, h, rgba)
-        .unwrap()
-        .save(path)
-        .unwrap();
-}
-
-fn load(dir: &Path, text: &str) -> Scene {
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    glint::load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// A 4×4 checker of alpha: texel (i, j) is opaque when i + j is odd, cut away when even.
-fn checker_alpha(dir: &Path) {
-    let mut rgba = Vec::new();
-    for j in 0..4 {
-        for i in 0..4 {
-            let a = if (i + j) % 2 == 1 { 255 } else { 0 };
-            rgba.extend_from_slice(&[255, 255, 255, a]);
-        }
-    }
-    write_png(&dir.join("checker.png"), 4, 4, rgba);
-}
 
 /// A white floor at y = 0 under a half-transparent checker quad at y = 1 spanning
 /// x, z ∈ [−1, 1] (u = (x + 1)/2 along edge1, v = (z + 1)/2 along edge2), lit straight down
@@ -78,7 +55,7 @@ fn covered(x: f32, z: f32) -> bool {
 fn a_checker_cut_out_casts_exactly_its_covered_fraction_of_shadow() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
-    let scene = load(dir.path(), CUT_OUT_SCENE);
+    let scene = load_in(dir.path(), CUT_OUT_SCENE);
     // floor points seen from just above the floor (the eye rays do not cross the quad), one in
     // the middle of each of 16 × 16 cells: lit (1) under holes, in shadow (0) under opaque texels
     let n = 16;
@@ -108,7 +85,7 @@ fn a_checker_cut_out_casts_exactly_its_covered_fraction_of_shadow() {
 fn camera_rays_pass_through_cut_away_texels() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
-    let scene = load(dir.path(), CUT_OUT_SCENE);
+    let scene = load_in(dir.path(), CUT_OUT_SCENE);
     for (x, z) in [(-0.75, -0.75), (-0.25, -0.75), (0.3, 0.6), (0.6, 0.6)] {
         let eye = Vec3::new(x, 3.0, z);
         let c = radiance_between(&scene, eye, Vec3::new(x, 0.0, z));
@@ -125,7 +102,7 @@ fn shadows_from_a_tilted_light_fall_through_the_holes_they_cross() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
     let text = CUT_OUT_SCENE.replace("direction = [0, -1, 0]", "direction = [1, -1, 0]");
-    let scene = load(dir.path(), &text);
+    let scene = load_in(dir.path(), &text);
     let cos = std::f32::consts::FRAC_1_SQRT_2;
     for (x, z) in [
         (0.2, -0.6),
@@ -150,7 +127,7 @@ fn shadows_from_a_tilted_light_fall_through_the_holes_they_cross() {
 /// offsets, noted for the coordinator.)
 fn normal_mapped(dir: &Path, rgb: [u8; 3], direction: &str, strength: f32) -> Scene {
     write_png(&dir.join("n.png"), 1, 1, vec![rgb[0], rgb[1], rgb[2], 255]);
-    load(
+    load_in(
         dir,
         &format!(
             r#"
@@ -217,7 +194,7 @@ fn textured_ks_km_kt_and_gloss() {
         vec![0, 0, 0, 255, 255, 255, 255, 255],
     );
     let scene = |key: &str, extra: &str| {
-        load(
+        load_in(
             dir.path(),
             &format!(
                 r#"
@@ -276,15 +253,15 @@ material = "m"
 fn material_maps_change_the_scene_identity() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
-    let with = load(dir.path(), CUT_OUT_SCENE);
-    let without = load(
+    let with = load_in(dir.path(), CUT_OUT_SCENE);
+    let without = load_in(
         dir.path(),
         &CUT_OUT_SCENE.replace(
             "alpha_mask = { type = \"image\", file = \"checker.png\", filter = \"nearest\", cutoff = 0.5 }",
             "",
         ),
     );
-    let other_cutoff = load(
+    let other_cutoff = load_in(
         dir.path(),
         &CUT_OUT_SCENE.replace("cutoff = 0.5", "cutoff = 0.25"),
     );
@@ -303,7 +280,7 @@ fn material_maps_change_the_scene_identity() {
 fn the_aov_first_hit_query_passes_through_cut_outs() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
-    let s = load(dir.path(), CUT_OUT_SCENE);
+    let s = load_in(dir.path(), CUT_OUT_SCENE);
     for (x, z) in [(-0.8f32, -0.8f32), (-0.3, -0.8), (0.2, 0.7), (0.7, 0.7)] {
         let ray = Ray::new(Vec3::new(x, 5.0, z), -Vec3::Y);
         let (object, hit) = s.intersect_with_object(&ray, f32::INFINITY).unwrap();

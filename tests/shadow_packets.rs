@@ -6,9 +6,10 @@
 
 mod common;
 
+use common::images::checker_alpha;
+use common::scenes::load_in;
 use glint::math::{Ray, Vec2, Vec3};
 use glint::scene::{Scene, ShadowPacket};
-use std::path::Path;
 
 /// SplitMix64, for reproducible rays.
 struct Rng(u64);
@@ -113,10 +114,7 @@ fn check(scene: &Scene, name: &str, points: usize, seed: u64) -> (usize, usize) 
 }
 
 fn example(name: &str) -> Option<Scene> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples")
-        .join(name);
-    match glint::load_scene(&path) {
+    match glint::load_scene(&common::scenes::example(name)) {
         Ok(scene) => Some(scene),
         // bunny.toml needs scripts/fetch-assets.sh; the others always load
         Err(e) if name == "bunny.toml" => {
@@ -150,21 +148,6 @@ fn packets_answer_like_single_rays_on_the_examples() {
             assert!(blocked > 0, "{name}: no ray was blocked");
         }
     }
-}
-
-/// A checker of alpha: texel (i, j) is opaque when i + j is odd.
-fn checker_alpha(dir: &Path) {
-    let mut rgba = Vec::new();
-    for j in 0..4 {
-        for i in 0..4 {
-            let a = if (i + j) % 2 == 1 { 255 } else { 0 };
-            rgba.extend_from_slice(&[255, 255, 255, a]);
-        }
-    }
-    image::RgbaImage::from_raw(4, 4, rgba)
-        .unwrap()
-        .save(dir.join("checker.png"))
-        .unwrap();
 }
 
 /// Cut-out quads (one moving), a cut-out instanced mesh, a group instance, a moving sphere, a box
@@ -245,11 +228,9 @@ objects = [
 fn packets_answer_like_single_rays_through_cut_outs_and_motion() {
     let dir = tempfile::tempdir().unwrap();
     checker_alpha(dir.path());
-    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes");
+    let meshes = common::scenes::example("meshes");
     let text = MIXED_SCENE.replace("MESHDIR", meshes.to_str().unwrap());
-    let path = dir.path().join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    let scene = glint::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let scene = load_in(dir.path(), &text);
     let (blocked, free) = check(&scene, "mixed", 3000, 7);
     assert!(
         blocked > 100 && free > 100,

@@ -2,12 +2,17 @@
 
 mod common;
 
-use common::{assert_close, pixel, radiance_between, render_exr, render_to, scene};
+use common::cli::{render_bytes, render_exr};
+use common::images::pixel;
+use common::scenes::{example, point_lit_white_floor, WHITE_FLOOR};
+use common::{assert_close, radiance_between, scene};
 use glint::color::Color;
 use glint::math::Vec3;
 
 /// A Lambertian plane `kd = 0.5` under a point light of intensity 8 at height 2, ambient 0.1.
-const LAMBERT: &str = r#"
+fn lambert() -> String {
+    format!(
+        r#"
 [render]
 ambient = [0.1, 0.1, 0.1]
 [camera]
@@ -15,20 +20,14 @@ position = [0, 3, 3]
 look_at = [0, 0, 0]
 [materials.white]
 kd = [0.5, 0.5, 0.5]
-[[lights]]
-type = "point"
-position = [0, 2, 0]
-intensity = 8
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-"#;
+{}"#,
+        point_lit_white_floor()
+    )
+}
 
 #[test]
 fn lambert_plane_under_a_point_light() {
-    let s = scene(LAMBERT);
+    let s = scene(&lambert());
     let eye = Vec3::new(0.0, 3.0, 3.0);
     for p in [
         Vec3::ZERO,
@@ -47,7 +46,10 @@ fn lambert_plane_under_a_point_light() {
 #[test]
 fn lambert_plane_through_the_binary() {
     // the centre pixel of an odd-sized image looks at the origin: 0.5·8·1/4 + 0.05 = 1.05
-    let (w, h, pixels) = render_exr(LAMBERT, &["--width", "33", "--height", "33", "--spp", "16"]);
+    let (w, h, pixels) = render_exr(
+        &lambert(),
+        &["--width", "33", "--height", "33", "--spp", "16"],
+    );
     let centre = pixel(&pixels, w, w / 2, h / 2);
     // the pixel footprint spans ±0.005 rad around the centre, where the value varies by < 0.2%
     assert_close(centre, Color::splat(1.05), 3e-3);
@@ -56,7 +58,8 @@ fn lambert_plane_through_the_binary() {
 #[test]
 fn a_point_in_a_spheres_shadow_gets_ambient_only() {
     let s = scene(&format!(
-        "{LAMBERT}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.5\nmaterial = \"white\"\n"
+        "{}\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.5\nmaterial = \"white\"\n",
+        lambert()
     ));
     let eye = Vec3::new(0.0, 3.0, 3.0);
     assert_close(
@@ -218,12 +221,7 @@ kd = [0.5, 0.5, 0.5]
 type = "point"
 position = [{lx}, {ly}, 0]
 intensity = {intensity}
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-[[objects]]
+{WHITE_FLOOR}[[objects]]
 type = "sphere"
 center = [0, {r}, 0]
 radius = {r}
@@ -279,7 +277,7 @@ fn a_thin_slab_far_from_the_origin_keeps_its_contact_shadow() {
     // The old offset (2⁻¹⁷·|x| ≈ 0.076) lifted shadow rays from the floor over the whole slab, so
     // the floor under it came out lit (1.05); an offset from the hit's own error bound keeps it
     // in shadow.
-    let s = scene(
+    let s = scene(&format!(
         r#"
 [render]
 ambient = [0.1, 0.1, 0.1]
@@ -292,18 +290,13 @@ kd = [0.5, 0.5, 0.5]
 type = "point"
 position = [10000, 2, 0]
 intensity = 8
-[[objects]]
-type = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "white"
-[[objects]]
+{WHITE_FLOOR}[[objects]]
 type = "box"
 min = [9999, 0.01, -1]
 max = [10001, 0.06, 1]
 material = "white"
-"#,
-    );
+"#
+    ));
     let light = Vec3::new(1e4, 2.0, 0.0);
     // kd·I·cosθ/r² + ka·ambient (ka = kd)
     let lit = |p: Vec3| {
@@ -328,20 +321,13 @@ material = "white"
 
 #[test]
 fn one_thread_and_two_threads_give_identical_bytes() {
-    let whitted = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/whitted.toml"
-    ))
-    .unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("w.toml");
-    std::fs::write(&scene, whitted).unwrap();
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("w{threads}.png"));
         let size = ["--width", "96", "--height", "72", "--spp", "3"];
-        render_to(&scene, &out, &[&size[..], &["--threads", threads]].concat());
-        outputs.push(std::fs::read(out).unwrap());
+        let extra = [&size[..], &["--threads", threads]].concat();
+        outputs.push(render_bytes(&example("whitted.toml"), &out, &extra));
     }
     assert_eq!(outputs[0], outputs[1]);
 }

@@ -1,8 +1,17 @@
-//! Helpers shared by the end-to-end tests.
+//! Helpers shared by the end-to-end tests. This folder is compiled into every test binary, and
+//! no binary uses all of it: hence `allow(dead_code)` here, which covers the submodules too.
+//!
+//! This file holds the scene parsing and radiance queries through the library; the submodules
+//! hold the rest by topic.
 #![allow(dead_code)]
 
+pub mod cli;
+pub mod gltf;
+pub mod images;
+pub mod render;
+pub mod scenes;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use glint::color::Color;
 use glint::integrator::{Integrator, RayCounters};
@@ -16,7 +25,6 @@ pub fn scene(toml: &str) -> Scene {
 }
 
 /// Parses a scene given as TOML text with the image size and samples per pixel replaced.
-#[allow(dead_code)]
 pub fn scene_sized(toml: &str, width: u32, height: u32, spp: u32) -> Scene {
     let mut builder = glint::scene_file::parse_scene_builder(toml, Path::new("test.toml"))
         .unwrap_or_else(|e| panic!("{e}"));
@@ -45,73 +53,6 @@ pub fn radiance_sample(scene: &Scene, ray: Ray, index: u32) -> Color {
     Integrator::new(scene).camera_radiance(&ray, &mut stream, &mut counters)
 }
 
-/// Asserts that two colours agree within a relative tolerance (plus a tiny absolute one).
-#[track_caller]
-pub fn assert_close(actual: Color, expected: Color, relative: f32) {
-    let tolerance = expected.abs().max_element() * relative + 1e-6;
-    assert!(
-        (actual - expected).abs().max_element() <= tolerance,
-        "got {actual:?}, expected {expected:?} (±{tolerance})"
-    );
-}
-
-/// The glint binary built for these tests.
-pub const GLINT: &str = env!("CARGO_BIN_EXE_glint");
-
-/// Runs the glint binary with `args` in the folder `dir`.
-pub fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(GLINT)
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// `glint render SCENE -o OUT --quiet EXTRA…`, asserting success (with glint's stderr if not).
-#[track_caller]
-pub fn render_to(scene: &Path, out: &Path, extra: &[&str]) {
-    let output = Command::new(GLINT)
-        .arg("render")
-        .arg(scene)
-        .arg("-o")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "glint render {} failed ({}): {}",
-        scene.display(),
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
-
-/// Renders the scene file `scene` to an EXR in a temporary folder and returns its width, height
-/// and linear pixels (row-major; see [`pixel`]).
-#[track_caller]
-pub fn render_file_exr(scene: &Path, extra: &[&str]) -> (u32, u32, Vec<Color>) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out.exr");
-    render_to(scene, &out, extra);
-    glint::image_io::read_exr(&out).unwrap()
-}
-
-/// Renders scene text through the binary and returns the linear pixels of the EXR it wrote.
-#[track_caller]
-pub fn render_exr(scene_toml: &str, extra_args: &[&str]) -> (u32, u32, Vec<Color>) {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("scene.toml");
-    std::fs::write(&scene, scene_toml).unwrap();
-    render_file_exr(&scene, extra_args)
-}
-
-/// Pixel `(x, y)` of a row-major image `width` pixels wide.
-pub fn pixel(pixels: &[Color], width: u32, x: u32, y: u32) -> Color {
-    pixels[(y * width + x) as usize]
-}
-
 /// Mean radiance along one ray over pixel samples `0..count` (so area lights and glossy lobes are
 /// integrated by the sampler).
 pub fn mean_radiance(scene: &Scene, ray: Ray, count: u32) -> Color {
@@ -120,4 +61,14 @@ pub fn mean_radiance(scene: &Scene, ray: Ray, count: u32) -> Color {
         sum += radiance_sample(scene, ray, i).as_dvec3();
     }
     (sum / count as f64).as_vec3()
+}
+
+/// Asserts that two colours agree within a relative tolerance (plus a tiny absolute one).
+#[track_caller]
+pub fn assert_close(actual: Color, expected: Color, relative: f32) {
+    let tolerance = expected.abs().max_element() * relative + 1e-6;
+    assert!(
+        (actual - expected).abs().max_element() <= tolerance,
+        "got {actual:?}, expected {expected:?} (±{tolerance})"
+    );
 }
