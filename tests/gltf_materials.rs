@@ -7,40 +7,16 @@
 //! rough dielectric there renders (0.96·ρ·cosθ + 0.04)/π (diffuse `(1 − F0)ρ/π`, and the
 //! normalised highlight `F0·8/(8π)` at roughness 1, whose exponent is 0).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
+use common::gltf::{asset, base64, load_standalone, look};
+use common::images::write_png;
 use glint::color::Color;
-use glint::integrator::{Integrator, RayCounters};
 use glint::math::{Ray, Vec3};
-use glint::sampler::Sampler;
-use glint::scene::Scene;
 
 const PI: f32 = std::f32::consts::PI;
-
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16
-            | (*c.get(1).unwrap_or(&0) as u32) << 8
-            | *c.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
-fn write_png(path: &Path, w: u32, h: u32, rgba: Vec<u8>) {
-    image::RgbaImage::from_raw(w, h, rgba)
-        .unwrap()
-        .save(path)
-        .unwrap();
-}
 
 /// An extra vertex attribute: name, accessor JSON fields (without bufferView) and its bytes.
 struct Attribute<'a> {
@@ -132,20 +108,6 @@ fn quad(
     path
 }
 
-fn load(path: &Path) -> Scene {
-    let (builder, _) =
-        glint::scene_file::gltf::load_standalone(path).unwrap_or_else(|e| panic!("{e}"));
-    builder.build().unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn look(scene: &Scene, x: f32, y: f32) -> Color {
-    let ray = Ray::new(Vec3::new(x, y, 5.0), -Vec3::Z);
-    let s = scene.settings();
-    let sampler = Sampler::new(s.sampler, s.seed, s.spp);
-    let mut stream = sampler.pixel_sample(0, 0, 0);
-    Integrator::new(scene).camera_radiance(&ray, &mut stream, &mut RayCounters::default())
-}
-
 #[track_caller]
 fn close(got: Color, want: Color) {
     assert!(
@@ -181,7 +143,7 @@ fn color_0_multiplies_the_base_colour_per_vertex() {
             bytes,
         }],
     );
-    let scene = load(&file);
+    let scene = load_standalone(&file);
     // the centroid of triangle (0, 1, 2) mixes its three colours equally
     close(
         look(&scene, 1.0 / 3.0, -1.0 / 3.0),
@@ -211,7 +173,7 @@ fn color_0_multiplies_the_base_colour_per_vertex() {
         }],
     );
     close(
-        look(&load(&file), -0.4, 0.6),
+        look(&load_standalone(&file), -0.4, 0.6),
         dielectric(Color::new(0.5, 0.25, 1.0), 1.0),
     );
 }
@@ -230,7 +192,7 @@ fn mask_cuts_per_texel_and_blend_is_documented() {
     material["pbrMetallicRoughness"]["baseColorTexture"] = serde_json::json!({"index": 0});
     material["alphaMode"] = serde_json::json!("MASK");
     let file = quad(dir.path(), "m.gltf", material.clone(), &["a.png"], vec![]);
-    let scene = load(&file);
+    let scene = load_standalone(&file);
     assert_eq!(
         look(&scene, -0.5, 0.0),
         Color::ZERO,
@@ -239,7 +201,7 @@ fn mask_cuts_per_texel_and_blend_is_documented() {
     close(look(&scene, 0.5, 0.0), dielectric(Color::ONE, 1.0));
     // a factor alpha of 0.4 takes the opaque texel below the cutoff too
     material["pbrMetallicRoughness"]["baseColorFactor"] = serde_json::json!([1, 1, 1, 0.4]);
-    let scene = load(&quad(
+    let scene = load_standalone(&quad(
         dir.path(),
         "m2.gltf",
         material.clone(),
@@ -250,7 +212,7 @@ fn mask_cuts_per_texel_and_blend_is_documented() {
     // BLEND: the texel alpha is cut at ½, and the factor's alpha is the covered fraction
     material["alphaMode"] = serde_json::json!("BLEND");
     material["pbrMetallicRoughness"]["baseColorFactor"] = serde_json::json!([1, 1, 1, 0.5]);
-    let scene = load(&quad(dir.path(), "b.gltf", material, &["a.png"], vec![]));
+    let scene = load_standalone(&quad(dir.path(), "b.gltf", material, &["a.png"], vec![]));
     assert_eq!(look(&scene, -0.5, 0.0), Color::ZERO);
     close(look(&scene, 0.5, 0.0), dielectric(Color::ONE, 1.0) * 0.5);
 }
@@ -270,7 +232,7 @@ fn normal_texture_tilts_the_normal_with_generated_and_given_tangents() {
         let len = (sx * sx + sy * sy + z * z).sqrt();
         // the light shines down −Z: cosθ = n'·z
         close(
-            look(&load(&file), 0.3, 0.2),
+            look(&load_standalone(&file), 0.3, 0.2),
             dielectric(Color::ONE, z / len),
         );
     }
@@ -294,7 +256,7 @@ fn normal_texture_tilts_the_normal_with_generated_and_given_tangents() {
             bytes: tangents,
         }],
     );
-    let scene = load(&file);
+    let scene = load_standalone(&file);
     let len = (x * x + y * y + z * z).sqrt();
     close(look(&scene, 0.3, 0.2), dielectric(Color::ONE, z / len));
     // the shading normal itself, through the library: tangent +y, bitangent n × t = −x (w = 1)
@@ -325,7 +287,7 @@ fn metallic_roughness_texture_drives_the_mapping_per_texel() {
     let material = serde_json::json!({"pbrMetallicRoughness": {
         "baseColorFactor": [1, 0.5, 0.25, 1], "metallicFactor": 1, "roughnessFactor": 1,
         "metallicRoughnessTexture": {"index": 0}}});
-    let scene = load(&quad(dir.path(), "mr.gltf", material, &["mr.png"], vec![]));
+    let scene = load_standalone(&quad(dir.path(), "mr.gltf", material, &["mr.png"], vec![]));
     let rho = Color::new(1.0, 0.5, 0.25);
     close(look(&scene, -0.5, 0.0), dielectric(rho, 1.0));
     // a rough metal: no diffuse; its highlight is ρ·8/(8π) and its uniform glossy lobe sees
@@ -333,29 +295,14 @@ fn metallic_roughness_texture_drives_the_mapping_per_texel() {
     close(look(&scene, 0.5, 0.0), rho / PI);
 }
 
-fn external(path: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/assets-external")
-        .join(path);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!(
-            "skipped: {} is absent (scripts/fetch-test-assets.sh)",
-            p.display()
-        );
-        None
-    }
-}
-
 /// Khronos' WaterBottle ships TANGENT, a normal map and a metallic–roughness texture; its
 /// materials get all three per hit, and it renders finite pixels where the bottle is.
 #[test]
 fn water_bottle_uses_its_tangents_normal_map_and_metal_roughness_per_texel() {
-    let Some(path) = external("scena/khronos/WaterBottle/WaterBottle.gltf") else {
+    let Some(path) = asset("scena/khronos/WaterBottle/WaterBottle.gltf") else {
         return;
     };
-    let scene = load(&path);
+    let scene = load_standalone(&path);
     let m = scene
         .materials()
         .iter()
@@ -375,10 +322,7 @@ fn water_bottle_uses_its_tangents_normal_map_and_metal_roughness_per_texel() {
         }
     }
     let ray = Ray::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
-    let s = scene.settings();
-    let sampler = Sampler::new(s.sampler, s.seed, s.spp);
-    let mut stream = sampler.pixel_sample(0, 0, 0);
-    let v = Integrator::new(&scene).camera_radiance(&ray, &mut stream, &mut RayCounters::default());
+    let v = common::radiance(&scene, ray);
     assert!(v.is_finite());
 }
 
@@ -386,10 +330,10 @@ fn water_bottle_uses_its_tangents_normal_map_and_metal_roughness_per_texel() {
 /// become per-texel cut-outs (BLEND's at ½, as docs/gltf.md says).
 #[test]
 fn alpha_blend_mode_test_gets_per_texel_cut_outs() {
-    let Some(path) = external("scena/khronos/AlphaBlendModeTest/AlphaBlendModeTest.gltf") else {
+    let Some(path) = asset("scena/khronos/AlphaBlendModeTest/AlphaBlendModeTest.gltf") else {
         return;
     };
-    let scene = load(&path);
+    let scene = load_standalone(&path);
     let cutoffs: Vec<f32> = scene
         .materials()
         .iter()
