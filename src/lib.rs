@@ -45,6 +45,8 @@ pub mod sampling;
 pub mod scene;
 pub mod scene_file;
 pub mod shading;
+#[cfg(test)]
+mod test_support;
 pub mod texture;
 
 pub use checkpoint::{CheckpointError, CheckpointProblem};

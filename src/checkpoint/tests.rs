@@ -10,23 +10,16 @@ use crate::render::{Crop, RenderState};
 use crate::scene::Scene;
 use crate::scene_file::parse_scene;
 
-const SCENE: &str = r#"
-    [render]
-    width = 20
-    height = 17
-    spp = 3
-    [camera]
-    position = [0, 0, 5]
-    look_at = [0, 0, 0]
-    [[lights]]
-    type = "point"
-    position = [0, 4, 4]
-    intensity = 20
-    [[objects]]
-    type = "sphere"
-    center = [0, 0, 0]
-    radius = 1
-"#;
+/// The checkpoint tests' scene: the shared sphere lit by one point light.
+fn scene_text() -> String {
+    crate::test_support::sphere_scene(20, 17, 3)
+        + r#"
+[[lights]]
+type = "point"
+position = [0, 4, 4]
+intensity = 20
+"#
+}
 
 fn scene(text: &str) -> Scene {
     parse_scene(text, Path::new("test.toml")).unwrap()
@@ -60,7 +53,7 @@ fn partial_state(scene: &Scene) -> RenderState {
 
 #[test]
 fn aov_sums_round_trip_and_the_old_version_is_refused_by_number() {
-    let scene = scene(SCENE);
+    let scene = scene(&scene_text());
     let identity = RenderIdentity::of(&scene, None, Some((0, 2)));
     let options = crate::render::RenderOptions {
         sample_range: Some((0, 2)),
@@ -80,7 +73,7 @@ fn aov_sums_round_trip_and_the_old_version_is_refused_by_number() {
 
 #[test]
 fn a_checkpoint_round_trips_exactly() {
-    let scene = scene(SCENE);
+    let scene = scene(&scene_text());
     let identity = RenderIdentity::of(&scene, None, None);
     let state = partial_state(&scene);
     let bytes = to_bytes(&identity, &state);
@@ -122,7 +115,7 @@ fn the_field_reader_reads_varints_and_refuses_over_long_ones() {
 
 #[test]
 fn every_truncation_and_every_bit_flip_is_refused() {
-    let scene = scene(SCENE);
+    let scene = scene(&scene_text());
     let identity = RenderIdentity::of(&scene, None, None);
     let bytes = to_bytes(&identity, &partial_state(&scene));
     for length in (0..bytes.len()).step_by(7).chain([bytes.len() - 1]) {
@@ -156,16 +149,16 @@ fn every_truncation_and_every_bit_flip_is_refused() {
 
 #[test]
 fn another_scene_or_other_settings_are_a_mismatch_that_names_the_difference() {
-    let scene_a = scene(SCENE);
+    let scene_a = scene(&scene_text());
     let identity = RenderIdentity::of(&scene_a, None, None);
     let bytes = to_bytes(&identity, &partial_state(&scene_a));
     let refused = |other: &RenderIdentity| match decode(&bytes, other) {
         Err(CheckpointProblem::Mismatch(m)) => m,
         other => panic!("expected a mismatch, got {other:?}"),
     };
-    let moved = scene(&SCENE.replace("radius = 1", "radius = 1.0001"));
+    let moved = scene(&scene_text().replace("radius = 1", "radius = 1.0001"));
     assert!(refused(&RenderIdentity::of(&moved, None, None)).contains("scene's content"));
-    let more_samples = scene(&SCENE.replace("spp = 3", "spp = 4"));
+    let more_samples = scene(&scene_text().replace("spp = 3", "spp = 4"));
     assert!(refused(&RenderIdentity::of(&more_samples, None, None))
         .contains("spp: checkpoint 3, this render 4"));
     assert_eq!(
@@ -176,7 +169,8 @@ fn another_scene_or_other_settings_are_a_mismatch_that_names_the_difference() {
             other: "4".into(),
         }]
     );
-    let other_sampler = scene(&SCENE.replace("spp = 3", "spp = 3\nsampler = \"independent\""));
+    let other_sampler =
+        scene(&scene_text().replace("spp = 3", "spp = 3\nsampler = \"independent\""));
     assert!(refused(&RenderIdentity::of(&other_sampler, None, None))
         .contains("sampler: checkpoint sobol, this render independent"));
     let cropped = Crop {
@@ -187,13 +181,16 @@ fn another_scene_or_other_settings_are_a_mismatch_that_names_the_difference() {
     };
     assert!(refused(&RenderIdentity::of(&scene_a, Some(cropped), None)).contains("crop"));
     // formatting and comments do not change the identity
-    let reformatted = scene(&format!("# a comment\n{}", SCENE.replace("= ", "=  ")));
+    let reformatted = scene(&format!(
+        "# a comment\n{}",
+        scene_text().replace("= ", "=  ")
+    ));
     assert_eq!(RenderIdentity::of(&reformatted, None, None), identity);
 }
 
 #[test]
 fn a_state_inconsistent_with_its_tiles_is_refused_even_with_a_good_checksum() {
-    let scene = scene(SCENE);
+    let scene = scene(&scene_text());
     let identity = RenderIdentity::of(&scene, None, None);
     let mut state = partial_state(&scene);
     state.film.pixel_mut(0, 0).count += 1;

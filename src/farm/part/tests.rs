@@ -4,19 +4,10 @@ use super::*;
 use crate::color::Color;
 use crate::scene_file::parse_scene;
 
-const SCENE: &str = r#"
-    [render]
-    width = 21
-    height = 13
-    spp = 6
-    [camera]
-    position = [0, 0, 5]
-    look_at = [0, 0, 0]
-    [[objects]]
-    type = "sphere"
-    center = [0, 0, 0]
-    radius = 1
-"#;
+/// The part tests' scene: the shared unlit sphere.
+fn scene_text() -> String {
+    crate::test_support::sphere_scene(21, 13, 6)
+}
 
 fn identity(text: &str) -> RenderIdentity {
     RenderIdentity::of(
@@ -50,7 +41,7 @@ fn film_for(header: &PartHeader) -> Film {
 
 #[test]
 fn a_part_round_trips_its_header_and_exactly_its_sums() {
-    let header = PartHeader::new(&identity(SCENE), coverage(3, 2, 20, 9, 1, 5));
+    let header = PartHeader::new(&identity(&scene_text()), coverage(3, 2, 20, 9, 1, 5));
     let film = film_for(&header);
     let bytes = to_bytes(&header, &film, None).unwrap();
     assert_eq!(&bytes[..8], b"GLINTPRT");
@@ -73,7 +64,7 @@ fn a_part_round_trips_its_header_and_exactly_its_sums() {
     assert!(no_aovs.is_none());
     assert_eq!(back, header);
     assert_eq!(decoded, film, "covered pixels exact, all others empty");
-    assert_eq!(back.render_identity(), Some(identity(SCENE)));
+    assert_eq!(back.render_identity(), Some(identity(&scene_text())));
     // through a file, atomically
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("p.glpart");
@@ -114,7 +105,8 @@ fn aov_window_for(header: &PartHeader, set: AovSet) -> AovFilm {
 #[test]
 fn a_part_with_aovs_carries_their_exact_sums_for_its_crop() {
     let set = AovSet::all();
-    let header = PartHeader::new(&identity(SCENE), coverage(3, 2, 20, 9, 1, 5)).with_aovs(set);
+    let header =
+        PartHeader::new(&identity(&scene_text()), coverage(3, 2, 20, 9, 1, 5)).with_aovs(set);
     let film = film_for(&header);
     let window = aov_window_for(&header, set);
     let bytes = to_bytes(&header, &film, Some(&window)).unwrap();
@@ -132,7 +124,7 @@ fn a_part_with_aovs_carries_their_exact_sums_for_its_crop() {
         to_bytes(&header, &film, None),
         Err(PartProblem::Incomplete(m)) if m.contains("AOVs none, the part names albedo")
     ));
-    let plain = PartHeader::new(&identity(SCENE), header.coverage);
+    let plain = PartHeader::new(&identity(&scene_text()), header.coverage);
     assert!(to_bytes(&plain, &film, Some(&window)).is_err());
     // merging it into films without (or with other) AOVs is refused
     let mut whole = Film::new(21, 13);
@@ -174,7 +166,7 @@ fn header_length(bytes: &[u8]) -> usize {
 
 #[test]
 fn the_layout_is_little_endian_as_documented() {
-    let id = identity(SCENE);
+    let id = identity(&scene_text());
     let header = PartHeader::new(&id, coverage(0, 0, 1, 1, 0, 1));
     let mut film = Film::new(21, 13);
     film.pixel_mut(0, 0)
@@ -207,7 +199,7 @@ fn the_layout_is_little_endian_as_documented() {
 
 #[test]
 fn every_truncation_and_every_damaged_byte_is_refused() {
-    let header = PartHeader::new(&identity(SCENE), coverage(0, 0, 21, 13, 0, 6));
+    let header = PartHeader::new(&identity(&scene_text()), coverage(0, 0, 21, 13, 0, 6));
     let bytes = to_bytes(&header, &film_for(&header), None).unwrap();
     // every length: inside the magic, the header, the sums, the checksum
     for length in 0..bytes.len() {
@@ -248,7 +240,7 @@ fn every_truncation_and_every_damaged_byte_is_refused() {
 
 #[test]
 fn a_header_with_a_good_checksum_but_impossible_fields_is_refused() {
-    let id = identity(SCENE);
+    let id = identity(&scene_text());
     for (cov, what) in [
         (coverage(0, 0, 22, 13, 0, 6), "outside"),
         (coverage(5, 0, 5, 13, 0, 6), "empty"),
@@ -269,7 +261,7 @@ fn a_header_with_a_good_checksum_but_impossible_fields_is_refused() {
 
 #[test]
 fn a_film_that_does_not_hold_the_coverage_is_not_written() {
-    let header = PartHeader::new(&identity(SCENE), coverage(0, 0, 4, 4, 0, 6));
+    let header = PartHeader::new(&identity(&scene_text()), coverage(0, 0, 4, 4, 0, 6));
     let mut film = film_for(&header);
     film.pixel_mut(3, 3).count -= 1;
     assert!(matches!(
@@ -283,14 +275,17 @@ fn a_film_that_does_not_hold_the_coverage_is_not_written() {
 
 #[test]
 fn parts_of_other_scenes_or_settings_are_told_apart() {
-    let a = PartHeader::new(&identity(SCENE), coverage(0, 0, 21, 13, 0, 6));
+    let a = PartHeader::new(&identity(&scene_text()), coverage(0, 0, 21, 13, 0, 6));
     let moved = PartHeader::new(
-        &identity(&SCENE.replace("radius = 1", "radius = 2")),
+        &identity(&scene_text().replace("radius = 1", "radius = 2")),
         a.coverage,
     );
     assert!(!a.same_render(&moved));
     assert!(a.differences(&moved).iter().any(|d| d.contains("scene")));
-    let more = PartHeader::new(&identity(&SCENE.replace("spp = 6", "spp = 8")), a.coverage);
+    let more = PartHeader::new(
+        &identity(&scene_text().replace("spp = 6", "spp = 8")),
+        a.coverage,
+    );
     assert!(a
         .differences(&more)
         .contains(&"spp: the first part 6, this part 8".to_string()));
@@ -309,7 +304,7 @@ fn parts_of_other_scenes_or_settings_are_told_apart() {
             env!("CARGO_PKG_VERSION")
         )]
     );
-    let other_crop = PartHeader::new(&identity(SCENE), coverage(0, 0, 1, 1, 0, 1));
+    let other_crop = PartHeader::new(&identity(&scene_text()), coverage(0, 0, 1, 1, 0, 1));
     assert!(a.same_render(&other_crop), "coverage is not identity");
     assert!(is_part_path(Path::new("x/p.GLPART")) && !is_part_path(Path::new("p.png")));
 }
