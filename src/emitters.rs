@@ -458,6 +458,17 @@ impl Walker<'_> {
             }
             Ok(())
         };
+        // spheres and disks are sampled as themselves, so they must be flat and untransformed
+        let in_place_only = |what: &str| -> Result<(), Problem> {
+            flat_only(what)?;
+            if !transform.is_identity() {
+                return Err((
+                    "transform",
+                    format!("an emissive {what} cannot be placed by an instance transform"),
+                ));
+            }
+            Ok(())
+        };
         let out = &mut self.out[id.0 as usize];
         let w = |p: Vec3| transform.point_to_world(p);
         match shape {
@@ -508,26 +519,14 @@ impl Walker<'_> {
                 }
             }
             Shape::Sphere(s) => {
-                flat_only("sphere")?;
-                if !transform.is_identity() {
-                    return Err((
-                        "transform",
-                        "an emissive sphere cannot be placed by an instance transform".to_string(),
-                    ));
-                }
+                in_place_only("sphere")?;
                 out.push(Primitive::Sphere {
                     center: s.center,
                     radius: s.radius,
                 });
             }
             Shape::Disk(d) => {
-                flat_only("disk")?;
-                if !transform.is_identity() {
-                    return Err((
-                        "transform",
-                        "an emissive disk cannot be placed by an instance transform".to_string(),
-                    ));
-                }
+                in_place_only("disk")?;
                 out.push(Primitive::Disk {
                     center: d.center,
                     normal: d.normal,
