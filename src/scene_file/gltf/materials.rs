@@ -73,6 +73,31 @@ pub struct PbrParameters {
     pub vertex_colors: bool,
 }
 
+impl PbrParameters {
+    /// glTF's default material, for primitives without one: white, fully metallic and rough,
+    /// opaque, with no texture.
+    pub(crate) fn gltf_default(vertex_colors: bool) -> Self {
+        PbrParameters {
+            name: "<gltf default>".into(),
+            base_color: Color::ONE,
+            alpha: 1.0,
+            base_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            transmission: 0.0,
+            ior: 1.5,
+            emissive: Color::ZERO,
+            emissive_texture: None,
+            unlit: false,
+            blend: false,
+            metal_rough: None,
+            normal: None,
+            mask_cutoff: None,
+            vertex_colors,
+        }
+    }
+}
+
 /// Highest Blinn–Phong exponent the mapping gives (roughness → 0 would give infinity).
 pub const MAX_SHININESS: f32 = crate::shading::MAX_SHININESS;
 
@@ -212,25 +237,7 @@ pub fn read_material(
     vertex_colors: bool,
 ) -> Result<(PbrParameters, AlphaCut), GltfError> {
     let Some(index) = index else {
-        let p = PbrParameters {
-            name: "<gltf default>".into(),
-            base_color: Color::ONE,
-            alpha: 1.0,
-            base_texture: None,
-            metallic: 1.0,
-            roughness: 1.0,
-            transmission: 0.0,
-            ior: 1.5,
-            emissive: Color::ZERO,
-            emissive_texture: None,
-            unlit: false,
-            blend: false,
-            metal_rough: None,
-            normal: None,
-            mask_cutoff: None,
-            vertex_colors,
-        };
-        return Ok((p, AlphaCut::Opaque));
+        return Ok((PbrParameters::gltf_default(vertex_colors), AlphaCut::Opaque));
     };
     let key = format!("materials[{index}]");
     let gltf = doc.gltf.clone();
@@ -277,32 +284,18 @@ pub fn read_material(
         finite(eb, "emissiveFactor")?,
     ) * finite(strength, "extensions.KHR_materials_emissive_strength")?;
     // evaluated per hit and per emitter sample point (crate::emitters), like kd
-    let emissive_texture = match material.emissive_texture() {
-        Some(info) => {
-            let tkey = format!("{key}.emissiveTexture");
-            Some(texture_map(
-                doc,
-                &info.texture(),
-                info.texture_transform(),
-                &tkey,
-                true,
-            )?)
-        }
-        None => None,
-    };
-    let metal_rough = match pbr.metallic_roughness_texture() {
-        Some(info) => {
-            let tkey = format!("{key}.pbrMetallicRoughness.metallicRoughnessTexture");
-            Some(texture_map(
-                doc,
-                &info.texture(),
-                info.texture_transform(),
-                &tkey,
-                false,
-            )?)
-        }
-        None => None,
-    };
+    let emissive_texture = info_map(
+        doc,
+        material.emissive_texture(),
+        &format!("{key}.emissiveTexture"),
+        true,
+    )?;
+    let metal_rough = info_map(
+        doc,
+        pbr.metallic_roughness_texture(),
+        &format!("{key}.pbrMetallicRoughness.metallicRoughnessTexture"),
+        false,
+    )?;
     let normal = match material.normal_texture() {
         Some(info) => {
             let tkey = format!("{key}.normalTexture");
@@ -321,19 +314,12 @@ pub fn read_material(
         }
         None => None,
     };
-    let base_texture = match pbr.base_color_texture() {
-        Some(info) => {
-            let tkey = format!("{key}.pbrMetallicRoughness.baseColorTexture");
-            Some(texture_map(
-                doc,
-                &info.texture(),
-                info.texture_transform(),
-                &tkey,
-                true,
-            )?)
-        }
-        None => None,
-    };
+    let base_texture = info_map(
+        doc,
+        pbr.base_color_texture(),
+        &format!("{key}.pbrMetallicRoughness.baseColorTexture"),
+        true,
+    )?;
     let varying_alpha = base_texture.is_some() || vertex_colors;
     let cut = match material.alpha_mode() {
         gltf::material::AlphaMode::Opaque => AlphaCut::Opaque,
@@ -385,6 +371,18 @@ pub enum AlphaCut {
     Invisible,
     /// BLEND: drawn partly see-through.
     Blend,
+}
+
+/// A material's optional texture reference at `key`, with its `KHR_texture_transform`, through
+/// [`texture_map`].
+fn info_map(
+    doc: &mut Document,
+    info: Option<gltf::texture::Info>,
+    key: &str,
+    srgb: bool,
+) -> Result<Option<ImageMap>, GltfError> {
+    info.map(|info| texture_map(doc, &info.texture(), info.texture_transform(), key, srgb))
+        .transpose()
 }
 
 /// A texture reference as an [`ImageMap`] (factor 1; the mapping sets it).
@@ -442,24 +440,13 @@ fn texture_map(
 mod tests {
     use super::*;
 
+    /// A white dielectric: the default material made smooth and non-metallic.
     fn white() -> PbrParameters {
         PbrParameters {
             name: "w".into(),
-            base_color: Color::ONE,
-            alpha: 1.0,
-            base_texture: None,
             metallic: 0.0,
             roughness: 0.0,
-            transmission: 0.0,
-            ior: 1.5,
-            emissive: Color::ZERO,
-            emissive_texture: None,
-            unlit: false,
-            blend: false,
-            metal_rough: None,
-            normal: None,
-            mask_cutoff: None,
-            vertex_colors: false,
+            ..PbrParameters::gltf_default(false)
         }
     }
 
