@@ -6,13 +6,10 @@ use super::{Loader, Result};
 use crate::color::Color;
 use crate::math::Vec3;
 
+type Span = Option<std::ops::Range<usize>>;
+
 impl Loader<'_> {
-    pub(super) fn finite(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: Triple,
-    ) -> Result<Vec3> {
+    pub(super) fn finite(&self, span: Span, key: &str, v: Triple) -> Result<Vec3> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(Vec3::from_array(v))
         } else {
@@ -25,30 +22,15 @@ impl Loader<'_> {
         }
     }
 
-    pub(super) fn point(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: Triple,
-    ) -> Result<Vec3> {
+    pub(super) fn point(&self, span: Span, key: &str, v: Triple) -> Result<Vec3> {
         self.finite(span, key, v)
     }
 
-    pub(super) fn vector(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: Triple,
-    ) -> Result<Vec3> {
+    pub(super) fn vector(&self, span: Span, key: &str, v: Triple) -> Result<Vec3> {
         self.finite(span, key, v)
     }
 
-    pub(super) fn direction(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: Triple,
-    ) -> Result<Vec3> {
+    pub(super) fn direction(&self, span: Span, key: &str, v: Triple) -> Result<Vec3> {
         let d = self.finite(span.clone(), key, v)?;
         unit_vector(d).ok_or_else(|| {
             self.invalid(
@@ -59,12 +41,7 @@ impl Loader<'_> {
         })
     }
 
-    pub(super) fn color(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: Triple,
-    ) -> Result<Color> {
+    pub(super) fn color(&self, span: Span, key: &str, v: Triple) -> Result<Color> {
         let c = self.finite(span.clone(), key, v)?;
         if c.min_element() < 0.0 {
             return Err(self.invalid(
@@ -76,12 +53,7 @@ impl Loader<'_> {
         Ok(c)
     }
 
-    pub(super) fn positive(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: f32,
-    ) -> Result<f32> {
+    pub(super) fn positive(&self, span: Span, key: &str, v: f32) -> Result<f32> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -93,12 +65,7 @@ impl Loader<'_> {
         }
     }
 
-    pub(super) fn non_negative(
-        &self,
-        span: Option<std::ops::Range<usize>>,
-        key: &str,
-        v: f32,
-    ) -> Result<f32> {
+    pub(super) fn non_negative(&self, span: Span, key: &str, v: f32) -> Result<f32> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
