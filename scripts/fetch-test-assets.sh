@@ -12,7 +12,7 @@
 #
 # Usage: scripts/fetch-test-assets.sh [--force]
 #   Existing folders are kept unless --force. TEST_ASSETS_DIR overrides the destination.
-# Needs: apt-get and dpkg-deb (Debian), cargo. tests/gltf.rs skips, with a note, whatever is absent.
+# Needs: apt-get and dpkg-deb (Debian), cargo. tests/gltf_assets.rs skips, with a note, whatever is absent.
 set -euo pipefail
 
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
