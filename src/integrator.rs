@@ -44,7 +44,7 @@ use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
 use crate::sampler::{SampleSet2d, SampleStream};
-use crate::scene::{Scene, ShadowPacket};
+use crate::scene::{Hit, Scene, ShadowPacket};
 
 /// Rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -148,6 +148,23 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         radiance
     }
 
+    /// [`Integrator::camera_radiance`] for a camera ray whose closest hit `hit` was already found
+    /// (by [`Scene::intersect_packet`], with the camera rays of a pixel): the same radiance.
+    #[inline]
+    pub fn camera_radiance_from(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit<'_>>,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        counters.camera += 1;
+        self.observer.ray_begin(TracedKind::Camera, None, ray, 0);
+        let radiance = self.shade(ray, hit, 0, true, stream, counters);
+        self.observer.ray_end(radiance);
+        radiance
+    }
+
     /// `ComputeShading`: radiance arriving along `ray` (unit direction) at recursion `depth`.
     /// `may_split` is true until the first glossy event of the path.
     pub fn radiance(
@@ -158,9 +175,24 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         stream: &mut SampleStream,
         counters: &mut RayCounters,
     ) -> Color {
+        let hit = self.scene.intersect(ray, f32::INFINITY);
+        self.shade(ray, hit, depth, may_split, stream, counters)
+    }
+
+    /// [`Integrator::radiance`] given the closest hit `hit` of `ray`.
+    #[inline(never)]
+    fn shade(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit<'_>>,
+        depth: u32,
+        may_split: bool,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
         let scene = self.scene;
         let settings = &scene.settings();
-        let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
+        let Some(hit) = hit else {
             let escaped = match scene.environment() {
                 Some(environment) => environment.radiance(ray.direction),
                 None => settings.background,

@@ -20,7 +20,10 @@ use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
 use crate::math::{Ray, Vec2};
 use crate::sampler::{Sampler, LANES};
-use crate::scene::Scene;
+use crate::scene::{Hit, Scene};
+
+// a batch of camera samples is traced as one packet of rays
+const _: () = assert!(LANES == crate::accel::PACKET);
 
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
@@ -657,10 +660,15 @@ fn render_tile<const AOV: bool>(
                     batch.skip_dimensions(1);
                     [0.0; LANES]
                 };
-                let mut shade = |lane: usize, ray: &Ray, weight: f32| {
+                let mut shade = |lane: usize, ray: &Ray, hit: Option<Option<Hit>>, weight: f32| {
                     let mut stream = batch.stream(lane);
                     let rays_before = if AOV { counters.total() } else { 0 };
-                    let radiance = integrator.camera_radiance(ray, &mut stream, counters);
+                    let radiance = match hit {
+                        Some(hit) => {
+                            integrator.camera_radiance_from(ray, hit, &mut stream, counters)
+                        }
+                        None => integrator.camera_radiance(ray, &mut stream, counters),
+                    };
                     sum.add_sample(radiance, weight);
                     if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                         let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
@@ -684,8 +692,10 @@ fn render_tile<const AOV: bool>(
                     let filter_samples = filter.sample_lanes(&filter_u);
                     let film = filter_samples.map(|f| film_position(f.offset));
                     let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
+                    // the closest hits of the pixel's camera rays as one packet (the same hits)
+                    let hits = scene.intersect_packet(&rays, (1 << LANES) - 1);
                     for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
-                        shade(lane, ray, f.weight);
+                        shade(lane, ray, Some(hits[lane]), f.weight);
                     }
                 } else {
                     // the short batches of a render's first passes: one sample at a time
@@ -696,7 +706,7 @@ fn render_tile<const AOV: bool>(
                             lens[lane],
                             time[lane],
                         );
-                        shade(lane, &ray, f.weight);
+                        shade(lane, &ray, None, f.weight);
                     }
                 }
             }

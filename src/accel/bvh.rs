@@ -6,6 +6,7 @@
 
 use super::build::{build_binary, BuildOptions, PrimRef};
 use super::packet::{self, PACKET};
+use super::packet_closest;
 use super::wide::{
     self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
 };
@@ -134,6 +135,63 @@ impl Bvh {
         self.any_hit_packet_with::<Portable>(rays, t_max, lanes, occludes)
     }
 
+    /// The closest-hit query for a packet of coherent rays ([`super::packet_closest`]):
+    /// `intersect(primitive, lanes, closest)` tests the primitive for the lanes among `lanes` and
+    /// lowers `closest[i]` to lane `i`'s hit where it is nearer (lane `i` is `rays[i]`, whose
+    /// `t_max` is `closest[i]` on entry). Returns the lanes that diverged from the packet, which
+    /// must be traced again alone; every other lane ends exactly as [`Bvh::closest_hit`] on its
+    /// ray alone would, having tested the same primitives in the same order.
+    #[inline]
+    pub fn closest_hit_packet(
+        &self,
+        rays: &[Ray; PACKET],
+        closest: &mut [f32; PACKET],
+        lanes: u32,
+        intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
+    ) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: as above.
+            return unsafe { self.closest_hit_packet_avx2(rays, closest, lanes, intersect) };
+        }
+        self.closest_hit_packet_with::<Portable>(rays, closest, lanes, intersect)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn closest_hit_packet_avx2(
+        &self,
+        rays: &[Ray; PACKET],
+        closest: &mut [f32; PACKET],
+        lanes: u32,
+        intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
+    ) -> u32 {
+        self.closest_hit_packet_with::<wide::avx2::Avx2>(rays, closest, lanes, intersect)
+    }
+
+    /// [`Bvh::closest_hit_packet`] with the node kernels `K`; a leaf's primitives are tested in
+    /// order, as [`Bvh::closest_hit`] tests them.
+    #[inline(always)]
+    pub(super) fn closest_hit_packet_with<K: NodeKernels>(
+        &self,
+        rays: &[Ray; PACKET],
+        closest: &mut [f32; PACKET],
+        lanes: u32,
+        mut intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
+    ) -> u32 {
+        packet_closest::closest_hit::<K>(
+            &self.nodes,
+            rays,
+            closest,
+            lanes,
+            |reference, lanes, closest| {
+                for &prim in &self.indices[leaf_range(reference)] {
+                    intersect(prim, lanes, closest);
+                }
+            },
+        )
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn any_hit_packet_avx2(
@@ -166,6 +224,18 @@ impl Bvh {
             }
             lanes & !open
         })
+    }
+
+    /// The single-ray closest-hit query with the node kernels `K` (for comparing with packets).
+    #[cfg(test)]
+    pub(super) fn closest_hit_single_with<K: NodeKernels>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        intersect: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> f32 {
+        self.traverse::<K, false>(ray, t_max, intersect)
+            .unwrap_or(t_max)
     }
 
     /// The single-ray any-hit query with the node kernels `K` (for comparing kernels and packets).

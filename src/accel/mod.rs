@@ -13,6 +13,7 @@ mod bvh;
 pub mod kernels;
 mod mesh_accel;
 pub mod packet;
+mod packet_closest;
 pub mod packet_shapes;
 pub(crate) mod watertight;
 mod wide;

@@ -21,6 +21,16 @@ use std::mem::MaybeUninit;
 /// Rays per packet.
 pub const PACKET: usize = 8;
 
+/// Calls `f` with each lane set in `lanes`, lowest first.
+#[inline(always)]
+pub fn for_each_lane(lanes: u32, mut f: impl FnMut(usize)) {
+    let mut bits = lanes;
+    while bits != 0 {
+        f(bits.trailing_zeros() as usize);
+        bits &= bits - 1;
+    }
+}
+
 /// A node pushes at most eight children after its own entry was popped, so a path of
 /// `MAX_DEPTH` nodes leaves at most seven entries per level behind (as in [`super::wide`]).
 const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
@@ -140,26 +150,12 @@ pub(super) fn any_hit<K: NodeKernels>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_util::TestRng;
+    use super::super::test_util::{random_boxes, TestRng};
     use super::super::wide::{self, avx2_available, Portable};
     use super::super::{Aabb, Bvh};
     use super::*;
     use crate::math::Vec3;
     use std::cell::RefCell;
-
-    /// Random boxes in [-4, 4]³, some flat (like quads) and some tiny.
-    fn random_boxes(rng: &mut TestRng, count: usize) -> Vec<Aabb> {
-        (0..count)
-            .map(|i| {
-                let c = rng.point_in(Vec3::splat(-4.0), Vec3::splat(4.0));
-                let mut h = rng.point_in(Vec3::splat(0.01), Vec3::splat(0.8));
-                if i % 5 == 0 {
-                    h[i % 3] = 0.0;
-                }
-                Aabb::new(c - h, c + h)
-            })
-            .collect()
-    }
 
     /// A packet of shadow rays from one origin, with random lengths (some infinite).
     fn random_packet(rng: &mut TestRng) -> ([Ray; PACKET], [f32; PACKET]) {

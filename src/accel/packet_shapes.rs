@@ -10,10 +10,10 @@
 //! watertight test does. The per-ray constants of the watertight test ([`RayShear`]) are made once
 //! per packet, when its first quad or triangle is met, instead of once per shape test.
 
-use super::packet::PACKET;
+use super::packet::{for_each_lane as each, PACKET};
 use super::watertight::RayShear;
-use crate::geometry::{Quad, Sphere, Triangle};
-use crate::math::{Ray, Vec3};
+use crate::geometry::{Quad, ShapeHit, Sphere, Triangle};
+use crate::math::{Ray, Vec2, Vec3};
 
 /// A packet's rays as planes of lanes, with the watertight test's per-ray constants.
 pub struct PacketRays<'a> {
@@ -49,15 +49,12 @@ impl<'a> PacketRays<'a> {
         let mut origin = [[0.0; PACKET]; 3];
         let mut direction = [[0.0; PACKET]; 3];
         let lanes = lanes & ((1 << PACKET) - 1);
-        let mut bits = lanes;
-        while bits != 0 {
-            let lane = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            for axis in 0..3 {
-                origin[axis][lane] = rays[lane].origin[axis];
-                direction[axis][lane] = rays[lane].direction[axis];
-            }
-        }
+        each(lanes, |lane| {
+            let lane = lane & (PACKET - 1);
+            let (o, d) = (rays[lane].origin, rays[lane].direction);
+            [origin[0][lane], origin[1][lane], origin[2][lane]] = [o.x, o.y, o.z];
+            [direction[0][lane], direction[1][lane], direction[2][lane]] = [d.x, d.y, d.z];
+        });
         PacketRays {
             rays,
             t_max,
@@ -110,6 +107,70 @@ impl<'a> PacketRays<'a> {
         self.each_lane(lanes, |ray, t_max| triangle.intersect(ray, t_max).is_some())
     }
 
+    /// The closest-hit form of [`PacketRays::sphere`]: the lanes among `lanes` whose ray hits
+    /// `sphere` within `t_max[lane]` (not the packet's own limits), with each such lane's hit in
+    /// `hits` — the same [`ShapeHit`], bit for bit, as [`Sphere::intersect`] gives.
+    #[inline]
+    pub fn sphere_closest(
+        &mut self,
+        sphere: &Sphere,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { avx2::sphere_closest(self, sphere, t_max, lanes, hits) };
+        }
+        self.closest_each_lane(lanes, t_max, hits, |ray, t_max| {
+            sphere.intersect(ray, t_max)
+        })
+    }
+
+    /// The closest-hit form of [`PacketRays::quad`], as [`PacketRays::sphere_closest`] is of
+    /// [`PacketRays::sphere`].
+    #[inline]
+    pub fn quad_closest(
+        &mut self,
+        quad: &Quad,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            let shear = self.shear();
+            let c = quad.corner;
+            let (c1, c2) = (c + quad.edge1, c + quad.edge2);
+            let c12 = c1 + quad.edge2;
+            // SAFETY: as above.
+            return unsafe { avx2::quad_closest(&shear, [c, c1, c12, c2], t_max, lanes, hits) };
+        }
+        self.closest_each_lane(lanes, t_max, hits, |ray, t_max| quad.intersect(ray, t_max))
+    }
+
+    /// The portable twin of the closest-hit kernels: the single-ray test, lane by lane.
+    #[inline(always)]
+    fn closest_each_lane(
+        &self,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hits: &mut [ShapeHit; PACKET],
+        test: impl Fn(&Ray, f32) -> Option<ShapeHit>,
+    ) -> u32 {
+        let mut found = 0;
+        each(lanes, |lane| {
+            if let Some(hit) = test(&self.rays[lane], t_max[lane]) {
+                hits[lane] = hit;
+                found |= 1 << lane;
+            }
+        });
+        found
+    }
+
     #[inline(always)]
     fn each_lane(&self, lanes: u32, mut hit: impl FnMut(&Ray, f32) -> bool) -> u32 {
         let mut blocked = 0;
@@ -129,6 +190,13 @@ impl<'a> PacketRays<'a> {
     fn shear(&mut self) -> ShearPlanes {
         if let Some(shear) = self.shear {
             return shear;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: as above.
+            let planes = unsafe { avx2::shear_planes(self) };
+            self.shear = Some(planes);
+            return planes;
         }
         let mut planes = ShearPlanes {
             select: [[[0; PACKET]; 2]; 3],
@@ -163,6 +231,69 @@ mod avx2 {
 
     const SIGN: i32 = i32::MIN;
 
+    /// Every lane's [`RayShear`] as planes, made eight lanes at a time with the same operations
+    /// (the axis of the largest |direction| component, the first on ties; the next two axes, swapped
+    /// when that component is negative; the same divisions).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn shear_planes(rays: &PacketRays) -> ShearPlanes {
+        let d = [0, 1, 2].map(|axis| load(&rays.direction[axis]));
+        let o = [0, 1, 2].map(|axis| load(&rays.origin[axis]));
+        let sign = _mm256_castsi256_ps(_mm256_set1_epi32(SIGN));
+        let a = d.map(|v| _mm256_andnot_ps(sign, v));
+        // kz as two masks: kz = 1, kz = 2 (neither: 0), as `Vec3::max_position` picks it
+        let y_wins = _mm256_cmp_ps::<_CMP_GT_OQ>(a[1], a[0]);
+        let max = _mm256_blendv_ps(a[0], a[1], y_wins);
+        let z_is = _mm256_cmp_ps::<_CMP_GT_OQ>(a[2], max);
+        let y_is = _mm256_andnot_ps(z_is, y_wins);
+        let pick = |v: [__m256; 3], is1: __m256, is2: __m256| {
+            _mm256_blendv_ps(_mm256_blendv_ps(v[0], v[1], is1), v[2], is2)
+        };
+        // kx = kz + 1 and ky = kz + 2 (mod 3): kz = 0 gives (1, 2), 1 gives (2, 0), 2 gives (0, 1)
+        let x_not = _mm256_or_ps(y_is, z_is);
+        let (kx1, kx2) = (
+            _mm256_andnot_ps(x_not, _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+            y_is,
+        );
+        let (ky1, ky2) = (
+            z_is,
+            _mm256_andnot_ps(x_not, _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+        );
+        let dz = pick(d, y_is, z_is);
+        let swap = _mm256_cmp_ps::<_CMP_LT_OQ>(dz, _mm256_setzero_ps());
+        let (kx1, ky1) = (
+            _mm256_blendv_ps(kx1, ky1, swap),
+            _mm256_blendv_ps(ky1, kx1, swap),
+        );
+        let (kx2, ky2) = (
+            _mm256_blendv_ps(kx2, ky2, swap),
+            _mm256_blendv_ps(ky2, kx2, swap),
+        );
+        let mut planes = ShearPlanes {
+            select: [[[0; PACKET]; 2]; 3],
+            s: [[0.0; PACKET]; 3],
+            origin: [[0.0; PACKET]; 3],
+        };
+        let masks = [[kx1, kx2], [ky1, ky2], [y_is, z_is]];
+        for (k, [is1, is2]) in masks.into_iter().enumerate() {
+            _mm256_storeu_ps(planes.select[k][0].as_mut_ptr() as *mut f32, is1);
+            _mm256_storeu_ps(planes.select[k][1].as_mut_ptr() as *mut f32, is2);
+            _mm256_storeu_ps(planes.origin[k].as_mut_ptr(), pick(o, is1, is2));
+        }
+        _mm256_storeu_ps(
+            planes.s[0].as_mut_ptr(),
+            _mm256_div_ps(pick(d, kx1, kx2), dz),
+        );
+        _mm256_storeu_ps(
+            planes.s[1].as_mut_ptr(),
+            _mm256_div_ps(pick(d, ky1, ky2), dz),
+        );
+        _mm256_storeu_ps(
+            planes.s[2].as_mut_ptr(),
+            _mm256_div_ps(_mm256_set1_ps(1.0), dz),
+        );
+        planes
+    }
+
     #[inline(always)]
     unsafe fn load(values: &[f32; PACKET]) -> __m256 {
         _mm256_loadu_ps(values.as_ptr())
@@ -179,6 +310,17 @@ mod avx2 {
     /// [`Sphere::intersect`] on every lane; returns the lanes hit (all eight: the caller masks).
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn sphere(rays: &PacketRays, sphere: &Sphere) -> u32 {
+        sphere_hits(rays, sphere, rays.t_max).0
+    }
+
+    /// [`Sphere::intersect`] on every lane within `t_max`: the lanes hit (all eight: the caller
+    /// masks) and every lane's distance.
+    #[inline(always)]
+    pub(super) unsafe fn sphere_hits(
+        rays: &PacketRays,
+        sphere: &Sphere,
+        t_max: &[f32; PACKET],
+    ) -> (u32, __m256) {
         let d = [0, 1, 2].map(|axis| load(&rays.direction[axis]));
         let f = [0, 1, 2].map(|axis| {
             _mm256_sub_ps(
@@ -213,14 +355,40 @@ mod avx2 {
         let t = _mm256_blendv_ps(t1, t0, near);
         let hit = _mm256_and_ps(
             _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps()),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(rays.t_max)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(t_max)),
         );
-        _mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32
+        (_mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32, t)
+    }
+
+    /// [`Sphere::intersect`]'s hits on the lanes of `lanes` within `t_max`, written to `hits`;
+    /// returns the lanes hit.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn sphere_closest(
+        rays: &PacketRays,
+        sphere: &Sphere,
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let (hit, t) = sphere_hits(rays, sphere, t_max);
+        let hit = hit & lanes;
+        if hit != 0 {
+            let mut ts = [0.0f32; PACKET];
+            _mm256_storeu_ps(ts.as_mut_ptr(), t);
+            each(hit, |lane| {
+                hits[lane] = ShapeHit {
+                    t: ts[lane],
+                    uv: Vec2::ZERO,
+                    part: 0,
+                }
+            });
+        }
+        hit
     }
 
     /// A vertex in every lane's sheared ray space ([`RayShear::vertex`]).
     #[inline(always)]
-    unsafe fn sheared(shear: &ShearPlanes, p: Vec3) -> [__m256; 3] {
+    unsafe fn vertex(shear: &ShearPlanes, p: Vec3) -> [__m256; 3] {
         let component = |k: usize| {
             let select =
                 |choice: usize| _mm256_loadu_ps(shear.select[k][choice].as_ptr() as *const f32);
@@ -269,9 +437,21 @@ mod avx2 {
     unsafe fn sheared_hit(
         rays: &PacketRays,
         shear: &ShearPlanes,
-        [a, b, c]: [[__m256; 3]; 3],
+        vertices: [[__m256; 3]; 3],
         lanes: u32,
     ) -> u32 {
+        sheared(shear, vertices, rays.t_max, lanes).lanes
+    }
+
+    /// What [`super::super::watertight::intersect_sheared`] computes on every lane of `lanes`
+    /// within `t_max`: the lanes hit, and the values its hit is made from.
+    #[inline(always)]
+    unsafe fn sheared(
+        shear: &ShearPlanes,
+        [a, b, c]: [[__m256; 3]; 3],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+    ) -> Sheared {
         let zero = _mm256_setzero_ps();
         let u = edge(c[0], c[1], b[0], b[1], lanes);
         let v = edge(a[0], a[1], c[0], c[1], lanes);
@@ -297,10 +477,81 @@ mod avx2 {
         let det_abs = _mm256_andnot_ps(sign, det);
         let out_of_range = _mm256_or_ps(
             _mm256_cmp_ps::<_CMP_LE_OQ>(t_signed, zero),
-            _mm256_cmp_ps::<_CMP_GE_OQ>(t_signed, _mm256_mul_ps(load(rays.t_max), det_abs)),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(t_signed, _mm256_mul_ps(load(t_max), det_abs)),
         );
         let miss = _mm256_or_ps(_mm256_or_ps(outside, flat), out_of_range);
-        !(_mm256_movemask_ps(miss) as u32) & lanes
+        Sheared {
+            lanes: !(_mm256_movemask_ps(miss) as u32) & lanes,
+            t_scaled,
+            det,
+            v,
+            w,
+        }
+    }
+
+    /// The parts of a watertight test on eight lanes that its hit is made from.
+    struct Sheared {
+        lanes: u32,
+        t_scaled: __m256,
+        det: __m256,
+        v: __m256,
+        w: __m256,
+    }
+
+    impl Sheared {
+        /// The hit's `(t, u, v)` planes, as [`super::super::watertight::intersect_sheared`]
+        /// divides them out.
+        #[inline(always)]
+        unsafe fn finish(&self) -> [[f32; PACKET]; 3] {
+            let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), self.det);
+            let mut out = [[0.0f32; PACKET]; 3];
+            _mm256_storeu_ps(out[0].as_mut_ptr(), _mm256_div_ps(self.t_scaled, self.det));
+            _mm256_storeu_ps(out[1].as_mut_ptr(), _mm256_mul_ps(self.v, inv_det));
+            _mm256_storeu_ps(out[2].as_mut_ptr(), _mm256_mul_ps(self.w, inv_det));
+            out
+        }
+    }
+
+    /// [`Quad::intersect`]'s hits on the lanes of `lanes` within `t_max`, written to `hits`, for
+    /// corners computed as [`Quad`] computes them; returns the lanes hit.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn quad_closest(
+        shear: &ShearPlanes,
+        [c, c1, c12, c2]: [Vec3; 4],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let (c, c1, c12) = (vertex(shear, c), vertex(shear, c1), vertex(shear, c12));
+        let first = sheared(shear, [c, c1, c12], t_max, lanes);
+        if first.lanes != 0 {
+            let [t, u, v] = first.finish();
+            // point = c + (u + v)·e1 + v·e2
+            each(first.lanes, |lane| {
+                hits[lane] = ShapeHit {
+                    t: t[lane],
+                    uv: Vec2::new(u[lane] + v[lane], v[lane]),
+                    part: 0,
+                }
+            });
+        }
+        let rest = lanes & !first.lanes;
+        if rest == 0 {
+            return first.lanes;
+        }
+        let second = sheared(shear, [c, c12, vertex(shear, c2)], t_max, rest);
+        if second.lanes != 0 {
+            let [t, u, v] = second.finish();
+            // point = c + u·e1 + (u + v)·e2
+            each(second.lanes, |lane| {
+                hits[lane] = ShapeHit {
+                    t: t[lane],
+                    uv: Vec2::new(u[lane], u[lane] + v[lane]),
+                    part: 1,
+                }
+            });
+        }
+        first.lanes | second.lanes
     }
 
     /// [`Quad::intersect`]'s verdict on every lane of `lanes`, for corners `c, c + e1, c + e1 +
@@ -312,13 +563,13 @@ mod avx2 {
         [c, c1, c12, c2]: [Vec3; 4],
         lanes: u32,
     ) -> u32 {
-        let (c, c1, c12) = (sheared(shear, c), sheared(shear, c1), sheared(shear, c12));
+        let (c, c1, c12) = (vertex(shear, c), vertex(shear, c1), vertex(shear, c12));
         let first = sheared_hit(rays, shear, [c, c1, c12], lanes);
         let rest = lanes & !first;
         if rest == 0 {
             return first;
         }
-        first | sheared_hit(rays, shear, [c, c12, sheared(shear, c2)], rest)
+        first | sheared_hit(rays, shear, [c, c12, vertex(shear, c2)], rest)
     }
 
     /// [`Triangle::intersect`]'s verdict on every lane of `lanes`.
@@ -329,7 +580,7 @@ mod avx2 {
         [p0, p1, p2]: [Vec3; 3],
         lanes: u32,
     ) -> u32 {
-        let vertices = [sheared(shear, p0), sheared(shear, p1), sheared(shear, p2)];
+        let vertices = [vertex(shear, p0), vertex(shear, p1), vertex(shear, p2)];
         sheared_hit(rays, shear, vertices, lanes)
     }
 }
@@ -444,6 +695,87 @@ mod tests {
             quad_hits > 2000 && triangle_hits > 1000,
             "{quad_hits} {triangle_hits}"
         );
+    }
+
+    /// The closest-hit kernels against the single-ray tests: the same lanes, and each hit's
+    /// distance, coordinates and part bit for bit, within each lane's own limit.
+    #[test]
+    fn closest_hit_lanes_match_the_single_ray_hits() {
+        let mut rng = TestRng::new(13);
+        let mut found = 0;
+        let bits = |h: &ShapeHit| (h.t.to_bits(), h.uv.x.to_bits(), h.uv.y.to_bits(), h.part);
+        for k in 0..3000 {
+            let corner = rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0));
+            let (mut edge1, mut edge2) = (
+                rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+                rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+            );
+            if k % 3 == 0 {
+                edge1 = Vec3::new(edge1.x, 0.0, 0.0);
+                edge2 = Vec3::new(0.0, 0.0, edge2.z);
+            }
+            let quad = Quad {
+                corner,
+                edge1,
+                edge2,
+            };
+            let sphere = Sphere {
+                center: corner,
+                radius: rng.range(0.01, 1.5),
+            };
+            let aims = [
+                corner,
+                corner + edge1,
+                corner + edge1 + edge2,
+                corner + (edge1 + edge2) * 0.5,
+                corner + Vec3::X * sphere.radius,
+            ];
+            let (rays, t_max) = packets(&mut rng, &aims);
+            let lanes = if k % 4 == 0 {
+                rng.next_u64() as u32 & 0xff
+            } else {
+                0xff
+            };
+            // the packet's own limits are not the ones tested
+            let ignored = [0.5; PACKET];
+            let mut vector = PacketRays::new(&rays, &ignored, lanes, true);
+            let mut hits = [ShapeHit {
+                t: -1.0,
+                uv: Vec2::ZERO,
+                part: 9,
+            }; PACKET];
+            let quad_lanes = vector.quad_closest(&quad, lanes, &t_max, &mut hits);
+            let quad_hits = hits;
+            let sphere_lanes = vector.sphere_closest(&sphere, lanes, &t_max, &mut hits);
+            for lane in 0..PACKET {
+                let in_packet = lanes & (1 << lane) != 0;
+                let single = quad
+                    .intersect(&rays[lane], t_max[lane])
+                    .filter(|_| in_packet);
+                assert_eq!(
+                    quad_lanes & (1 << lane) != 0,
+                    single.is_some(),
+                    "quad lane {lane}"
+                );
+                if let Some(h) = single {
+                    assert_eq!(bits(&quad_hits[lane]), bits(&h), "quad lane {lane}");
+                    found += 1;
+                }
+                let single = sphere
+                    .intersect(&rays[lane], t_max[lane])
+                    .filter(|_| in_packet);
+                assert_eq!(
+                    sphere_lanes & (1 << lane) != 0,
+                    single.is_some(),
+                    "sphere lane {lane}"
+                );
+                if let Some(h) = single {
+                    assert_eq!(bits(&hits[lane]), bits(&h), "sphere lane {lane}");
+                    found += 1;
+                }
+            }
+        }
+        assert!(found > 3000, "{found}");
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Seeded randomness and geometry generators shared by the acceleration tests.
 
+use super::Aabb;
 use crate::geometry::TriangleMesh;
 use crate::math::{Ray, Vec3};
 
@@ -97,4 +98,18 @@ pub(crate) fn random_ray(rng: &mut TestRng) -> Ray {
     let origin = rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0));
     let target = rng.point_in(Vec3::splat(-1.0), Vec3::splat(1.0));
     Ray::new(origin, (target - origin) * rng.range(0.25, 4.0))
+}
+
+/// Random boxes in [-4, 4]³, some flat (like quads) and some tiny.
+pub(crate) fn random_boxes(rng: &mut TestRng, count: usize) -> Vec<Aabb> {
+    (0..count)
+        .map(|i| {
+            let c = rng.point_in(Vec3::splat(-4.0), Vec3::splat(4.0));
+            let mut h = rng.point_in(Vec3::splat(0.01), Vec3::splat(0.8));
+            if i % 5 == 0 {
+                h[i % 3] = 0.0;
+            }
+            Aabb::new(c - h, c + h)
+        })
+        .collect()
 }

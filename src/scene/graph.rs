@@ -95,7 +95,7 @@ pub struct ObjectSet {
     pub(super) bvh: Bvh,
     bounds: Option<Aabb>,
     /// Whether any object of the set has a velocity or a keyframed motion.
-    moving: bool,
+    pub(super) moving: bool,
 }
 
 /// A named piece of geometry that instances place.

@@ -14,6 +14,7 @@
 mod alpha;
 pub mod builder;
 mod checks;
+mod first_hits;
 pub mod graph;
 pub mod hit;
 pub mod identity;

@@ -1,0 +1,206 @@
+//! The closest hits of a packet of coherent rays (a pixel's camera rays): one lockstep traversal
+//! of the top level ([`crate::accel::Bvh::closest_hit_packet`]), whose still shapes are tested
+//! eight lanes at a time ([`PacketRays`]), and everything else lane by lane with the single-ray
+//! object test. Each lane's [`Hit`] is the one [`Scene::intersect`] finds for its ray alone, bit
+//! for bit: lanes whose traversal would differ from the packet's are traced again alone.
+
+use super::graph::{Geometry, ObjectKind, ObjectSet};
+use super::hit::{Candidate, Closest, Leaf};
+use super::{Hit, Scene, DEFAULT_MATERIAL};
+use crate::accel::packet::for_each_lane as each;
+use crate::accel::{PacketRays, PACKET};
+use crate::geometry::{Shape, ShapeHit};
+use crate::math::{Ray, Vec2};
+
+impl ObjectSet {
+    /// Object `index` tested lane by lane with the single-ray object test, each lane within its
+    /// `nearest` hit so far, which it lowers.
+    #[inline]
+    fn intersect_lanes<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        index: u32,
+        rays: &[Ray; PACKET],
+        lanes: u32,
+        nearest: &mut [f32; PACKET],
+        closest: &mut [Closest<'a>; PACKET],
+    ) {
+        each(lanes, |lane| {
+            nearest[lane] =
+                self.intersect_object(scene, index, &rays[lane], nearest[lane], &mut closest[lane]);
+        });
+    }
+
+    /// The packet form of [`ObjectSet::intersect`] with `t_max` infinite and no outer material,
+    /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`. Returns the
+    /// lanes that diverged from the packet, whose records are incomplete.
+    #[inline]
+    fn intersect_packet<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        rays: &[Ray; PACKET],
+        lanes: u32,
+        closest: &mut [Closest<'a>; PACKET],
+    ) -> u32 {
+        let mut nearest = [f32::INFINITY; PACKET];
+        for &index in &self.unbounded {
+            self.intersect_lanes(scene, index, rays, lanes, &mut nearest, closest);
+        }
+        // the shape kernels are given each lane's limit when called, not the packet's
+        const UNLIMITED: [f32; PACKET] = [f32::INFINITY; PACKET];
+        let mut soa = PacketRays::new(rays, &UNLIMITED, lanes, self.bvh.uses_avx2());
+        let mut hits = [ShapeHit {
+            t: 0.0,
+            uv: Vec2::ZERO,
+            part: 0,
+        }; PACKET];
+        self.bvh
+            .closest_hit_packet(rays, &mut nearest, lanes, |prim, lanes, nearest| {
+                let index = self.bounded[prim as usize];
+                let object = &self.objects[index as usize];
+                let found = match (&object.kind, self.moving) {
+                    (ObjectKind::Shape(Shape::Sphere(s)), false) => {
+                        soa.sphere_closest(s, lanes, nearest, &mut hits)
+                    }
+                    (ObjectKind::Shape(Shape::Quad(q)), false) => {
+                        soa.quad_closest(q, lanes, nearest, &mut hits)
+                    }
+                    _ => {
+                        self.intersect_lanes(scene, index, rays, lanes, nearest, closest);
+                        return;
+                    }
+                };
+                let ObjectKind::Shape(shape) = &object.kind else {
+                    return;
+                };
+                // what the single-ray object test records for a still shape
+                each(found, |lane| {
+                    let hit = hits[lane];
+                    closest[lane].set_leaf(Candidate {
+                        t: hit.t,
+                        leaf: Leaf::Shape(shape, hit),
+                        local_ray: rays[lane],
+                        material: object.material.unwrap_or(DEFAULT_MATERIAL),
+                        emission: object.emission,
+                    });
+                    closest[lane].enclosed_by(index, false);
+                    nearest[lane] = hit.t;
+                });
+            })
+    }
+}
+
+impl Scene {
+    /// [`Scene::intersect`] with `t_max` infinite for each lane of `lanes` (bit `i`: `rays[i]`),
+    /// traced as one packet: the same hits, bit for bit, at less cost when the rays are coherent.
+    /// Lanes not in `lanes` are `None`.
+    pub fn intersect_packet(&self, rays: &[Ray; PACKET], lanes: u32) -> [Option<Hit<'_>>; PACKET] {
+        let lanes = lanes & ((1 << PACKET) - 1);
+        if self.alpha_masked {
+            // cut-outs restart traversals past each masked hit: lane by lane
+            return std::array::from_fn(|lane| {
+                (lanes & (1 << lane) != 0)
+                    .then(|| self.intersect(&rays[lane], f32::INFINITY))
+                    .flatten()
+            });
+        }
+        let mut closest: [Closest<'_>; PACKET] = std::array::from_fn(|_| Closest::new());
+        let diverged = self
+            .top
+            .intersect_packet(&self.geometries, rays, lanes, &mut closest);
+        each(diverged, |lane| {
+            closest[lane] = Closest::new();
+            self.top.intersect(
+                &self.geometries,
+                &rays[lane],
+                f32::INFINITY,
+                None,
+                &mut closest[lane],
+            );
+        });
+        std::array::from_fn(|lane| {
+            if lanes & (1 << lane) == 0 {
+                return None;
+            }
+            closest[lane].to_hit(self, &rays[lane])
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::accel::PACKET;
+    use crate::math::{Ray, Vec2, Vec3};
+    use std::path::Path;
+
+    /// Every example scene (quads, spheres, planes, meshes, instances, motion, glTF, alpha
+    /// cut-outs): each lane of a camera-ray packet gets the hit its ray alone gets, bit for bit,
+    /// from coherent packets (one pixel's rays) and from spread ones (which diverge).
+    #[test]
+    fn packet_hits_are_the_single_ray_hits_on_every_example() {
+        let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let mut scenes = 0;
+        let mut hits = 0;
+        for entry in std::fs::read_dir(&examples).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let scene = match crate::scene_file::load_scene(&path) {
+                Ok(scene) => scene,
+                Err(e) => {
+                    eprintln!("skipped: {} does not load here ({e})", path.display());
+                    continue;
+                }
+            };
+            scenes += 1;
+            let camera = scene.camera();
+            let mut seed = 0x2545_f491_4f6c_dd1du64;
+            let mut next = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 40) as f32 / (1u64 << 24) as f32
+            };
+            for k in 0..300 {
+                let spread = [0.002, 0.02, 0.5][k % 3];
+                let centre = Vec2::new(next(), next());
+                let rays: [Ray; PACKET] = std::array::from_fn(|_| {
+                    let film = centre + Vec2::new(next() - 0.5, next() - 0.5) * spread;
+                    camera.generate_ray(film, Vec2::new(next(), next()), next())
+                });
+                let lanes = if k % 5 == 0 { 0b1011_0110 } else { 0xff };
+                let packet = scene.intersect_packet(&rays, lanes);
+                for lane in 0..PACKET {
+                    let single = (lanes & (1 << lane) != 0)
+                        .then(|| scene.intersect(&rays[lane], f32::INFINITY))
+                        .flatten();
+                    let describe = |h: Option<crate::scene::Hit>| {
+                        h.map(|h| {
+                            let s = h.surface();
+                            (
+                                h.t.to_bits(),
+                                h.material,
+                                h.emission.to_array().map(f32::to_bits),
+                                [s.point, s.geometric_normal, s.shading_normal]
+                                    .map(|v: Vec3| v.to_array().map(f32::to_bits)),
+                            )
+                        })
+                    };
+                    hits += single.is_some() as u32;
+                    assert_eq!(
+                        describe(packet[lane]),
+                        describe(single),
+                        "{} lane {lane}: {:?}",
+                        path.display(),
+                        rays[lane]
+                    );
+                }
+            }
+        }
+        assert!(
+            scenes >= 10 && hits > 10_000,
+            "{scenes} scenes, {hits} hits"
+        );
+    }
+}
