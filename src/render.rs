@@ -627,6 +627,13 @@ fn render_tile<const AOV: bool>(
     );
     let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
+    if !AOV && to > from && to - from < LANES as u32 {
+        // fewer samples than a packet: several pixels' camera rays share one
+        short_passes::render_short_pass(
+            scene, integrator, sampler, filter, tile, from, to, counters, &mut block,
+        );
+        return block;
+    }
     for y in 0..tile.height {
         for x in 0..tile.width {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
@@ -715,5 +722,6 @@ fn render_tile<const AOV: bool>(
     block
 }
 
+mod short_passes;
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,94 @@
+//! The render's first, short passes (fewer than eight samples per pixel) with camera-ray packets
+//! across neighbouring pixels: the samples of several pixels of a tile fill one packet of eight
+//! camera rays, whose closest hits are found together ([`Scene::intersect_packet`]); each sample
+//! is then shaded as alone. Every sample's ray, stream and weight are its pixel's own, and each
+//! pixel adds its samples in index order, so the image is the same, bit for bit, as pixel by pixel.
+
+use super::Tile;
+use crate::film::PixelSum;
+use crate::filter::Filter;
+use crate::integrator::{Integrator, RayCounters};
+use crate::math::{Ray, Vec2, Vec3};
+use crate::sampler::{SampleBatch, Sampler, LANES};
+use crate::scene::Scene;
+
+/// Samples `[from, to)` (fewer than [`LANES`]) of every pixel of `tile` into `block`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn render_short_pass(
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: &Sampler,
+    filter: &Filter,
+    tile: Tile,
+    from: u32,
+    to: u32,
+    counters: &mut RayCounters,
+    block: &mut [PixelSum],
+) {
+    let count = (to - from) as usize;
+    debug_assert!((1..LANES).contains(&count));
+    let (width, height) = (
+        scene.settings().width as f32,
+        scene.settings().height as f32,
+    );
+    let camera = scene.camera();
+    let (uses_lens, uses_time) = (camera.uses_lens(), camera.uses_time());
+    let pixels_per_packet = LANES / count;
+    let pixels = (tile.width * tile.height) as usize;
+    let unused = Ray::new(Vec3::ZERO, Vec3::Z);
+    let mut first_pixel = 0;
+    while first_pixel < pixels {
+        let group = first_pixel..(first_pixel + pixels_per_packet).min(pixels);
+        let mut rays = [unused; LANES];
+        let mut weights = [0.0f32; LANES];
+        let mut batches: [Option<SampleBatch>; LANES] = [None; LANES];
+        let mut filled = 0;
+        for (member, pixel) in group.clone().enumerate() {
+            let (px, py) = (
+                tile.x0 + pixel as u32 % tile.width,
+                tile.y0 + pixel as u32 / tile.width,
+            );
+            // the camera dimensions in the order of the full-batch path, unused ones skipped
+            let mut batch = sampler.pixel_batch(px, py, from, to - from);
+            let filter_u = batch.next_2d();
+            let lens = if uses_lens {
+                batch.next_2d()
+            } else {
+                batch.skip_dimensions(1);
+                [Vec2::ZERO; LANES]
+            };
+            let time = if uses_time {
+                batch.next_1d()
+            } else {
+                batch.skip_dimensions(1);
+                [0.0; LANES]
+            };
+            for lane in 0..batch.len() {
+                let f = filter.sample(filter_u[lane]);
+                let film = Vec2::new(
+                    (px as f32 + 0.5 + f.offset.x) / width,
+                    (py as f32 + 0.5 + f.offset.y) / height,
+                );
+                rays[filled] = camera.generate_ray(film, lens[lane], time[lane]);
+                weights[filled] = f.weight;
+                filled += 1;
+            }
+            batches[member] = Some(batch);
+        }
+        let hits = scene.intersect_packet(&rays, (1 << filled) - 1);
+        let mut slot = 0;
+        for (member, pixel) in group.clone().enumerate() {
+            let Some(batch) = batches[member] else {
+                continue;
+            };
+            for lane in 0..batch.len() {
+                let mut stream = batch.stream(lane);
+                let radiance =
+                    integrator.camera_radiance_from(&rays[slot], hits[slot], &mut stream, counters);
+                block[pixel].add_sample(radiance, weights[slot]);
+                slot += 1;
+            }
+        }
+        first_pixel = group.end;
+    }
+}
