@@ -28,6 +28,8 @@ from pathlib import Path
 
 # (phase, regular expression on the function name); first match wins.
 PHASES: list[tuple[str, str]] = [
+    # camera-ray packets are closest-hit work, though their names say "packet"
+    ("closest hit", r"closest_hit_packet|intersect_packet|first_hits|packet_closest|_closest"),
     ("shadow rays", r"any_hit|occluded|occlusion|shadow|packet"),
     (
         "closest hit",

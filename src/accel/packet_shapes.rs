@@ -315,7 +315,8 @@ mod avx2 {
 
     /// [`Sphere::intersect`] on every lane within `t_max`: the lanes hit (all eight: the caller
     /// masks) and every lane's distance.
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn sphere_hits(
         rays: &PacketRays,
         sphere: &Sphere,

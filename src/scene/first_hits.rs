@@ -104,7 +104,17 @@ impl Scene {
                     .flatten()
             });
         }
-        let mut closest: [Closest<'_>; PACKET] = std::array::from_fn(|_| Closest::new());
+        const _: () = assert!(PACKET == 8, "one record per lane");
+        let mut closest = [
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+            Closest::new(),
+        ];
         let diverged = self
             .top
             .intersect_packet(&self.geometries, rays, lanes, &mut closest);
@@ -118,12 +128,9 @@ impl Scene {
                 &mut closest[lane],
             );
         });
-        std::array::from_fn(|lane| {
-            if lanes & (1 << lane) == 0 {
-                return None;
-            }
-            closest[lane].to_hit(self, &rays[lane])
-        })
+        let mut hits = [None; PACKET];
+        each(lanes, |lane| hits[lane] = closest[lane].to_hit(self, &rays[lane]));
+        hits
     }
 }
 
