@@ -16,6 +16,7 @@ use glam::Vec2;
 
 /// The 32 direction numbers of Sobol dimension 1 (primitive polynomial x + 1, m₁ = 1): column k
 /// of its generator matrix is the Pascal triangle's row k mod 2, as a 32-bit fraction.
+#[cfg(test)]
 const fn pascal_directions() -> [u32; 32] {
     let mut directions = [0u32; 32];
     let mut v = 1u32 << 31;
@@ -30,6 +31,7 @@ const fn pascal_directions() -> [u32; 32] {
 
 /// Sobol dimension 1 of point `index` (as a 32-bit fraction) by its definition: the xor of the
 /// direction numbers selected by the bits of `index`.
+#[cfg(test)]
 const fn sobol_dimension_1_by_definition(index: u32) -> u32 {
     let directions = pascal_directions();
     let mut value = 0u32;
@@ -43,34 +45,20 @@ const fn sobol_dimension_1_by_definition(index: u32) -> u32 {
     value
 }
 
-/// `REVERSED_DIMENSION_1_TABLES[byte][b]` is Sobol dimension 1 seen through bit reversal,
-/// `rev(sobol₁(rev(x)))`, for the bits `b` at byte `byte` of `x`. The map is linear over GF(2), so
-/// four lookups give it for any `x`. [`sobol_2d`] works on bit-reversed indices (where the
-/// Laine–Karras permutation acts) and this saves it a reversal each way, which x86 has no
-/// instruction for.
-const REVERSED_DIMENSION_1_TABLES: [[u32; 256]; 4] = {
-    let mut tables = [[0u32; 256]; 4];
-    let mut byte = 0;
-    while byte < 4 {
-        let mut b = 0;
-        while b < 256 {
-            let x = (b as u32) << (8 * byte);
-            tables[byte][b] = sobol_dimension_1_by_definition(x.reverse_bits()).reverse_bits();
-            b += 1;
-        }
-        byte += 1;
-    }
-    tables
-};
-
-/// `rev(sobol₁(rev(x)))` (see [`REVERSED_DIMENSION_1_TABLES`]).
-#[inline]
-fn reversed_sobol_dimension_1(x: u32) -> u32 {
-    let [b0, b1, b2, b3] = x.to_le_bytes();
-    REVERSED_DIMENSION_1_TABLES[0][b0 as usize]
-        ^ REVERSED_DIMENSION_1_TABLES[1][b1 as usize]
-        ^ REVERSED_DIMENSION_1_TABLES[2][b2 as usize]
-        ^ REVERSED_DIMENSION_1_TABLES[3][b3 as usize]
+/// `rev(sobol₁(q))`, Sobol dimension 1 of `q` bit-reversed, without tables or reversals.
+///
+/// Column k of dimension 1's generator matrix is row k of Pascal's triangle mod 2, and by Lucas's
+/// theorem `C(k, j)` is odd exactly when the bits of `j` are a subset of those of `k`. So bit `j`
+/// of `rev(sobol₁(q))` is the xor of the bits `k ⊇ j` of `q` (bit positions read as 5-bit
+/// sets): a superset-sum transform, five xor-shift steps, one per bit of the position. Unlike
+/// table lookups these vectorise, and they save the reversal that the lookups needed.
+#[inline(always)]
+fn reversed_sobol_dimension_1(mut q: u32) -> u32 {
+    q ^= (q >> 1) & 0x5555_5555;
+    q ^= (q >> 2) & 0x3333_3333;
+    q ^= (q >> 4) & 0x0f0f_0f0f;
+    q ^= (q >> 8) & 0x00ff_00ff;
+    q ^ (q >> 16)
 }
 
 /// The three seeds of one padded 2-D dimension.
@@ -101,27 +89,32 @@ impl SobolSeeds {
 /// Point `index` of the scrambled, shuffled 2-D sequence.
 #[inline]
 pub(crate) fn sobol_2d(index: u32, seeds: SobolSeeds) -> Vec2 {
-    let reversed = reversed_shuffled_index(index, seeds);
-    scrambled_point(reversed, reversed_sobol_dimension_1(reversed), seeds)
+    let (x, y) = scrambled_bits(shuffled_index(index, seeds), seeds);
+    // the two final reversals as one of 64 bits: half the operations of two 32-bit ones
+    let reversed = ((x as u64) << 32 | y as u64).reverse_bits();
+    Vec2::new(
+        unit_float(reversed as u32),
+        unit_float((reversed >> 32) as u32),
+    )
 }
 
-/// The shuffled index `owen_scramble(index, seeds.index) = rev(LK(rev(index)))`, kept reversed as
-/// `LK(rev(index))`, which is what both coordinates need (see [`scrambled_point`]).
+/// The shuffled index `owen_scramble(index, seeds.index) = rev(LK(rev(index)))`.
 #[inline(always)]
-fn reversed_shuffled_index(index: u32, seeds: SobolSeeds) -> u32 {
-    laine_karras_permutation(index.reverse_bits(), seeds.index)
+fn shuffled_index(index: u32, seeds: SobolSeeds) -> u32 {
+    laine_karras_permutation(index.reverse_bits(), seeds.index).reverse_bits()
 }
 
-/// The scrambled point from the reversed shuffled index and its dimension-1 value:
-/// - van der Corput is the bit reversal of the index, so its Owen scramble is a plain LK
-///   permutation of the unreversed shuffled index followed by one reversal;
-/// - dimension 1 scrambled is `rev(LK(rev(sobol₁(shuffled))))`, and `rev(sobol₁(rev(·)))` of the
-///   reversed shuffled index is [`reversed_sobol_dimension_1`].
+/// The scrambled point of shuffled index `q`, each coordinate still bit-reversed:
+/// - van der Corput is the bit reversal of the index, so its Owen scramble
+///   `rev(LK(rev(rev(q))))` is a plain LK permutation of `q` before the final reversal;
+/// - dimension 1 scrambled is `rev(LK(rev(sobol₁(q))))`, and `rev(sobol₁(q))` is
+///   [`reversed_sobol_dimension_1`].
 #[inline(always)]
-fn scrambled_point(reversed_shuffled: u32, reversed_dimension_1: u32, seeds: SobolSeeds) -> Vec2 {
-    let x = laine_karras_permutation(reversed_shuffled.reverse_bits(), seeds.x).reverse_bits();
-    let y = laine_karras_permutation(reversed_dimension_1, seeds.y).reverse_bits();
-    Vec2::new(unit_float(x), unit_float(y))
+fn scrambled_bits(q: u32, seeds: SobolSeeds) -> (u32, u32) {
+    (
+        laine_karras_permutation(q, seeds.x),
+        laine_karras_permutation(reversed_sobol_dimension_1(q), seeds.y),
+    )
 }
 
 /// Points per call of [`sobol_2d_chunk`].
@@ -174,21 +167,22 @@ unsafe fn sobol_2d_half_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUN
     widen(sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds))
 }
 
-/// [`sobol_2d`] for `N` consecutive indices, one step at a time over all lanes: the table
-/// lookups apart, so that the arithmetic steps vectorise.
+/// [`sobol_2d`] for `N` consecutive indices, one step at a time over all lanes, so that every
+/// step vectorises (no table lookups: see [`reversed_sobol_dimension_1`]).
 #[inline(always)]
 fn sobol_2d_lanes<const N: usize>(first: u32, seeds: SobolSeeds) -> [Vec2; N] {
-    let mut reversed = [0u32; N];
-    for (lane, r) in reversed.iter_mut().enumerate() {
-        *r = reversed_shuffled_index(first.wrapping_add(lane as u32), seeds);
-    }
-    let mut dimension_1 = [0u32; N];
-    for (d, &r) in dimension_1.iter_mut().zip(&reversed) {
-        *d = reversed_sobol_dimension_1(r);
+    let mut x = [0u32; N];
+    let mut y = [0u32; N];
+    for lane in 0..N {
+        let q = shuffled_index(first.wrapping_add(lane as u32), seeds);
+        (x[lane], y[lane]) = scrambled_bits(q, seeds);
     }
     let mut points = [Vec2::ZERO; N];
     for (lane, p) in points.iter_mut().enumerate() {
-        *p = scrambled_point(reversed[lane], dimension_1[lane], seeds);
+        *p = Vec2::new(
+            unit_float(x[lane].reverse_bits()),
+            unit_float(y[lane].reverse_bits()),
+        );
     }
     points
 }
@@ -238,6 +232,25 @@ pub(crate) mod tests {
                 sobol_2d(index, seeds),
                 direct(index, seeds),
                 "index {index}"
+            );
+        }
+    }
+
+    /// The transform is linear over GF(2), so agreeing on the 32 unit vectors proves it equal to
+    /// the definition everywhere; random values check the linearity argument itself.
+    #[test]
+    fn the_superset_transform_is_sobol_dimension_1_reversed() {
+        let mut key = 0x2545_f491_4f6c_dd1du64;
+        let unit = (0..32).map(|bit| 1u32 << bit);
+        let random = (0..10_000).map(|_| {
+            key = super::super::hash::mix64(key);
+            key as u32
+        });
+        for q in unit.chain(random).chain([0, u32::MAX]) {
+            assert_eq!(
+                reversed_sobol_dimension_1(q),
+                sobol_dimension_1_by_definition(q).reverse_bits(),
+                "q = {q:#x}"
             );
         }
     }
