@@ -38,7 +38,7 @@ mod stratified;
 use glam::Vec2;
 use hash::{combine, mix64, unit_float};
 use serde::{Deserialize, Serialize};
-use sobol::{sobol_1d, sobol_2d, SobolSeeds, CHUNK};
+use sobol::{sobol_1d, sobol_2d_with, SobolSeeds, CHUNK};
 use stratified::{stratified_1d, stratified_2d, StrataGrid};
 
 pub use batch::{SampleBatch, LANES};
@@ -72,6 +72,8 @@ pub struct Sampler {
     pixel_grid: StrataGrid,
     /// The hash of the seed that every pixel's key starts from.
     seed_key: u64,
+    /// Whether the Sobol points come from the AVX2 kernels, decided when the sampler is made.
+    avx2: bool,
 }
 
 impl Sampler {
@@ -86,6 +88,7 @@ impl Sampler {
             samples_per_pixel,
             pixel_grid: StrataGrid::for_count(samples_per_pixel),
             seed_key: mix64(seed ^ 0x243f_6a88_85a3_08d3),
+            avx2: sobol::avx2_kernels(),
         }
     }
 
@@ -116,6 +119,7 @@ impl Sampler {
             samples_per_pixel: self.samples_per_pixel,
             pixel_grid: self.pixel_grid,
             dimension: 0,
+            avx2: self.avx2,
         }
     }
 
@@ -144,6 +148,8 @@ pub struct SampleStream {
     samples_per_pixel: u32,
     pixel_grid: StrataGrid,
     dimension: u32,
+    /// The sampler's kernel choice ([`Sampler::new`]).
+    avx2: bool,
 }
 
 impl SampleStream {
@@ -178,7 +184,9 @@ impl SampleStream {
                 Vec2::new(unit_float(bits as u32), unit_float((bits >> 32) as u32))
             }
             SamplerKind::Stratified => stratified_2d(self.sample_index, self.pixel_grid, key),
-            SamplerKind::Sobol => sobol_2d(self.sample_index, SobolSeeds::from_key(key)),
+            SamplerKind::Sobol => {
+                sobol_2d_with(self.sample_index, SobolSeeds::from_key(key), self.avx2)
+            }
         }
     }
 
@@ -204,6 +212,7 @@ impl SampleStream {
             SamplerKind::Sobol => SetRule::Sobol {
                 first_index: self.sample_index.wrapping_mul(count),
                 seeds: SobolSeeds::from_key(key),
+                avx2: self.avx2,
             },
         };
         SampleSet2d { rule, count }
@@ -238,9 +247,18 @@ impl SampleStream {
 /// How the points of a [`SampleSet2d`] are made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SetRule {
-    Independent { key: u64 },
-    Stratified { grid: StrataGrid, key: u64 },
-    Sobol { first_index: u32, seeds: SobolSeeds },
+    Independent {
+        key: u64,
+    },
+    Stratified {
+        grid: StrataGrid,
+        key: u64,
+    },
+    Sobol {
+        first_index: u32,
+        seeds: SobolSeeds,
+        avx2: bool,
+    },
 }
 
 /// `count` 2-D points reserved together by [`SampleStream::next_2d_set`]; points are computed on
@@ -275,44 +293,47 @@ impl SampleSet2d {
                 Vec2::new(unit_float(bits as u32), unit_float((bits >> 32) as u32))
             }
             SetRule::Stratified { grid, key } => stratified_2d(j, grid, key),
-            SetRule::Sobol { first_index, seeds } => sobol_2d(first_index.wrapping_add(j), seeds),
+            SetRule::Sobol {
+                first_index,
+                seeds,
+                avx2,
+            } => sobol_2d_with(first_index.wrapping_add(j), seeds, avx2),
         }
     }
 
     /// All points in order, the same values as [`SampleSet2d::point`]; the Sobol points of a set
-    /// of several come eight at a time from a vectorised kernel.
-    #[inline]
+    /// of several come up to eight at a time from a vectorised kernel.
+    #[inline(always)]
     pub fn points(&self) -> SetPoints {
-        let (chunk, chunk_len) = self.chunk(0);
-        SetPoints {
+        let mut points = SetPoints {
             set: *self,
             next: 0,
-            chunk,
-            chunk_start: 0,
-            chunk_len,
+            chunk: [Vec2::ZERO; CHUNK],
+            chunk_end: 0,
+        };
+        points.fill();
+        points
+    }
+
+    /// Points `start .. start + used` of the set (`used ≤ CHUNK`) into the start of `chunk`.
+    #[inline(always)]
+    fn fill_chunk(&self, start: u32, used: u32, chunk: &mut [Vec2; CHUNK]) {
+        match self.rule {
+            SetRule::Sobol {
+                first_index,
+                seeds,
+                avx2,
+            } => sobol::sobol_2d_fill(first_index.wrapping_add(start), seeds, used, avx2, chunk),
+            _ => self.fill_chunk_one_by_one(start, used, chunk),
         }
     }
 
-    /// Points `start ..` of the set, up to [`sobol::CHUNK`] of them, and how many there are.
-    #[inline]
-    fn chunk(&self, start: u32) -> ([Vec2; sobol::CHUNK], u32) {
-        let used = self.count.saturating_sub(start).min(sobol::CHUNK as u32);
-        match self.rule {
-            SetRule::Sobol { first_index, seeds } if used > CHUNK as u32 / 2 => (
-                sobol::sobol_2d_chunk(first_index.wrapping_add(start), seeds),
-                used,
-            ),
-            SetRule::Sobol { first_index, seeds } if used > 1 => (
-                sobol::sobol_2d_half_chunk(first_index.wrapping_add(start), seeds),
-                used,
-            ),
-            _ => {
-                let mut points = [Vec2::ZERO; sobol::CHUNK];
-                for (k, p) in points[..used as usize].iter_mut().enumerate() {
-                    *p = self.point(start + k as u32);
-                }
-                (points, used)
-            }
+    /// [`SampleSet2d::fill_chunk`] for the kinds without a vector kernel, kept out of line so
+    /// that the integrator's loops stay small.
+    #[inline(never)]
+    fn fill_chunk_one_by_one(&self, start: u32, used: u32, chunk: &mut [Vec2; CHUNK]) {
+        for (k, p) in chunk[..used as usize].iter_mut().enumerate() {
+            *p = self.point(start + k as u32);
         }
     }
 }
@@ -321,10 +342,27 @@ impl SampleSet2d {
 #[derive(Clone, Debug)]
 pub struct SetPoints {
     set: SampleSet2d,
+    /// The index of the next point.
     next: u32,
-    chunk: [Vec2; sobol::CHUNK],
-    chunk_start: u32,
-    chunk_len: u32,
+    /// Points `chunk_end - CHUNK .. chunk_end` (the chunks start at multiples of [`CHUNK`]).
+    chunk: [Vec2; CHUNK],
+    chunk_end: u32,
+}
+
+impl SetPoints {
+    /// Computes the chunk that starts at the next point.
+    #[inline(always)]
+    fn fill(&mut self) {
+        let used = self.set.count.saturating_sub(self.next).min(CHUNK as u32);
+        self.set.fill_chunk(self.next, used, &mut self.chunk);
+        self.chunk_end = self.next + CHUNK as u32;
+    }
+
+    /// [`SetPoints::fill`] for the chunks after the first (sets of more than eight points).
+    #[inline(never)]
+    fn fill_next(&mut self) {
+        self.fill();
+    }
 }
 
 impl Iterator for SetPoints {
@@ -335,11 +373,10 @@ impl Iterator for SetPoints {
         if self.next >= self.set.count {
             return None;
         }
-        if self.next >= self.chunk_start + self.chunk_len {
-            (self.chunk, self.chunk_len) = self.set.chunk(self.next);
-            self.chunk_start = self.next;
+        if self.next >= self.chunk_end {
+            self.fill_next();
         }
-        let point = self.chunk[(self.next - self.chunk_start) as usize];
+        let point = self.chunk[self.next as usize % CHUNK];
         self.next += 1;
         Some(point)
     }

@@ -4,13 +4,13 @@
 //! sampler's module documentation), so the first dimensions of samples `i .. i + 8` of one pixel
 //! are eight consecutive points of one sequence with one key: one hash for the pixel and one per
 //! dimension instead of one of each per sample, and for Sobol the eight points come from the
-//! vectorised kernel ([`super::sobol::sobol_2d_chunk`]) instead of eight scalar evaluations.
+//! vectorised kernel ([`super::sobol::sobol_2d_fill`]) instead of eight scalar evaluations.
 //! [`SampleBatch::stream`] then hands each sample's [`SampleStream`] on to the integrator at the
 //! dimension the batch has reached. Every value is bit for bit what a [`SampleStream`] of the same
 //! sample gives (tested below), so images do not change.
 
 use super::hash::{combine, unit_float};
-use super::sobol::{self, sobol_1d, sobol_2d, SobolSeeds};
+use super::sobol::{self, sobol_1d, SobolSeeds};
 use super::stratified::{stratified_1d, stratified_2d};
 use super::{SampleStream, SamplerKind};
 use glam::Vec2;
@@ -63,17 +63,13 @@ impl SampleBatch {
         let key = self.first.take_dimension();
         let mut points = [Vec2::ZERO; LANES];
         match self.first.kind {
-            // a single sample (the first passes of a progressive render) is cheaper scalar
-            SamplerKind::Sobol if self.count == 1 => {
-                points[0] = sobol_2d(self.first.sample_index, SobolSeeds::from_key(key));
-            }
-            SamplerKind::Sobol if self.count as usize <= LANES / 2 => {
-                let seeds = SobolSeeds::from_key(key);
-                points = sobol::sobol_2d_half_chunk(self.first.sample_index, seeds);
-            }
-            SamplerKind::Sobol => {
-                points = sobol::sobol_2d_chunk(self.first.sample_index, SobolSeeds::from_key(key));
-            }
+            SamplerKind::Sobol => sobol::sobol_2d_fill(
+                self.first.sample_index,
+                SobolSeeds::from_key(key),
+                self.count,
+                self.first.avx2,
+                &mut points,
+            ),
             SamplerKind::Independent => {
                 for (lane, p) in points.iter_mut().enumerate().take(self.len()) {
                     let bits = combine(key, self.index(lane) as u64);

@@ -120,51 +120,163 @@ fn scrambled_bits(q: u32, seeds: SobolSeeds) -> (u32, u32) {
 /// Points per call of [`sobol_2d_chunk`].
 pub(crate) const CHUNK: usize = 8;
 
+/// Whether the AVX2 kernels of this module may run (the CPU has them and they are not switched
+/// off): decided once per sampler, so that drawing a point costs no feature test.
+#[inline]
+pub(crate) fn avx2_kernels() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        crate::accel::kernels::avx2_enabled()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`sobol_2d`], by the AVX2 kernel [`sobol_2d_avx2`] when `avx2` (see [`avx2_kernels`]).
+#[inline(always)]
+pub(crate) fn sobol_2d_with(index: u32, seeds: SobolSeeds, avx2: bool) -> Vec2 {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only true where the CPU has AVX2 (`avx2_kernels`).
+        return unsafe { sobol_2d_avx2(index, seeds) };
+    }
+    let _ = avx2;
+    sobol_2d(index, seeds)
+}
+
+/// Points `first .. first + used` of [`sobol_2d`] (`used ≤ 8`) into the start of `points`, by
+/// the narrowest kernel that holds them: one point alone, up to four in half a register (an area
+/// light's shadow rays, which would waste half of the eight lanes), else eight. Lanes beyond
+/// `used` hold other points of the sequence or are left as they were.
+#[inline(always)]
+pub(crate) fn sobol_2d_fill(
+    first: u32,
+    seeds: SobolSeeds,
+    used: u32,
+    avx2: bool,
+    points: &mut [Vec2; CHUNK],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only true where the CPU has AVX2 (`avx2_kernels`).
+        unsafe {
+            if used > CHUNK as u32 / 2 {
+                sobol_2d_chunk_avx2(first, seeds, points);
+            } else if used > 1 {
+                sobol_2d_half_chunk_avx2(first, seeds, points);
+            } else {
+                points[0] = sobol_2d_avx2(first, seeds);
+            }
+        }
+        return;
+    }
+    let _ = avx2;
+    if used > CHUNK as u32 / 2 {
+        *points = sobol_2d_lanes(first, seeds);
+    } else if used > 1 {
+        points[..CHUNK / 2].copy_from_slice(&sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds));
+    } else {
+        points[0] = sobol_2d(first, seeds);
+    }
+}
+
 /// Points `first .. first + 8` of the sequence of [`sobol_2d`], bit for bit the same, computed
 /// eight at a time: the steps are written lane by lane so that the compiler turns them into vector
 /// instructions (with AVX2, where bit reversal is a byte shuffle instead of a dozen scalar
 /// operations).
-#[inline]
-pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    #[cfg(target_arch = "x86_64")]
-    if crate::accel::kernels::avx2_enabled() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { sobol_2d_chunk_avx2(first, seeds) };
-    }
-    sobol_2d_lanes(first, seeds)
-}
-
-/// Points `first .. first + 4` of [`sobol_2d`] in the first half of a chunk (the rest zero): the
-/// kernel of [`sobol_2d_chunk`] four lanes wide, for sets of two to four points (an area light's
-/// shadow rays), which would waste half of the eight lanes and their table lookups.
-#[inline]
-pub(crate) fn sobol_2d_half_chunk(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    #[cfg(target_arch = "x86_64")]
-    if crate::accel::kernels::avx2_enabled() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { sobol_2d_half_chunk_avx2(first, seeds) };
-    }
-    widen(sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds))
-}
-
-/// A half chunk in a whole one.
-#[inline(always)]
-fn widen(half: [Vec2; CHUNK / 2]) -> [Vec2; CHUNK] {
+#[cfg(test)]
+pub(crate) fn sobol_2d_chunk(first: u32, seeds: SobolSeeds, avx2: bool) -> [Vec2; CHUNK] {
     let mut points = [Vec2::ZERO; CHUNK];
-    points[..CHUNK / 2].copy_from_slice(&half);
+    sobol_2d_fill(first, seeds, CHUNK as u32, avx2, &mut points);
     points
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn sobol_2d_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    sobol_2d_lanes(first, seeds)
+unsafe fn sobol_2d_chunk_avx2(first: u32, seeds: SobolSeeds, points: &mut [Vec2; CHUNK]) {
+    *points = sobol_2d_lanes(first, seeds);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn sobol_2d_half_chunk_avx2(first: u32, seeds: SobolSeeds) -> [Vec2; CHUNK] {
-    widen(sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds))
+unsafe fn sobol_2d_half_chunk_avx2(first: u32, seeds: SobolSeeds, points: &mut [Vec2; CHUNK]) {
+    points[..CHUNK / 2].copy_from_slice(&sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds));
+}
+
+/// One point of [`sobol_2d`], bit for bit, in SSE registers: the index's reversals and its
+/// shuffle in lane 0, then both coordinates side by side in lanes 0 and 1, where a bit reversal
+/// is a byte shuffle and two nibble lookups instead of about sixteen scalar operations. (The
+/// compiler cannot find this itself for a single point.)
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sobol_2d_avx2(index: u32, seeds: SobolSeeds) -> Vec2 {
+    use std::arch::x86_64::*;
+    // reverses the bits of every 32-bit lane: bytes in reverse order, then each byte's nibbles
+    // swapped and reversed by lookup
+    let byte_swap = _mm_set_epi8(12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3);
+    let nibble_low = _mm_set1_epi8(0x0f);
+    // a nibble's bit reversal, in the high (`reversed_high`) or the low (`reversed_low`) nibble
+    let table = |f: fn(u8) -> u8| {
+        let bytes: [u8; 16] = std::array::from_fn(|n| f(n as u8));
+        _mm_loadu_si128(bytes.as_ptr().cast())
+    };
+    let reversed_high = table(|n| n.reverse_bits());
+    let reversed_low = table(|n| n.reverse_bits() >> 4);
+    let reverse = |v: __m128i| {
+        let v = _mm_shuffle_epi8(v, byte_swap);
+        let low = _mm_and_si128(v, nibble_low);
+        let high = _mm_and_si128(_mm_srli_epi16::<4>(v), nibble_low);
+        _mm_or_si128(
+            _mm_shuffle_epi8(reversed_high, low),
+            _mm_shuffle_epi8(reversed_low, high),
+        )
+    };
+    // `laine_karras_permutation` lane by lane, with each lane's own seed
+    let permute = |mut x: __m128i, seed: __m128i| {
+        x = _mm_xor_si128(x, _mm_mullo_epi32(x, _mm_set1_epi32(0x3d20_adea)));
+        x = _mm_add_epi32(x, seed);
+        let odd = _mm_or_si128(_mm_srli_epi32::<16>(seed), _mm_set1_epi32(1));
+        x = _mm_mullo_epi32(x, odd);
+        x = _mm_xor_si128(x, _mm_mullo_epi32(x, _mm_set1_epi32(0x0552_6c56)));
+        _mm_xor_si128(x, _mm_mullo_epi32(x, _mm_set1_epi32(0x53a2_2864)))
+    };
+    let index_seed = _mm_set1_epi32(seeds.index as i32);
+    let q = reverse(permute(
+        reverse(_mm_cvtsi32_si128(index as i32)),
+        index_seed,
+    ));
+    // lane 0: q, for x; lane 1: `reversed_sobol_dimension_1(q)`, for y
+    let mut d = _mm_shuffle_epi32::<0>(q);
+    d = _mm_xor_si128(
+        d,
+        _mm_and_si128(_mm_srli_epi32::<1>(d), _mm_set1_epi32(0x5555_5555)),
+    );
+    d = _mm_xor_si128(
+        d,
+        _mm_and_si128(_mm_srli_epi32::<2>(d), _mm_set1_epi32(0x3333_3333)),
+    );
+    d = _mm_xor_si128(
+        d,
+        _mm_and_si128(_mm_srli_epi32::<4>(d), _mm_set1_epi32(0x0f0f_0f0f)),
+    );
+    d = _mm_xor_si128(
+        d,
+        _mm_and_si128(_mm_srli_epi32::<8>(d), _mm_set1_epi32(0x00ff_00ff)),
+    );
+    d = _mm_xor_si128(d, _mm_srli_epi32::<16>(d));
+    let both = _mm_blend_epi32::<0b0001>(d, q);
+    let coordinate_seeds = _mm_set_epi32(0, 0, seeds.y as i32, seeds.x as i32);
+    let bits = reverse(permute(both, coordinate_seeds));
+    // `unit_float`: the top 24 bits, exactly representable, times 2^-24
+    let values = _mm_mul_ps(
+        _mm_cvtepi32_ps(_mm_srli_epi32::<8>(bits)),
+        _mm_set1_ps(1.0 / 16_777_216.0),
+    );
+    let mut out = [0.0f32; 4];
+    _mm_storeu_ps(out.as_mut_ptr(), values);
+    Vec2::new(out[0], out[1])
 }
 
 /// [`sobol_2d`] for `N` consecutive indices, one step at a time over all lanes, so that every
@@ -255,6 +367,7 @@ pub(crate) mod tests {
         }
     }
 
+    /// Every kernel, AVX2 (where the CPU has it) and portable, gives the points of `sobol_2d`.
     #[test]
     fn chunks_equal_single_points() {
         let mut key = 0x0123_4567_89ab_cdefu64;
@@ -262,19 +375,23 @@ pub(crate) mod tests {
             key = super::super::hash::mix64(key);
             let seeds = SobolSeeds::from_key(key);
             let first = if round < 1000 { round * 8 } else { key as u32 };
-            let chunk = sobol_2d_chunk(first, seeds);
-            let lanes = sobol_2d_lanes::<CHUNK>(first, seeds);
-            let half = sobol_2d_half_chunk(first, seeds);
-            let half_lanes = sobol_2d_lanes::<{ CHUNK / 2 }>(first, seeds);
-            for lane in 0..CHUNK {
-                let single = sobol_2d(first.wrapping_add(lane as u32), seeds);
-                assert_eq!(chunk[lane], single, "first {first} lane {lane}");
-                assert_eq!(lanes[lane], single);
-                if lane < CHUNK / 2 {
-                    assert_eq!(half[lane], single, "first {first} lane {lane} (half)");
-                    assert_eq!(half_lanes[lane], single);
-                } else {
-                    assert_eq!(half[lane], Vec2::ZERO);
+            for avx2 in [false, avx2_kernels()] {
+                let chunk = sobol_2d_chunk(first, seeds, avx2);
+                let mut half = [Vec2::splat(7.0); CHUNK];
+                sobol_2d_fill(first, seeds, 3, avx2, &mut half);
+                let mut one = [Vec2::splat(7.0); CHUNK];
+                sobol_2d_fill(first, seeds, 1, avx2, &mut one);
+                assert_eq!(one[0], sobol_2d(first, seeds), "first {first} (one)");
+                assert_eq!(sobol_2d_with(first, seeds, avx2), sobol_2d(first, seeds));
+                assert_eq!(one[1..], [Vec2::splat(7.0); CHUNK - 1]);
+                for lane in 0..CHUNK {
+                    let single = sobol_2d(first.wrapping_add(lane as u32), seeds);
+                    assert_eq!(chunk[lane], single, "first {first} lane {lane} ({avx2})");
+                    if lane < CHUNK / 2 {
+                        assert_eq!(half[lane], single, "first {first} lane {lane} (half)");
+                    } else {
+                        assert_eq!(half[lane], Vec2::splat(7.0));
+                    }
                 }
             }
         }
