@@ -42,6 +42,60 @@ pub(crate) fn to_fixed(v: f32) -> i128 {
     }
 }
 
+/// `w·L` (per channel) and `w` in fixed point ([`to_fixed`] of each), or `None` when one of them
+/// is not finite: the reference that [`weighted_fixed`] must equal.
+#[inline(always)]
+fn weighted_fixed_scalar(value: Color, weight: f32) -> Option<[i128; 4]> {
+    let weighted = value * weight;
+    if !weighted.is_finite() || !weight.is_finite() {
+        return None;
+    }
+    Some([
+        to_fixed(weighted.x),
+        to_fixed(weighted.y),
+        to_fixed(weighted.z),
+        to_fixed(weight),
+    ])
+}
+
+/// [`weighted_fixed_scalar`], bit for bit, with the four values side by side in SSE2 registers
+/// (part of every x86-64 CPU, so this is no optional kernel) when all are below 4096 in
+/// magnitude, as nearly every sample is: then `v·2^40` is below 2^52, where [`to_fixed`] adds
+/// ±0.5 and truncates, and the clamp changes nothing. One compare answers for all four whether
+/// they are finite and that small; the rest takes the scalar path.
+#[inline(always)]
+fn weighted_fixed(value: Color, weight: f32) -> Option<[i128; 4]> {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of x86-64.
+    unsafe {
+        use std::arch::x86_64::*;
+        // [x·w, y·w, z·w, 1·w]: the same products as `value * weight`, and `weight` itself
+        let v = _mm_mul_ps(
+            _mm_set_ps(1.0, value.z, value.y, value.x),
+            _mm_set1_ps(weight),
+        );
+        let magnitude = _mm_andnot_ps(_mm_set1_ps(-0.0), v);
+        // false for NaN and infinities too
+        let small = _mm_cmplt_ps(magnitude, _mm_set1_ps(4096.0));
+        if _mm_movemask_ps(small) == 0b1111 {
+            let scale = _mm_set1_pd(FIXED_ONE);
+            let round = |exact: __m128d| {
+                let half = _mm_or_pd(_mm_and_pd(exact, _mm_set1_pd(-0.0)), _mm_set1_pd(0.5));
+                _mm_add_pd(exact, half)
+            };
+            let low = round(_mm_mul_pd(_mm_cvtps_pd(v), scale));
+            let high = round(_mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale));
+            return Some([
+                _mm_cvttsd_si64(low) as i128,
+                _mm_cvttsd_si64(_mm_unpackhi_pd(low, low)) as i128,
+                _mm_cvttsd_si64(high) as i128,
+                _mm_cvttsd_si64(_mm_unpackhi_pd(high, high)) as i128,
+            ]);
+        }
+    }
+    weighted_fixed_scalar(value, weight)
+}
+
 impl PixelSum {
     /// Adds one sample of radiance `value` with filter weight `weight`. Returns false (and adds
     /// nothing but the count) when the sample is not finite.
@@ -50,16 +104,30 @@ impl PixelSum {
     #[inline(always)]
     pub fn add_sample(&mut self, value: Color, weight: f32) -> bool {
         self.count += 1;
-        let weighted = value * weight;
-        if !weighted.is_finite() || !weight.is_finite() {
+        let Some(fixed) = weighted_fixed(value, weight) else {
             return false;
-        }
+        };
         // saturating: unreachable within the spp limit (see MAX_SAMPLE_MAGNITUDE), but a library
         // caller beyond it gets a clamped pixel rather than a panic or a wrapped sign
-        self.rgb[0] = self.rgb[0].saturating_add(to_fixed(weighted.x));
-        self.rgb[1] = self.rgb[1].saturating_add(to_fixed(weighted.y));
-        self.rgb[2] = self.rgb[2].saturating_add(to_fixed(weighted.z));
-        self.weight = self.weight.saturating_add(to_fixed(weight));
+        for (sum, v) in self.rgb.iter_mut().chain([&mut self.weight]).zip(fixed) {
+            *sum = sum.saturating_add(v);
+        }
+        true
+    }
+
+    /// [`PixelSum::add_sample`] for the sums of one tile pass, which hold at most 2^20 samples
+    /// (the spp limit): their sums cannot reach 2^127 (see [`MAX_SAMPLE_MAGNITUDE`]), so plain
+    /// wrapping additions give exactly the saturating ones, at a quarter of the instructions.
+    #[inline(always)]
+    pub(crate) fn add_tile_sample(&mut self, value: Color, weight: f32) -> bool {
+        debug_assert!(self.count < 1 << 20, "a tile pass of over 2^20 samples");
+        self.count += 1;
+        let Some(fixed) = weighted_fixed(value, weight) else {
+            return false;
+        };
+        for (sum, v) in self.rgb.iter_mut().chain([&mut self.weight]).zip(fixed) {
+            *sum = sum.wrapping_add(v);
+        }
         true
     }
 
@@ -172,10 +240,22 @@ impl Film {
 
     /// Adds a rectangle of sums (row-major, `w × h`) at `(x0, y0)` in image coordinates.
     pub fn merge_block(&mut self, x0: u32, y0: u32, w: u32, h: u32, block: &[PixelSum]) {
-        for y in 0..h {
-            for x in 0..w {
-                self.pixel_mut(x0 + x, y0 + y)
-                    .merge(&block[(y * w + x) as usize]);
+        if w == 0 || h == 0 {
+            return;
+        }
+        // once per block, what indexing checked per pixel before
+        assert!(
+            self.contains(x0, y0) && self.contains(x0 + w - 1, y0 + h - 1),
+            "block outside the film"
+        );
+        assert!(block.len() >= (w * h) as usize, "block smaller than w × h");
+        let (width, w) = (self.width as usize, w as usize);
+        // row by row over slices: one bounds check per row instead of two per pixel
+        let start = self.index(x0, y0);
+        let rows = self.pixels[start..].chunks_mut(width);
+        for (row, sums) in rows.zip(block.chunks_exact(w)).take(h as usize) {
+            for (pixel, sum) in row[..w].iter_mut().zip(sums) {
+                pixel.merge(sum);
             }
         }
     }
@@ -238,6 +318,81 @@ mod tests {
         for v in values {
             assert_eq!(to_fixed(v), reference(v), "{v:e}");
         }
+    }
+
+    /// The SSE2 conversion of a sample equals the scalar one bit for bit: values on both sides of
+    /// its 4096 bound, ties of the rounding, signed zeros, huge, infinite and NaN values.
+    #[test]
+    fn vector_fixed_conversion_equals_the_scalar_one() {
+        let half_ulp = (0.5 / FIXED_ONE) as f32;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            half_ulp,
+            -half_ulp,
+            3.0 * half_ulp,
+            4095.9998,
+            -4095.9998,
+            4096.0,
+            -4096.0,
+            1e20,
+            3e38,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+        ];
+        let mut bits = 0x9e37_79b9u32;
+        for _ in 0..20_000 {
+            bits = bits.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+            // mostly magnitudes a radiance has, some anything at all
+            let v = f32::from_bits(bits);
+            values.push(if bits % 4 == 0 {
+                v
+            } else {
+                (bits >> 8) as f32 * 1e-6 * v.signum()
+            });
+        }
+        for (i, &v) in values.iter().enumerate() {
+            let value = Color::new(
+                v,
+                values[(i + 1) % values.len()],
+                values[(i * 7) % values.len()],
+            );
+            for weight in [
+                1.0,
+                -0.5,
+                0.0,
+                -0.0,
+                1.7,
+                4095.0,
+                5000.0,
+                f32::NAN,
+                values[(i * 3) % values.len()],
+            ] {
+                assert_eq!(
+                    weighted_fixed(value, weight),
+                    weighted_fixed_scalar(value, weight),
+                    "{value:?} × {weight:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn tile_sums_equal_saturating_sums() {
+        let mut tile = PixelSum::default();
+        let mut plain = PixelSum::default();
+        for i in 0..64 {
+            let v = Color::new(i as f32 * 0.37, -(i as f32), 1e20);
+            let w = if i % 5 == 0 {
+                f32::NAN
+            } else {
+                1.0 - i as f32 * 0.01
+            };
+            assert_eq!(tile.add_tile_sample(v, w), plain.add_sample(v, w));
+        }
+        assert_eq!(tile, plain);
     }
 
     #[test]

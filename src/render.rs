@@ -661,7 +661,7 @@ fn render_tile<const AOV: bool>(
                     let mut stream = batch.stream(lane);
                     let rays_before = if AOV { counters.total() } else { 0 };
                     let radiance = integrator.camera_radiance(ray, &mut stream, counters);
-                    sum.add_sample(radiance, weight);
+                    sum.add_tile_sample(radiance, weight);
                     if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                         let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
                         film.add_sample(
