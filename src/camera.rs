@@ -162,11 +162,31 @@ impl Camera {
     #[inline(always)]
     pub fn generate_ray(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
         if let Some(motion) = &self.motion {
-            // the camera of this instant: the keys at frame + shutter time
-            let shutter_time = self.shutter[0] + (self.shutter[1] - self.shutter[0]) * time;
-            let now = motion.description_at(motion.frame + shutter_time);
-            return Camera::with_aspect(&now, self.aspect).generate_ray(film, lens, time);
+            return self.generate_ray_in_motion(motion, film, lens, time);
         }
+        self.generate_ray_still(film, lens, time)
+    }
+
+    /// [`Camera::generate_ray`] of a camera in keyframed motion: the ray of the camera of the
+    /// sample's instant. Out of line, so that the still camera's ray (the common case, and not
+    /// recursive) inlines into the render loop.
+    #[inline(never)]
+    fn generate_ray_in_motion(
+        &self,
+        motion: &CameraMotion,
+        film: Vec2,
+        lens: Vec2,
+        time: f32,
+    ) -> Ray {
+        // the camera of this instant: the keys at frame + shutter time
+        let shutter_time = self.shutter[0] + (self.shutter[1] - self.shutter[0]) * time;
+        let now = motion.description_at(motion.frame + shutter_time);
+        Camera::with_aspect(&now, self.aspect).generate_ray_still(film, lens, time)
+    }
+
+    /// [`Camera::generate_ray`] of a camera that is not in motion (or of one instant of it).
+    #[inline(always)]
+    fn generate_ray_still(&self, film: Vec2, lens: Vec2, time: f32) -> Ray {
         if let Some(half) = self.ortho_half_height {
             let x = (2.0 * film.x - 1.0) * half * self.aspect;
             let y = (1.0 - 2.0 * film.y) * half;

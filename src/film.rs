@@ -134,6 +134,27 @@ impl PixelSum {
     /// Adds another pixel's sums.
     #[inline]
     pub fn merge(&mut self, other: &PixelSum) {
+        // wrapping sums and one test of their overflow flags: the saturating path (which never
+        // runs within the spp limit) only when one of them overflowed
+        let add = |a: i128, b: i128| a.overflowing_add(b);
+        let sums = [
+            add(self.rgb[0], other.rgb[0]),
+            add(self.rgb[1], other.rgb[1]),
+            add(self.rgb[2], other.rgb[2]),
+            add(self.weight, other.weight),
+        ];
+        if sums.iter().any(|&(_, overflowed)| overflowed) {
+            self.merge_saturating(other);
+            return;
+        }
+        self.rgb = [sums[0].0, sums[1].0, sums[2].0];
+        self.weight = sums[3].0;
+        self.count = self.count.saturating_add(other.count);
+    }
+
+    /// [`PixelSum::merge`] clamping each sum to the `i128` range.
+    #[cold]
+    fn merge_saturating(&mut self, other: &PixelSum) {
         for c in 0..3 {
             self.rgb[c] = self.rgb[c].saturating_add(other.rgb[c]);
         }
