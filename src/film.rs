@@ -303,14 +303,11 @@ impl Film {
 mod tests {
     use super::*;
 
-    #[test]
-    fn fixed_point_conversion_rounds_like_round_everywhere() {
-        let reference = |v: f32| {
-            (v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE).round()
-                as i128
-        };
+    /// Finite values at the edges of the conversion: signed zeros, ties of the rounding, either
+    /// side of the fast path's bound, the largest magnitudes.
+    fn awkward_values() -> Vec<f32> {
         let half_ulp = (0.5 / FIXED_ONE) as f32;
-        let mut values = vec![
+        vec![
             0.0,
             -0.0,
             half_ulp,
@@ -319,15 +316,22 @@ mod tests {
             1e-30,
             4096.0,
             1e20,
-        ];
-        values.extend([
             f32::MAX,
             f32::MIN,
             f32::MIN_POSITIVE,
             4095.9998,
             -4095.9998,
             4194303.8,
-        ]);
+        ]
+    }
+
+    #[test]
+    fn fixed_point_conversion_rounds_like_round_everywhere() {
+        let reference = |v: f32| {
+            (v.clamp(-MAX_SAMPLE_MAGNITUDE, MAX_SAMPLE_MAGNITUDE) as f64 * FIXED_ONE).round()
+                as i128
+        };
+        let mut values = awkward_values();
         let mut bits = 0x1234_5678u32;
         for _ in 0..100_000 {
             bits = bits.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
@@ -345,24 +349,8 @@ mod tests {
     /// its 4096 bound, ties of the rounding, signed zeros, huge, infinite and NaN values.
     #[test]
     fn vector_fixed_conversion_equals_the_scalar_one() {
-        let half_ulp = (0.5 / FIXED_ONE) as f32;
-        let mut values = vec![
-            0.0,
-            -0.0,
-            half_ulp,
-            -half_ulp,
-            3.0 * half_ulp,
-            4095.9998,
-            -4095.9998,
-            4096.0,
-            -4096.0,
-            1e20,
-            3e38,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NAN,
-            f32::MIN_POSITIVE,
-        ];
+        let mut values = awkward_values();
+        values.extend([-4096.0, 3e38, f32::INFINITY, f32::NEG_INFINITY, f32::NAN]);
         let mut bits = 0x9e37_79b9u32;
         for _ in 0..20_000 {
             bits = bits.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
