@@ -117,7 +117,7 @@ fn scrambled_bits(q: u32, seeds: SobolSeeds) -> (u32, u32) {
     )
 }
 
-/// Points per call of [`sobol_2d_chunk`].
+/// Points per chunk of the kernels ([`sobol_2d_fill`]).
 pub(crate) const CHUNK: usize = 8;
 
 /// Whether the AVX2 kernels of this module may run (the CPU has them and they are not switched
