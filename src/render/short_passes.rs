@@ -85,7 +85,7 @@ pub(super) fn render_short_pass(
                 let mut stream = batch.stream(lane);
                 let radiance =
                     integrator.camera_radiance_from(&rays[slot], hits[slot], &mut stream, counters);
-                block[pixel].add_sample(radiance, weights[slot]);
+                block[pixel].add_tile_sample(radiance, weights[slot]);
                 slot += 1;
             }
         }

@@ -129,7 +129,9 @@ impl Scene {
             );
         });
         let mut hits = [None; PACKET];
-        each(lanes, |lane| hits[lane] = closest[lane].to_hit(self, &rays[lane]));
+        each(lanes, |lane| {
+            hits[lane] = closest[lane].to_hit(self, &rays[lane])
+        });
         hits
     }
 }
