@@ -628,34 +628,5 @@ fn build_node(
     }
 }
 
-/// Asks the kernel to back the whole pages of `v`'s allocation with transparent huge pages (2 MB
-/// on x86-64), before they are first written. Incoherent rays reach all over a large BVH (52 MB
-/// for the dragon): with 4 KB pages nearly every node and pack they load also misses the TLB, and
-/// 2 MB pages make the whole structure fit in it. Only advice: where the kernel declines (THP off,
-/// no free huge page) or on other systems, nothing changes, and the contents never do.
-pub(crate) fn advise_huge_pages<T>(v: &Vec<T>) {
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE_PAGE: usize = 2 << 20;
-        let start = v.as_ptr() as usize;
-        let end = start + v.capacity() * std::mem::size_of::<T>();
-        let (first, last) = (start.next_multiple_of(HUGE_PAGE), end & !(HUGE_PAGE - 1));
-        if last > first {
-            // SAFETY: the range lies inside `v`'s live allocation; `madvise` with MADV_HUGEPAGE
-            // changes how the pages are backed, never their contents, and cannot fail in a way
-            // that matters (the result is ignored).
-            unsafe {
-                libc::madvise(
-                    first as *mut libc::c_void,
-                    last - first,
-                    libc::MADV_HUGEPAGE,
-                );
-            }
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = v;
-}
-
 #[cfg(test)]
 mod tests;

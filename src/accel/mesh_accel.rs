@@ -12,7 +12,7 @@
 //! time when the CPU has AVX2 and FMA) and as portable array code for every other target. Both give
 //! bit-identical answers; the AVX2 ones are about 1.5 × faster (see `docs/bench-bvh-notes.md`).
 
-use super::build::{advise_huge_pages, build_binary, BinaryTree, BuildOptions, PrimRef};
+use super::build::{build_binary, BinaryTree, BuildOptions, PrimRef};
 use super::watertight::{RayShear, ScalarHit};
 use super::wide::{
     self, avx2_available, leaf_range, leaf_reference, NodeKernels, Portable, WideNode,
@@ -23,7 +23,10 @@ use crate::geometry::TriangleMesh;
 use crate::math::{Ray, Vec3};
 use rayon::prelude::*;
 
+mod huge;
 mod packet;
+
+use huge::HugeArray;
 
 /// Triangles per pack.
 const PACK: usize = 4;
@@ -64,8 +67,8 @@ struct TrianglePack {
 /// packs in leaf order. It does not borrow the mesh; hits name triangles by their index in it.
 #[derive(Clone, Debug)]
 pub struct MeshAccel {
-    nodes: Vec<WideNode>,
-    packs: Vec<TrianglePack>,
+    nodes: HugeArray<WideNode>,
+    packs: HugeArray<TrianglePack>,
     bounds: Aabb,
     triangle_count: usize,
     use_avx2: bool,
@@ -325,8 +328,8 @@ impl MeshAccel {
             .collect();
         let tree = build_binary(prims, &options);
         let mut accel = MeshAccel {
-            nodes: Vec::new(),
-            packs: Vec::new(),
+            nodes: HugeArray::from_vec(Vec::new()),
+            packs: HugeArray::from_vec(Vec::new()),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             triangle_count: mesh.triangles.len(),
             use_avx2: avx2_available(),
@@ -334,21 +337,18 @@ impl MeshAccel {
         if tree.nodes.is_empty() {
             return accel;
         }
-        accel.nodes.reserve(tree.prims.len() / 8 + 1);
-        advise_huge_pages(&accel.nodes);
         // The collapse only numbers the packs (one job per pack, in the order the serial packing
         // appended them); the packs themselves, which gather vertices from all over the mesh, are
-        // then written in parallel, each straight into its place.
+        // then written in parallel, each straight into its place. Both arrays of a large mesh go
+        // onto huge pages (see `huge`).
+        let mut nodes = Vec::with_capacity(tree.prims.len() / 8 + 1);
         let mut jobs: Vec<PackJob> = Vec::with_capacity(tree.prims.len() / 2 + 1);
         let mut make_leaf = |at: usize| plan_leaf(&tree, at, &mut jobs);
-        wide::collapse(&tree, &mut accel.nodes, &mut make_leaf);
-        let mut packs = Vec::with_capacity(jobs.len());
-        advise_huge_pages(&packs);
-        jobs.par_iter()
-            .with_min_len(PACKS_PER_TASK)
-            .map(|job| make_pack(&tree, *job, mesh))
-            .collect_into_vec(&mut packs);
-        accel.packs = packs;
+        wide::collapse(&tree, &mut nodes, &mut make_leaf);
+        accel.nodes = HugeArray::from_vec(nodes);
+        accel.packs = HugeArray::from_fn_par(jobs.len(), PACKS_PER_TASK, |k| {
+            make_pack(&tree, jobs[k], mesh)
+        });
         accel
     }
 
