@@ -25,18 +25,19 @@ const HUGE_PAGE: usize = 2 << 20;
 
 /// A fixed-length array of plain items in a `Vec` or in a mapping of its own (see the module doc).
 pub(super) struct HugeArray<T: Copy> {
+    /// `len` initialised items at `ptr`, inside `storage` (kept apart so that reading the items
+    /// never asks which storage holds them).
+    ptr: NonNull<T>,
+    len: usize,
     storage: Storage<T>,
 }
 
 enum Storage<T> {
-    Heap(Vec<T>),
-    /// `len` initialised items at `ptr`, the start of a private anonymous mapping of `bytes`.
+    /// Owns the allocation that `ptr` points into; only dropped, never read.
+    Heap { _items: Vec<T> },
+    /// A private anonymous mapping of `bytes` from `ptr` on.
     #[cfg(target_os = "linux")]
-    Mapped {
-        ptr: NonNull<T>,
-        len: usize,
-        bytes: usize,
-    },
+    Mapped { bytes: usize },
 }
 
 // SAFETY: a `HugeArray` owns its items as a `Vec` would (the mapping is never shared or aliased).
@@ -55,9 +56,17 @@ impl<T: Copy> HugeArray<T> {
                 }
                 Self::mapped(ptr, items.len(), bytes)
             }
-            None => HugeArray {
-                storage: Storage::Heap(items),
-            },
+            None => Self::heap(items),
+        }
+    }
+
+    fn heap(items: Vec<T>) -> Self {
+        // A `Vec`'s pointer is non-null even when it is empty, and moving the `Vec` does not move
+        // its items.
+        HugeArray {
+            ptr: NonNull::new(items.as_ptr() as *mut T).expect("a Vec's pointer is never null"),
+            len: items.len(),
+            storage: Storage::Heap { _items: items },
         }
     }
 
@@ -90,9 +99,7 @@ impl<T: Copy> HugeArray<T> {
                     .with_min_len(min_len)
                     .map(&make)
                     .collect_into_vec(&mut items);
-                HugeArray {
-                    storage: Storage::Heap(items),
-                }
+                Self::heap(items)
             }
         }
     }
@@ -100,7 +107,9 @@ impl<T: Copy> HugeArray<T> {
     #[cfg(target_os = "linux")]
     fn mapped(ptr: NonNull<T>, len: usize, bytes: usize) -> Self {
         HugeArray {
-            storage: Storage::Mapped { ptr, len, bytes },
+            ptr,
+            len,
+            storage: Storage::Mapped { bytes },
         }
     }
 
@@ -163,21 +172,17 @@ impl<T: Copy> Deref for HugeArray<T> {
 
     #[inline(always)]
     fn deref(&self) -> &[T] {
-        match &self.storage {
-            Storage::Heap(items) => items,
-            #[cfg(target_os = "linux")]
-            // SAFETY: `len` initialised items live at `ptr` for as long as `self`.
-            Storage::Mapped { ptr, len, .. } => unsafe {
-                std::slice::from_raw_parts(ptr.as_ptr(), *len)
-            },
-        }
+        // SAFETY: `len` initialised items live at `ptr` for as long as `self` (in its `Vec` or its
+        // mapping), and nothing writes them.
+        unsafe { std::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
     }
 }
 
 impl<T: Copy> Drop for HugeArray<T> {
     fn drop(&mut self) {
         #[cfg(target_os = "linux")]
-        if let Storage::Mapped { ptr, bytes, .. } = self.storage {
+        if let Storage::Mapped { bytes } = self.storage {
+            let ptr = self.ptr;
             // SAFETY: the run was mapped by `map` with this length and is unmapped once; the items
             // are `Copy`, so there is nothing to drop.
             unsafe {
@@ -225,6 +230,6 @@ mod tests {
         assert!(matches!(made.storage, Storage::Mapped { .. }));
         assert_eq!(made.as_ptr() as usize % HUGE_PAGE, 0);
         let small = HugeArray::from_vec(vec![7u32; 10]);
-        assert!(matches!(small.storage, Storage::Heap(_)));
+        assert!(matches!(small.storage, Storage::Heap { .. }));
     }
 }
