@@ -1,6 +1,7 @@
 //! Which vector kernels run: the AVX2 ones where the CPU has them (`auto`, the default), or the
-//! portable twins of every one of them (the 8-wide slab test, the 4-triangle test and the
-//! 8-point Sobol kernel), which give the same bits.
+//! portable twins of every one of them (the 8-wide slab test, the 4-triangle test, the packets'
+//! 8-lane shape tests and shear, a rect light's sample lanes, and the 8-, 4- and 1-point Sobol
+//! kernels), which give the same bits.
 //!
 //! Set by the environment variable `GLINT_KERNELS` (`auto` or `portable`, read once) or by
 //! [`set_kernels`], which wins over it. BVHs pick their kernels when they are built, so set the
