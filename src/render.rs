@@ -19,11 +19,35 @@ use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
 use crate::math::{Ray, Vec2};
-use crate::sampler::{Sampler, LANES};
+use crate::sampler::{SampleBatch, Sampler, LANES};
 use crate::scene::{Hit, Scene};
 
 // a batch of camera samples is traced as one packet of rays
 const _: () = assert!(LANES == crate::accel::PACKET);
+
+/// A batch's camera dimensions, in order: the filter's 2-D values, the lens's and the shutter
+/// time's. Unused dimensions are skipped, not drawn: their values would not change the ray.
+#[inline(always)]
+fn camera_dimensions(
+    batch: &mut SampleBatch,
+    uses_lens: bool,
+    uses_time: bool,
+) -> ([Vec2; LANES], [Vec2; LANES], [f32; LANES]) {
+    let filter_u = batch.next_2d();
+    let lens = if uses_lens {
+        batch.next_2d()
+    } else {
+        batch.skip_dimensions(1);
+        [Vec2::ZERO; LANES]
+    };
+    let time = if uses_time {
+        batch.next_1d()
+    } else {
+        batch.skip_dimensions(1);
+        [0.0; LANES]
+    };
+    (filter_u, lens, time)
+}
 
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
@@ -653,20 +677,7 @@ fn render_tile<const AOV: bool>(
             while first < to {
                 let mut batch = sampler.pixel_batch(px, py, first, to - first);
                 first += batch.len() as u32;
-                let filter_u = batch.next_2d();
-                // unused dimensions are skipped, not drawn: the values would not change the ray
-                let lens = if uses_lens {
-                    batch.next_2d()
-                } else {
-                    batch.skip_dimensions(1);
-                    [Vec2::ZERO; LANES]
-                };
-                let time = if uses_time {
-                    batch.next_1d()
-                } else {
-                    batch.skip_dimensions(1);
-                    [0.0; LANES]
-                };
+                let (filter_u, lens, time) = camera_dimensions(&mut batch, uses_lens, uses_time);
                 let mut shade = |lane: usize, ray: &Ray, hit: Option<Option<Hit>>, weight: f32| {
                     let mut stream = batch.stream(lane);
                     let rays_before = if AOV { counters.total() } else { 0 };

@@ -48,21 +48,9 @@ pub(super) fn render_short_pass(
                 tile.x0 + pixel as u32 % tile.width,
                 tile.y0 + pixel as u32 / tile.width,
             );
-            // the camera dimensions in the order of the full-batch path, unused ones skipped
+            // the camera dimensions as the full-batch path draws them
             let mut batch = sampler.pixel_batch(px, py, from, to - from);
-            let filter_u = batch.next_2d();
-            let lens = if uses_lens {
-                batch.next_2d()
-            } else {
-                batch.skip_dimensions(1);
-                [Vec2::ZERO; LANES]
-            };
-            let time = if uses_time {
-                batch.next_1d()
-            } else {
-                batch.skip_dimensions(1);
-                [0.0; LANES]
-            };
+            let (filter_u, lens, time) = super::camera_dimensions(&mut batch, uses_lens, uses_time);
             for lane in 0..batch.len() {
                 let f = filter.sample(filter_u[lane]);
                 let film = Vec2::new(
