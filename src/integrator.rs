@@ -108,11 +108,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         stream: &mut SampleStream,
         counters: &mut RayCounters,
     ) -> Color {
-        counters.camera += 1;
-        self.observer.ray_begin(TracedKind::Camera, None, ray, 0);
-        let radiance = self.radiance(ray, 0, true, stream, counters);
-        self.observer.ray_end(radiance);
-        radiance
+        let hit = self.scene.intersect(ray, f32::INFINITY);
+        self.camera_radiance_from(ray, hit, stream, counters)
     }
 
     /// [`Integrator::camera_radiance`] for a camera ray whose closest hit `hit` was already found

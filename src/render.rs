@@ -678,15 +678,10 @@ fn render_tile<const AOV: bool>(
                 let mut batch = sampler.pixel_batch(px, py, first, to - first);
                 first += batch.len() as u32;
                 let (filter_u, lens, time) = camera_dimensions(&mut batch, uses_lens, uses_time);
-                let mut shade = |lane: usize, ray: &Ray, hit: Option<Option<Hit>>, weight: f32| {
+                let mut shade = |lane: usize, ray: &Ray, hit: Option<Hit>, weight: f32| {
                     let mut stream = batch.stream(lane);
                     let rays_before = if AOV { counters.total() } else { 0 };
-                    let radiance = match hit {
-                        Some(hit) => {
-                            integrator.camera_radiance_from(ray, hit, &mut stream, counters)
-                        }
-                        None => integrator.camera_radiance(ray, &mut stream, counters),
-                    };
+                    let radiance = integrator.camera_radiance_from(ray, hit, &mut stream, counters);
                     sum.add_tile_sample(radiance, weight);
                     if let (true, Some((pass, film))) = (AOV, aov.as_mut()) {
                         let traced = pass.set.needs_trace().then(|| pass.tracer.trace(ray));
@@ -713,7 +708,7 @@ fn render_tile<const AOV: bool>(
                     // the closest hits of the pixel's camera rays as one packet (the same hits)
                     let hits = scene.intersect_packet(&rays, (1 << LANES) - 1);
                     for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
-                        shade(lane, ray, Some(hits[lane]), f.weight);
+                        shade(lane, ray, hits[lane], f.weight);
                     }
                 } else {
                     // the short batches of a render's first passes: one sample at a time
@@ -724,7 +719,8 @@ fn render_tile<const AOV: bool>(
                             lens[lane],
                             time[lane],
                         );
-                        shade(lane, &ray, None, f.weight);
+                        let hit = scene.intersect(&ray, f32::INFINITY);
+                        shade(lane, &ray, hit, f.weight);
                     }
                 }
             }

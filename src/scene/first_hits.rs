@@ -157,10 +157,16 @@ mod tests {
             }
             let scene = match crate::scene_file::load_scene(&path) {
                 Ok(scene) => scene,
-                Err(e) => {
-                    eprintln!("skipped: {} does not load here ({e})", path.display());
+                // the Stanford meshes are fetched (scripts/fetch-assets.sh, which .ci/run runs)
+                Err(e)
+                    if !Path::new(env!("CARGO_MANIFEST_DIR"))
+                        .join("assets/bunny.ply")
+                        .exists() =>
+                {
+                    eprintln!("skipped: {} needs the fetched assets ({e})", path.display());
                     continue;
                 }
+                Err(e) => panic!("{}: {e}", path.display()),
             };
             scenes += 1;
             let camera = scene.camera();
