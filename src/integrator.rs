@@ -32,21 +32,18 @@
 //! [`crate::explain`]). Renders use [`NoObserver`], zero-sized with empty hooks, so the render path
 //! is monomorphised to the code it had without them; the hooks only receive values computed anyway.
 
-use crate::accel::PACKET;
 use crate::color::Color;
-use crate::environment::Environment;
-use crate::explain::observer::{
-    Fresnel, GlossyLobe, LightSampleRecord, LightSource, ShadowTest, TracedKind,
-};
+use crate::explain::observer::{Fresnel, GlossyLobe, TracedKind};
 pub use crate::explain::observer::{NoObserver, RayObserver};
-use crate::light::{LightLanes, LightSample, RectSampler};
 use crate::material::schlick_reflectance;
-use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
+use crate::math::{offset_ray_origin, Ray, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
-use crate::sampler::{SampleSet2d, SampleStream};
-use crate::scene::{Hit, Scene, ShadowPacket};
+use crate::sampler::SampleStream;
+use crate::scene::{Hit, Scene};
+use crate::shading::Shading;
 
 mod counters;
+mod direct;
 pub use counters::RayCounters;
 
 /// Which counter a secondary ray goes to.
@@ -70,6 +67,39 @@ struct Bounce {
     count: u32,
     /// Whether the next glossy event may still send several rays.
     may_split: bool,
+}
+
+/// A surface point that [`Integrator::shade`] lights: what its direct light and its bounces need.
+struct ShadePoint {
+    /// The material's coefficients at the point.
+    material: Shading,
+    point: Vec3,
+    /// Shading normal on the incoming side.
+    n: Vec3,
+    /// Geometric normal on the incoming side.
+    ng: Vec3,
+    /// The point's rounding-error box.
+    error: Vec3,
+    /// Whether the ray arrived from the geometric normal's side.
+    entering: bool,
+    /// The radiance so far: ambient and emitted light.
+    color: Color,
+}
+
+impl ShadePoint {
+    /// Whether the point reflects light from the lights (diffusely or in a highlight).
+    #[inline]
+    fn needs_direct_light(&self) -> bool {
+        self.material.kd != Color::ZERO || self.material.ks != Color::ZERO
+    }
+}
+
+/// What [`Integrator::surface_point`] finds along a ray.
+enum Surfaced {
+    /// The ray's whole radiance: it escaped, or met a light's surface.
+    Done(Color),
+    /// A surface to light.
+    Point(ShadePoint),
 }
 
 /// Whitted-style shading with distribution effects over a [`Scene`], reporting to observer `O`
@@ -154,6 +184,26 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         stream: &mut SampleStream,
         counters: &mut RayCounters,
     ) -> Color {
+        let mut point = match self.surface_point(ray, hit) {
+            Surfaced::Done(radiance) => return radiance,
+            Surfaced::Point(point) => point,
+        };
+        if point.needs_direct_light() {
+            self.observer.direct_begin(
+                point.material.kd,
+                point.material.ks,
+                point.material.shininess,
+            );
+            point.color += self.direct_light(&point, ray, depth == 0, stream, counters);
+        }
+        self.bounces(ray, &point, depth, may_split, stream, counters)
+    }
+
+    /// The first part of [`Integrator::shade`]: the surface that `ray` hits (`hit`), its material
+    /// shaded there and its ambient and emitted light; or the whole radiance when the ray
+    /// escapes or meets an area light's surface.
+    #[inline(always)]
+    fn surface_point(&self, ray: &Ray, hit: Option<Hit<'_>>) -> Surfaced {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = hit else {
@@ -162,7 +212,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 None => settings.background,
             };
             self.observer.miss(escaped);
-            return escaped;
+            return Surfaced::Done(escaped);
         };
         let material = scene.material(hit.material);
         let mut surface = hit.surface_with(material.uses_uv());
@@ -173,7 +223,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             // one-sided emitters light their front only; spheres are seen from outside
             let emitted = if entering { hit.emission } else { Color::ZERO };
             self.observer.emitter_surface(emitted);
-            return emitted;
+            return Surfaced::Done(emitted);
         }
         // the per-hit coefficients (textures, vertex colour); a normal map bends the normal
         let material = material.shade(&hit, &mut surface);
@@ -182,7 +232,6 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         } else {
             (-surface.shading_normal, -surface.geometric_normal)
         };
-        let point = surface.point;
         let ka = material.ka;
         let mut color = ka * settings.ambient;
         self.observer.ambient(ka, settings.ambient, color);
@@ -191,36 +240,47 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer.emission(material.ke);
             color += material.ke;
         }
+        Surfaced::Point(ShadePoint {
+            material,
+            point: surface.point,
+            n,
+            ng,
+            error: surface.error,
+            entering,
+            color,
+        })
+    }
 
-        let kd = material.kd;
-        if kd != Color::ZERO || material.ks != Color::ZERO {
-            self.observer
-                .direct_begin(kd, material.ks, material.shininess);
-            color += self.direct_light(
-                point,
-                n,
-                ng,
-                surface.error,
-                d,
-                ray.time,
-                depth == 0,
-                kd,
-                material.ks,
-                material.shininess,
-                stream,
-                counters,
-            );
-        }
-
+    /// The last part of [`Integrator::shade`]: `point.color` plus the mirror and transmitted
+    /// light that arrives at `point` (hit by `ray` at recursion `depth`).
+    #[inline(always)]
+    fn bounces(
+        &self,
+        ray: &Ray,
+        point: &ShadePoint,
+        depth: u32,
+        may_split: bool,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let settings = &self.scene.settings();
+        let mut color = point.color;
         if depth >= settings.max_depth {
             return color;
         }
+        let (material, d, n, ng, entering) = (
+            &point.material,
+            ray.direction,
+            point.n,
+            point.ng,
+            point.entering,
+        );
         let exponent = gloss_exponent(material.gloss);
         let glossy = exponent.is_finite();
         let bounce = Bounce {
-            point,
+            point: point.point,
             ng,
-            error: surface.error,
+            error: point.error,
             time: ray.time,
             depth,
             exponent,
@@ -356,435 +416,5 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         }
         self.observer.lobe_end();
         sum / bounce.count as f32
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn direct_light(
-        &self,
-        point: Vec3,
-        n: Vec3,
-        ng: Vec3,
-        error: Vec3,
-        d: Vec3,
-        time: f32,
-        all_samples: bool,
-        kd: Color,
-        ks: Color,
-        shininess: f32,
-        stream: &mut SampleStream,
-        counters: &mut RayCounters,
-    ) -> Color {
-        let mut total = Color::ZERO;
-        let mut surface = ShadowOrigin {
-            point,
-            ng,
-            error,
-            time,
-            origin: None,
-        };
-        let shading = SampleShading {
-            n,
-            ng,
-            d,
-            kd,
-            ks,
-            shininess,
-        };
-        for (light_index, light) in self.scene.lights().iter().enumerate() {
-            let count = if all_samples { light.sample_count() } else { 1 };
-            self.observer
-                .light_begin(LightSource::Light(light_index), count);
-            let set = stream.next_2d_set(count);
-            let sample = |u| light.sample(point, u);
-            // a rect light's constants, made once for the several samples of a packet
-            let rect = if count > 1 {
-                light.rect_sampler()
-            } else {
-                None
-            };
-            let lit = Some(light_index);
-            let sum = self.sample_set(
-                &set,
-                sample,
-                rect.as_ref(),
-                lit,
-                &mut surface,
-                &shading,
-                counters,
-            );
-            total += sum / count as f32;
-        }
-        for group in self.scene.emitters().groups() {
-            if group.samples == 0 {
-                continue;
-            }
-            let ke = &self.scene.material(group.material).ke;
-            let count = if all_samples { group.samples } else { 1 };
-            self.observer
-                .light_begin(LightSource::Emitter(group.material), count);
-            let set = stream.next_2d_set(count);
-            // the ray stops short of the sampled point, so the emitter does not shadow itself
-            let sample = |u| group.sample(point, u, ke);
-            let sum = self.sample_set(&set, sample, None, None, &mut surface, &shading, counters);
-            total += sum / count as f32;
-        }
-        if let Some(environment) = self.scene.environment() {
-            total += self.environment_light(
-                environment,
-                point,
-                n,
-                ng,
-                error,
-                d,
-                time,
-                all_samples,
-                kd,
-                ks,
-                shininess,
-                stream,
-                counters,
-            );
-        }
-        total
-    }
-
-    /// The sum of the shaded, unshadowed values of `sample(u)` over the points of `set` of one
-    /// light (`light`: its index) or emitter group (`None`), handed to
-    /// [`Integrator::shadowed_samples`] in packets of up to [`PACKET`] points, in order. `rect`:
-    /// the light's rect sampling constants, when `sample` is a rect light's.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn sample_set(
-        &self,
-        set: &SampleSet2d,
-        sample: impl Fn(Vec2) -> Option<LightSample> + Copy,
-        rect: Option<&RectSampler>,
-        light: Option<usize>,
-        surface: &mut ShadowOrigin,
-        shading: &SampleShading,
-        counters: &mut RayCounters,
-    ) -> Color {
-        let mut sum = Color::ZERO;
-        let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
-        for u in set.points() {
-            us[drawn] = u;
-            drawn += 1;
-            if drawn == PACKET {
-                self.shadowed_samples(
-                    &us, sample, rect, light, surface, shading, counters, &mut sum,
-                );
-                drawn = 0;
-            }
-        }
-        self.shadowed_samples(
-            &us[..drawn],
-            sample,
-            rect,
-            light,
-            surface,
-            shading,
-            counters,
-            &mut sum,
-        );
-        sum
-    }
-
-    /// The shadow loop of [`Integrator::direct_light`] for up to [`PACKET`] points `us` of one
-    /// light (`light`: its index) or one emitter group (`None`): adds the shaded, unshadowed
-    /// value of each `sample(u)` to `sum`, in order. The shadow rays go through the scene as one
-    /// packet ([`Scene::occluded_packet`], each answered as alone); the observer then hears of
-    /// every sample in order, as when each was traced by itself. Several samples are drawn,
-    /// horizon-tested and given their shadow rays' far ends as lanes ([`LightLanes`]; a rect
-    /// light's, `rect`, by its vector kernel), bit for bit as one by one.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn shadowed_samples(
-        &self,
-        us: &[Vec2],
-        sample: impl Fn(Vec2) -> Option<LightSample>,
-        rect: Option<&RectSampler>,
-        light: Option<usize>,
-        surface: &mut ShadowOrigin,
-        shading: &SampleShading,
-        counters: &mut RayCounters,
-        sum: &mut Color,
-    ) {
-        let SampleShading {
-            n,
-            ng,
-            d,
-            kd,
-            ks,
-            shininess,
-        } = *shading;
-        // a lit sample's record and value; `shadow` says what its ray found
-        let finish = |s: &LightSample, cosine: f32, shadow: ShadowTest| -> Color {
-            if shadow.blocked {
-                self.observer.light_sample(&light_record(
-                    s,
-                    cosine,
-                    Some(shadow),
-                    Some(Color::ZERO),
-                ));
-                return Color::ZERO;
-            }
-            let half = (s.wi - d).normalize_or_zero();
-            let specular = if ks == Color::ZERO {
-                Color::ZERO
-            } else {
-                ks * n.dot(half).max(0.0).powf(shininess)
-            };
-            let value = s.radiance * (kd * cosine + specular);
-            self.observer.light_sample(&LightSampleRecord {
-                diffuse: kd * cosine,
-                specular,
-                ..light_record(s, cosine, Some(shadow), Some(value))
-            });
-            value
-        };
-        let ray_towards = |surface: &mut ShadowOrigin, s: &LightSample| {
-            let origin = surface.origin(s.wi);
-            let limit = if s.distance.is_finite() {
-                shadow_ray_limit(
-                    (surface.point + s.wi * s.distance - origin).length(),
-                    surface.point + s.wi * s.distance,
-                )
-            } else {
-                f32::INFINITY
-            };
-            (Ray::with_time(origin, s.wi, surface.time), limit)
-        };
-        let drawn = us.len();
-        if drawn <= 1 {
-            // one sample (past the first bounce, point lights): no packet to fill, whose eight
-            // lanes would cost more to set up than the one ray
-            let Some(&u) = us.first() else { return };
-            let Some(s) = sample(u) else { return };
-            let cosine = n.dot(s.wi);
-            if cosine <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                self.observer
-                    .light_sample(&light_record(&s, cosine, None, Some(Color::ZERO)));
-                *sum += Color::ZERO;
-                return;
-            }
-            let (ray, limit) = ray_towards(surface, &s);
-            counters.shadow += 1;
-            let blocked = match light {
-                None => {
-                    counters.emitter += 1;
-                    self.scene.occluded(&ray, limit)
-                }
-                Some(light) => self.scene.occluded_towards_light(&ray, limit, light),
-            };
-            *sum += finish(
-                &s,
-                cosine,
-                ShadowTest {
-                    ray,
-                    limit,
-                    blocked,
-                },
-            );
-            return;
-        }
-        let mut lanes = match rect {
-            Some(rect) => LightLanes::rect(rect, surface.point, us, n, ng),
-            None => LightLanes::from_samples(us, &sample, n, ng),
-        };
-        // packet_lane[k] is the packet lane of lit sample k
-        let mut packet_lane = [usize::MAX; PACKET];
-        let mut packet = ShadowPacket::new();
-        if lanes.lit != 0 {
-            let first = lanes.sample(lanes.lit.trailing_zeros() as usize);
-            let origin = surface.origin(first.wi);
-            lanes.limits(surface.point, origin);
-            let mut lit = lanes.lit;
-            while lit != 0 {
-                let k = lit.trailing_zeros() as usize;
-                lit &= lit - 1;
-                let ray = Ray::with_time(origin, lanes.sample(k).wi, surface.time);
-                packet_lane[k] = packet.push(ray, lanes.limit[k]);
-            }
-        }
-        counters.shadow += packet.len() as u64;
-        if light.is_none() {
-            counters.emitter += packet.len() as u64;
-        }
-        let blocked_lanes = self.scene.occluded_packet(&packet, light);
-        for (k, &lane) in packet_lane.iter().enumerate().take(drawn) {
-            if lanes.valid & (1 << k) == 0 {
-                continue;
-            }
-            let (s, cosine) = (lanes.sample(k), lanes.cosine[k]);
-            if lane == usize::MAX {
-                self.observer
-                    .light_sample(&light_record(&s, cosine, None, Some(Color::ZERO)));
-                *sum += Color::ZERO;
-                continue;
-            }
-            let (ray, limit) = packet.ray(lane);
-            let shadow = ShadowTest {
-                ray: *ray,
-                limit,
-                blocked: blocked_lanes & (1 << lane) != 0,
-            };
-            *sum += finish(&s, cosine, shadow);
-        }
-    }
-
-    /// The environment's share of [`Integrator::direct_light`]: `samples` shadow rays (one past
-    /// camera-ray hits) in directions drawn by [`Environment::sample`], each weighted `L/pdf`.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn environment_light(
-        &self,
-        environment: &Environment,
-        point: Vec3,
-        n: Vec3,
-        ng: Vec3,
-        error: Vec3,
-        d: Vec3,
-        time: f32,
-        all_samples: bool,
-        kd: Color,
-        ks: Color,
-        shininess: f32,
-        stream: &mut SampleStream,
-        counters: &mut RayCounters,
-    ) -> Color {
-        let count = if all_samples {
-            environment.samples()
-        } else {
-            1
-        };
-        self.observer.light_begin(LightSource::Environment, count);
-        let set = stream.next_2d_set(count);
-        let mut sum = Color::ZERO;
-        for u in set.points() {
-            let Some(sample) = environment.sample(n, u) else {
-                continue;
-            };
-            let cosine = n.dot(sample.wi);
-            let record = LightSampleRecord {
-                pdf: sample.pdf,
-                ..light_record(
-                    &LightSample {
-                        wi: sample.wi,
-                        distance: f32::INFINITY,
-                        radiance: sample.radiance,
-                    },
-                    cosine,
-                    None,
-                    None,
-                )
-            };
-            if cosine <= 0.0 || ng.dot(sample.wi) <= 0.0 {
-                self.observer.light_sample(&record);
-                continue;
-            }
-            let origin = offset_ray_origin(point, ng, error, sample.wi);
-            counters.shadow += 1;
-            counters.environment += 1;
-            let ray = Ray::with_time(origin, sample.wi, time);
-            if self.scene.occluded(&ray, f32::INFINITY) {
-                self.observer.light_sample(&LightSampleRecord {
-                    shadow: Some(ShadowTest {
-                        ray,
-                        limit: f32::INFINITY,
-                        blocked: true,
-                    }),
-                    ..record
-                });
-                continue;
-            }
-            let half = (sample.wi - d).normalize_or_zero();
-            let specular = if ks == Color::ZERO {
-                Color::ZERO
-            } else {
-                ks * n.dot(half).max(0.0).powf(shininess)
-            };
-            let value = sample.radiance * ((kd * cosine + specular) / sample.pdf);
-            self.observer.light_sample(&LightSampleRecord {
-                shadow: Some(ShadowTest {
-                    ray,
-                    limit: f32::INFINITY,
-                    blocked: false,
-                }),
-                diffuse: kd * cosine,
-                specular,
-                value: Some(value),
-                ..record
-            });
-            sum += value;
-        }
-        sum / count as f32
-    }
-}
-
-/// Where the shadow rays of one shading point start: the surface point moved out of its error
-/// box along the geometric normal, computed once for all of them.
-struct ShadowOrigin {
-    point: Vec3,
-    /// Geometric normal on the incoming side.
-    ng: Vec3,
-    error: Vec3,
-    time: f32,
-    origin: Option<Vec3>,
-}
-
-impl ShadowOrigin {
-    /// The origin of a shadow ray towards `wi`, which must satisfy `ng·wi > 0`.
-    /// [`offset_ray_origin`] depends on the direction only through the sign of `ng·wi`, the
-    /// same for every shadow ray traced from this point, so the first one's origin serves all.
-    #[inline]
-    fn origin(&mut self, wi: Vec3) -> Vec3 {
-        debug_assert!(self.ng.dot(wi) > 0.0);
-        let (point, ng, error) = (self.point, self.ng, self.error);
-        let origin = *self
-            .origin
-            .get_or_insert_with(|| offset_ray_origin(point, ng, error, wi));
-        debug_assert_eq!(
-            origin.to_array().map(f32::to_bits),
-            offset_ray_origin(point, ng, error, wi)
-                .to_array()
-                .map(f32::to_bits)
-        );
-        origin
-    }
-}
-
-/// What shading a light sample at one point needs besides the sample.
-#[derive(Clone, Copy)]
-struct SampleShading {
-    /// Shading normal on the incoming side.
-    n: Vec3,
-    /// Geometric normal on the incoming side.
-    ng: Vec3,
-    /// The incoming ray's direction.
-    d: Vec3,
-    kd: Color,
-    ks: Color,
-    shininess: f32,
-}
-
-/// The observer's record of a light sample, with no shading yet (zero diffuse and specular).
-#[inline(always)]
-fn light_record(
-    sample: &LightSample,
-    cosine: f32,
-    shadow: Option<ShadowTest>,
-    value: Option<Color>,
-) -> LightSampleRecord {
-    LightSampleRecord {
-        wi: sample.wi,
-        distance: sample.distance,
-        radiance: sample.radiance,
-        pdf: 1.0,
-        cosine,
-        shadow,
-        diffuse: Color::ZERO,
-        specular: Color::ZERO,
-        value,
     }
 }
