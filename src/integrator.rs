@@ -42,6 +42,7 @@ use crate::sampler::SampleStream;
 use crate::scene::{Hit, Scene};
 use crate::shading::Shading;
 
+mod camera_packet;
 mod counters;
 mod direct;
 pub use counters::RayCounters;
@@ -174,7 +175,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     }
 
     /// [`Integrator::radiance`] given the closest hit `hit` of `ray`.
-    #[inline(never)]
+    #[inline(always)]
     fn shade(
         &self,
         ray: &Ray,
@@ -202,7 +203,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     /// The first part of [`Integrator::shade`]: the surface that `ray` hits (`hit`), its material
     /// shaded there and its ambient and emitted light; or the whole radiance when the ray
     /// escapes or meets an area light's surface.
-    #[inline(always)]
+    #[inline(never)]
     fn surface_point(&self, ray: &Ray, hit: Option<Hit<'_>>) -> Surfaced {
         let scene = self.scene;
         let settings = &scene.settings();

@@ -26,7 +26,7 @@ use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling;
 
 mod lanes;
-pub(crate) use lanes::{LightLanes, RectSampler};
+pub(crate) use lanes::{LaneFrames, LanePoints, LightLanes, RectSampler};
 
 /// One sample of the light arriving at a shading point.
 #[derive(Clone, Copy, Debug)]

@@ -19,7 +19,7 @@ use crate::film::{Film, PixelSum};
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
 use crate::math::{Ray, Vec2};
-use crate::sampler::{SampleBatch, Sampler, LANES};
+use crate::sampler::{SampleBatch, SampleStream, Sampler, LANES};
 use crate::scene::{Hit, Scene};
 
 // a batch of camera samples is traced as one packet of rays
@@ -651,10 +651,12 @@ fn render_tile<const AOV: bool>(
     );
     let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
+    // the camera hits of a packet shaded together, where some light's samples are shared
+    let grouped = !AOV && integrator.groups_light_samples();
     if !AOV && to > from && to - from < LANES as u32 {
         // fewer samples than a packet: several pixels' camera rays share one
         short_passes::render_short_pass(
-            scene, integrator, sampler, filter, tile, from, to, counters, &mut block,
+            scene, integrator, sampler, filter, tile, from, to, grouped, counters, &mut block,
         );
         return block;
     }
@@ -707,8 +709,19 @@ fn render_tile<const AOV: bool>(
                     let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
                     // the closest hits of the pixel's camera rays as one packet (the same hits)
                     let hits = scene.intersect_packet(&rays, (1 << LANES) - 1);
-                    for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
-                        shade(lane, ray, hits[lane], f.weight);
+                    if AOV || !grouped {
+                        for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
+                            shade(lane, ray, hits[lane], f.weight);
+                        }
+                    } else {
+                        // shaded together: the lanes' shadow rays share packets
+                        let mut streams: [SampleStream; LANES] =
+                            std::array::from_fn(|lane| batch.stream(lane));
+                        let radiance =
+                            integrator.camera_radiance_packet(&rays, &hits, &mut streams, counters);
+                        for (radiance, f) in radiance.iter().zip(&filter_samples) {
+                            sum.add_tile_sample(*radiance, f.weight);
+                        }
                     }
                 } else {
                     // the short batches of a render's first passes: one sample at a time

@@ -26,5 +26,6 @@ pub use build::BuildOptions;
 pub use bvh::{Bvh, LEAF_SIZE};
 pub use kernels::{active_kernels, kernels, set_kernels, Kernels, KERNELS_VARIABLE};
 pub use mesh_accel::{MeshAccel, TriangleHit, MESH_BUILD_OPTIONS};
+pub(crate) use packet::for_each_lane;
 pub use packet::PACKET;
 pub use packet_shapes::PacketRays;

@@ -5,9 +5,10 @@
 use super::{Integrator, RayCounters, RayObserver, ShadePoint};
 use crate::accel::PACKET;
 use crate::color::Color;
+use crate::emitters::EmitterGroup;
 use crate::environment::Environment;
 use crate::explain::observer::{LightSampleRecord, LightSource, ShadowTest};
-use crate::light::{LightLanes, LightSample, RectSampler};
+use crate::light::{Light, LightLanes, LightSample, RectSampler};
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
 use crate::sampler::{SampleSet2d, SampleStream};
 use crate::scene::ShadowPacket;
@@ -28,49 +29,81 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         let mut total = Color::ZERO;
         let mut surface = ShadowOrigin::at(at, ray.time);
         let shading = SampleShading::at(at, ray.direction);
-        let point = at.point;
         for (light_index, light) in self.scene.lights().iter().enumerate() {
             let count = if all_samples { light.sample_count() } else { 1 };
-            self.observer
-                .light_begin(LightSource::Light(light_index), count);
-            let set = stream.next_2d_set(count);
-            let sample = |u| light.sample(point, u);
-            // a rect light's constants, made once for the several samples of a packet
-            let rect = if count > 1 {
-                light.rect_sampler()
-            } else {
-                None
-            };
-            let lit = Some(light_index);
-            let sum = self.sample_set(
-                &set,
-                sample,
-                rect.as_ref(),
-                lit,
+            total += self.light_share(
+                light_index,
+                light,
+                count,
                 &mut surface,
                 &shading,
+                stream,
                 counters,
             );
-            total += sum / count as f32;
         }
         for group in self.scene.emitters().groups() {
             if group.samples == 0 {
                 continue;
             }
-            let ke = &self.scene.material(group.material).ke;
             let count = if all_samples { group.samples } else { 1 };
-            self.observer
-                .light_begin(LightSource::Emitter(group.material), count);
-            let set = stream.next_2d_set(count);
-            // the ray stops short of the sampled point, so the emitter does not shadow itself
-            let sample = |u| group.sample(point, u, ke);
-            let sum = self.sample_set(&set, sample, None, None, &mut surface, &shading, counters);
-            total += sum / count as f32;
+            total += self.emitter_share(group, count, &mut surface, &shading, stream, counters);
         }
         if let Some(environment) = self.scene.environment() {
             total += self.environment_light(environment, at, ray, all_samples, stream, counters);
         }
         total
+    }
+
+    /// Light `light` (index `light_index`) at the point of `surface`, shaded by `shading`: the
+    /// mean of `count` samples drawn from `stream`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(super) fn light_share(
+        &self,
+        light_index: usize,
+        light: &Light,
+        count: u32,
+        surface: &mut ShadowOrigin,
+        shading: &SampleShading,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        self.observer
+            .light_begin(LightSource::Light(light_index), count);
+        let set = stream.next_2d_set(count);
+        let point = surface.point;
+        let sample = |u| light.sample(point, u);
+        // a rect light's constants, made once for the several samples of a packet
+        let rect = if count > 1 {
+            light.rect_sampler()
+        } else {
+            None
+        };
+        let lit = Some(light_index);
+        let sum = self.sample_set(&set, sample, rect.as_ref(), lit, surface, shading, counters);
+        sum / count as f32
+    }
+
+    /// [`Integrator::light_share`] for the emissive surfaces of `group`.
+    #[inline]
+    pub(super) fn emitter_share(
+        &self,
+        group: &EmitterGroup,
+        count: u32,
+        surface: &mut ShadowOrigin,
+        shading: &SampleShading,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> Color {
+        let ke = &self.scene.material(group.material).ke;
+        self.observer
+            .light_begin(LightSource::Emitter(group.material), count);
+        let set = stream.next_2d_set(count);
+        let point = surface.point;
+        // the ray stops short of the sampled point, so the emitter does not shadow itself
+        let sample = |u| group.sample(point, u, ke);
+        let sum = self.sample_set(&set, sample, None, None, surface, shading, counters);
+        sum / count as f32
     }
 
     /// The sum of the shaded, unshadowed values of `sample(u)` over the points of `set` of one

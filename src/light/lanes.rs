@@ -74,6 +74,44 @@ pub(crate) struct LightLanes {
     pub lit: u32,
 }
 
+/// Each lane's shading point and normals, as planes: the samples of a [`LightLanes`] may come
+/// from as many shading points as there are lanes.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LaneFrames {
+    /// The shading points, by axis.
+    pub point: [[f32; PACKET]; 3],
+    /// The shading normals on the incoming side, by axis.
+    pub n: [[f32; PACKET]; 3],
+    /// The geometric normals on the incoming side, by axis.
+    pub ng: [[f32; PACKET]; 3],
+}
+
+impl LaneFrames {
+    /// Every lane at `point` with normals `n` and `ng`.
+    #[inline(always)]
+    pub fn splat(point: Vec3, n: Vec3, ng: Vec3) -> Self {
+        let plane = |v: Vec3| [[v.x; PACKET], [v.y; PACKET], [v.z; PACKET]];
+        LaneFrames {
+            point: plane(point),
+            n: plane(n),
+            ng: plane(ng),
+        }
+    }
+
+    /// Puts lane `lane` at `point` with normals `n` and `ng`.
+    #[inline(always)]
+    pub fn set(&mut self, lane: usize, point: Vec3, n: Vec3, ng: Vec3) {
+        for axis in 0..3 {
+            self.point[axis][lane] = point[axis];
+            self.n[axis][lane] = n[axis];
+            self.ng[axis][lane] = ng[axis];
+        }
+    }
+}
+
+/// Points by axis, one per lane.
+pub(crate) type LanePoints = [[f32; PACKET]; 3];
+
 impl LightLanes {
     /// No samples.
     fn empty() -> Self {
@@ -90,16 +128,28 @@ impl LightLanes {
 
     /// The samples `sample(u)` of the points `us` (at most [`PACKET`]), drawn one by one, with
     /// the horizon tests against the shading normal `n` and the geometric normal `ng`.
-    #[inline]
+    #[inline(always)]
     pub fn from_samples(
         us: &[Vec2],
         sample: impl Fn(Vec2) -> Option<LightSample>,
         n: Vec3,
         ng: Vec3,
     ) -> Self {
+        let frames = LaneFrames::splat(Vec3::ZERO, n, ng);
+        Self::from_samples_at(us.len(), |lane| sample(us[lane]), &frames)
+    }
+
+    /// The samples `sample(lane)` of the first `count` lanes, each drawn one by one, with the
+    /// horizon tests against each lane's normals in `frames`.
+    #[inline]
+    pub fn from_samples_at(
+        count: usize,
+        sample: impl Fn(usize) -> Option<LightSample>,
+        frames: &LaneFrames,
+    ) -> Self {
         let mut lanes = LightLanes::empty();
-        for (lane, &u) in us.iter().enumerate().take(PACKET) {
-            let Some(s) = sample(u) else { continue };
+        for lane in 0..count.min(PACKET) {
+            let Some(s) = sample(lane) else { continue };
             lanes.valid |= 1 << lane;
             for axis in 0..3 {
                 lanes.wi[axis][lane] = s.wi[axis];
@@ -107,13 +157,13 @@ impl LightLanes {
             }
             lanes.distance[lane] = s.distance;
         }
-        lanes.horizons(n, ng);
+        lanes.horizons(frames);
         lanes
     }
 
     /// The samples of `rect` from `point` at the points `us` (at most [`PACKET`]), bit for bit
     /// what [`RectSampler::sample`] gives for each, with the horizon tests against `n` and `ng`.
-    #[inline]
+    #[inline(always)]
     pub fn rect(rect: &RectSampler, point: Vec3, us: &[Vec2], n: Vec3, ng: Vec3) -> Self {
         Self::rect_with(
             rect,
@@ -127,7 +177,7 @@ impl LightLanes {
 
     /// [`LightLanes::rect`] with the kernel set chosen by the caller (`avx2`: the vector kernel,
     /// honoured only where the CPU has it).
-    #[inline]
+    #[inline(always)]
     pub fn rect_with(
         rect: &RectSampler,
         point: Vec3,
@@ -142,15 +192,30 @@ impl LightLanes {
             u[0][lane] = point.x;
             u[1][lane] = point.y;
         }
+        Self::rect_at(rect, &LaneFrames::splat(point, n, ng), &u, count, avx2)
+    }
+
+    /// The samples of `rect` at the points `u` (by axis) of the first `count` lanes, each lane
+    /// seen from its own point of `frames` and horizon-tested against its normals: bit for bit
+    /// what [`RectSampler::sample`] gives for each (`avx2`: the vector kernel, honoured only
+    /// where the CPU has it).
+    #[inline(always)]
+    pub fn rect_at(
+        rect: &RectSampler,
+        frames: &LaneFrames,
+        u: &[[f32; PACKET]; 2],
+        count: usize,
+        avx2: bool,
+    ) -> Self {
         #[cfg(target_arch = "x86_64")]
         if avx2 && crate::math::avx2_available() {
             // SAFETY: the CPU has AVX2 (checked just above).
-            let mut lanes = unsafe { rect_lanes_avx2(rect, point, &u, n, ng) };
+            let mut lanes = unsafe { rect_lanes_avx2(rect, frames, u) };
             lanes.keep(count);
             return lanes;
         }
         let _ = avx2;
-        let mut lanes = rect_lanes(rect, point, &u, n, ng);
+        let mut lanes = rect_lanes(rect, frames, u);
         lanes.keep(count);
         lanes
     }
@@ -158,14 +223,22 @@ impl LightLanes {
     /// The far ends of the lit lanes' shadow rays, which start at `origin` (the shading `point`
     /// moved off its surface): each lane's [`crate::math::shadow_ray_limit`] towards the sampled
     /// point `point + wi·distance`, or infinity for a light at infinity.
-    #[inline]
+    #[inline(always)]
     pub fn limits(&mut self, point: Vec3, origin: Vec3) {
         self.limits_with(point, origin, crate::accel::kernels::avx2_enabled());
     }
 
     /// [`LightLanes::limits`] with the kernel set chosen by the caller.
-    #[inline]
+    #[inline(always)]
     pub fn limits_with(&mut self, point: Vec3, origin: Vec3, avx2: bool) {
+        let plane = |v: Vec3| [[v.x; PACKET], [v.y; PACKET], [v.z; PACKET]];
+        self.limits_at(&plane(point), &plane(origin), avx2);
+    }
+
+    /// [`LightLanes::limits`] for lanes of different shading points: lane `k`'s sample is seen
+    /// from point `k` of `point`, and its shadow ray starts at point `k` of `origin`.
+    #[inline(always)]
+    pub fn limits_at(&mut self, point: &LanePoints, origin: &LanePoints, avx2: bool) {
         #[cfg(target_arch = "x86_64")]
         if avx2 && crate::math::avx2_available() {
             // SAFETY: the CPU has AVX2 (checked just above).
@@ -200,9 +273,9 @@ impl LightLanes {
 
     /// `cosine` and the lit lanes from `wi` and `valid`, lane by lane.
     #[inline]
-    fn horizons(&mut self, n: Vec3, ng: Vec3) {
+    fn horizons(&mut self, frames: &LaneFrames) {
         let mut lit = [false; PACKET];
-        horizon_lanes(&self.wi, n, ng, &mut self.cosine, &mut lit);
+        horizon_lanes(&self.wi, frames, &mut self.cosine, &mut lit);
         self.lit = self.valid & mask(&lit);
     }
 }
@@ -224,13 +297,14 @@ fn mask(lanes: &[bool; PACKET]) -> u32 {
 #[inline(always)]
 fn horizon_lanes(
     wi: &[[f32; PACKET]; 3],
-    n: Vec3,
-    ng: Vec3,
+    frames: &LaneFrames,
     cosine: &mut [f32; PACKET],
     lit: &mut [bool; PACKET],
 ) {
     for lane in 0..PACKET {
         let (x, y, z) = (wi[0][lane], wi[1][lane], wi[2][lane]);
+        let n = Vec3::new(frames.n[0][lane], frames.n[1][lane], frames.n[2][lane]);
+        let ng = Vec3::new(frames.ng[0][lane], frames.ng[1][lane], frames.ng[2][lane]);
         // Vec3::dot's order: (x·x' + y·y') + z·z'
         let shading = n.x * x + n.y * y + n.z * z;
         let geometric = ng.x * x + ng.y * y + ng.z * z;
@@ -244,13 +318,7 @@ fn horizon_lanes(
 /// by lane on the points `u` (by axis).
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // as in horizon_lanes
 #[inline(always)]
-fn rect_lanes(
-    rect: &RectSampler,
-    point: Vec3,
-    u: &[[f32; PACKET]; 2],
-    n: Vec3,
-    ng: Vec3,
-) -> LightLanes {
+fn rect_lanes(rect: &RectSampler, frames: &LaneFrames, u: &[[f32; PACKET]; 2]) -> LightLanes {
     let (c, e1, e2, nl) = (rect.corner, rect.edge1, rect.edge2, rect.normal);
     // every lane of these is written below: no zeroing first
     let (mut wi, mut distance, mut radiance) =
@@ -258,6 +326,11 @@ fn rect_lanes(
     let mut valid = [false; PACKET];
     for lane in 0..PACKET {
         let (s, t) = (u[0][lane], u[1][lane]);
+        let point = Vec3::new(
+            frames.point[0][lane],
+            frames.point[1][lane],
+            frames.point[2][lane],
+        );
         // target = corner + edge1·s + edge2·t, minus the shading point
         let lx = (c.x + e1.x * s) + e2.x * t - point.x;
         let ly = (c.y + e1.y * s) + e2.y * t - point.y;
@@ -278,7 +351,7 @@ fn rect_lanes(
         radiance[2][lane] = rect.radiance.z * scale;
     }
     let (mut cosine, mut lit) = ([0.0; PACKET], [false; PACKET]);
-    horizon_lanes(&wi, n, ng, &mut cosine, &mut lit);
+    horizon_lanes(&wi, frames, &mut cosine, &mut lit);
     let valid = mask(&valid);
     LightLanes {
         wi,
@@ -293,12 +366,14 @@ fn rect_lanes(
 
 /// The limit kernel: [`crate::math::shadow_ray_limit`] of each lane, as the integrator calls it.
 #[inline(always)]
-fn limit_lanes(lanes: &mut LightLanes, point: Vec3, origin: Vec3) {
+fn limit_lanes(lanes: &mut LightLanes, point: &LanePoints, origin: &LanePoints) {
     let (near, far) = (gamma(3), gamma(4));
     // Vec3::max_element's own maximum (not f32::max): the larger, else the second
     let larger = |a: f32, b: f32| if a > b { a } else { b };
     for lane in 0..PACKET {
         let distance = lanes.distance[lane];
+        let point = Vec3::new(point[0][lane], point[1][lane], point[2][lane]);
+        let origin = Vec3::new(origin[0][lane], origin[1][lane], origin[2][lane]);
         let (wx, wy, wz) = (lanes.wi[0][lane], lanes.wi[1][lane], lanes.wi[2][lane]);
         let (tx, ty, tz) = (
             point.x + wx * distance,
@@ -321,17 +396,15 @@ fn limit_lanes(lanes: &mut LightLanes, point: Vec3, origin: Vec3) {
 #[target_feature(enable = "avx2")]
 unsafe fn rect_lanes_avx2(
     rect: &RectSampler,
-    point: Vec3,
+    frames: &LaneFrames,
     u: &[[f32; PACKET]; 2],
-    n: Vec3,
-    ng: Vec3,
 ) -> LightLanes {
-    rect_lanes(rect, point, u, n, ng)
+    rect_lanes(rect, frames, u)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn limit_lanes_avx2(lanes: &mut LightLanes, point: Vec3, origin: Vec3) {
+unsafe fn limit_lanes_avx2(lanes: &mut LightLanes, point: &LanePoints, origin: &LanePoints) {
     limit_lanes(lanes, point, origin);
 }
 
@@ -408,6 +481,73 @@ mod tests {
             lit_lanes > 2000 && unlit > 2000 && invalid > 300,
             "{lit_lanes} {unlit} {invalid}"
         );
+    }
+
+    /// With every lane at its own shading point, normals and shadow-ray origin, both kernel sets
+    /// still give each lane the bits of the scalar sample, horizon test and limit at its point;
+    /// so do samples drawn one by one.
+    #[test]
+    fn lanes_at_their_own_points_equal_the_scalar_sample_bit_for_bit() {
+        let mut rng = TestRng::new(11);
+        let mut lit_lanes = 0;
+        for case in 0..1500 {
+            let rect = RectSampler::new(
+                vec(&mut rng, 2.0),
+                vec(&mut rng, 1.5),
+                vec(&mut rng, 1.5),
+                Color::new(rng.range(0.0, 20.0), 3.0, rng.range(0.0, 1.0)),
+            );
+            let count = 1 + case % PACKET;
+            let mut frames = LaneFrames::default();
+            let (mut u, mut origins) = ([[0.0; PACKET]; 2], [[0.0; PACKET]; 3]);
+            let mut lanes_in = Vec::new();
+            for lane in 0..count {
+                let point = vec(&mut rng, 3.0);
+                let n = vec(&mut rng, 1.0).normalize_or(Vec3::Y);
+                let ng = (n + vec(&mut rng, 0.3)).normalize_or(Vec3::Y);
+                let origin = point + ng * 1e-4;
+                let uv = Vec2::new(rng.next_f32(), rng.next_f32());
+                frames.set(lane, point, n, ng);
+                (u[0][lane], u[1][lane]) = (uv.x, uv.y);
+                for axis in 0..3 {
+                    origins[axis][lane] = origin[axis];
+                }
+                lanes_in.push((point, n, ng, origin, uv));
+            }
+            for avx2 in [false, true] {
+                let mut by_rect = LightLanes::rect_at(&rect, &frames, &u, count, avx2);
+                let mut one_by_one = LightLanes::from_samples_at(
+                    count,
+                    |lane| rect.sample(lanes_in[lane].0, lanes_in[lane].4),
+                    &frames,
+                );
+                by_rect.limits_at(&frames.point, &origins, avx2);
+                one_by_one.limits_at(&frames.point, &origins, avx2);
+                for lanes in [&by_rect, &one_by_one] {
+                    assert_eq!(lanes.valid >> count, 0);
+                    for (lane, &(point, n, ng, origin, uv)) in lanes_in.iter().enumerate() {
+                        let expected = rect.sample(point, uv);
+                        assert_eq!(lanes.valid & (1 << lane) != 0, expected.is_some(), "{case}");
+                        let Some(s) = expected else { continue };
+                        let got = lanes.sample(lane);
+                        assert_eq!(bits(got.wi), bits(s.wi), "{case} lane {lane}");
+                        assert_eq!(got.distance.to_bits(), s.distance.to_bits());
+                        assert_eq!(bits(got.radiance), bits(s.radiance));
+                        let cosine = n.dot(s.wi);
+                        assert_eq!(lanes.cosine[lane].to_bits(), cosine.to_bits());
+                        let lit = !(cosine <= 0.0 || ng.dot(s.wi) <= 0.0);
+                        assert_eq!(lanes.lit & (1 << lane) != 0, lit, "{case} lane {lane}");
+                        if lit {
+                            lit_lanes += 1;
+                            let target = point + s.wi * s.distance;
+                            let limit = shadow_ray_limit((target - origin).length(), target);
+                            assert_eq!(lanes.limit[lane].to_bits(), limit.to_bits(), "{case}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(lit_lanes > 2000, "{lit_lanes}");
     }
 
     /// Samples drawn one by one go into their lanes unchanged, and a light at infinity gets an

@@ -1,10 +1,12 @@
 //! The render's first, short passes (fewer than eight samples per pixel) with camera-ray packets
 //! across neighbouring pixels: the samples of several pixels of a tile fill one packet of eight
 //! camera rays, whose closest hits are found together ([`Scene::intersect_packet`]); each sample
-//! is then shaded as alone. Every sample's ray, stream and weight are its pixel's own, and each
+//! is then shaded as alone (the shadow rays of the packet's lanes share packets,
+//! [`Integrator::camera_radiance_packet`]). Every sample's ray, stream and weight are its pixel's own, and each
 //! pixel adds its samples in index order, so the image is the same, bit for bit, as pixel by pixel.
 
 use super::Tile;
+use crate::color::Color;
 use crate::film::PixelSum;
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
@@ -12,7 +14,9 @@ use crate::math::{Ray, Vec2, Vec3};
 use crate::sampler::{SampleBatch, Sampler, LANES};
 use crate::scene::Scene;
 
-/// Samples `[from, to)` (fewer than [`LANES`]) of every pixel of `tile` into `block`.
+/// Samples `[from, to)` (fewer than [`LANES`]) of every pixel of `tile` into `block`; with
+/// `grouped`, the camera hits of a packet are shaded together
+/// ([`Integrator::camera_radiance_packet`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn render_short_pass(
     scene: &Scene,
@@ -22,6 +26,7 @@ pub(super) fn render_short_pass(
     tile: Tile,
     from: u32,
     to: u32,
+    grouped: bool,
     counters: &mut RayCounters,
     block: &mut [PixelSum],
 ) {
@@ -64,16 +69,37 @@ pub(super) fn render_short_pass(
             batches[member] = Some(batch);
         }
         let hits = scene.intersect_packet(&rays, (1 << filled) - 1);
+        // each filled slot gets its sample's stream; the first one stands in for the rest
+        let mut streams = [batches[0].expect("a group has a pixel").stream(0); LANES];
+        let mut slot = 0;
+        for batch in batches.iter().flatten() {
+            for lane in 0..batch.len() {
+                streams[slot] = batch.stream(lane);
+                slot += 1;
+            }
+        }
+        let radiance = if grouped {
+            integrator.camera_radiance_packet(&rays, &hits, &mut streams[..filled], counters)
+        } else {
+            std::array::from_fn(|slot| {
+                if slot >= filled {
+                    return Color::ZERO;
+                }
+                integrator.camera_radiance_from(
+                    &rays[slot],
+                    hits[slot],
+                    &mut streams[slot],
+                    counters,
+                )
+            })
+        };
         let mut slot = 0;
         for (member, pixel) in group.clone().enumerate() {
             let Some(batch) = batches[member] else {
                 continue;
             };
-            for lane in 0..batch.len() {
-                let mut stream = batch.stream(lane);
-                let radiance =
-                    integrator.camera_radiance_from(&rays[slot], hits[slot], &mut stream, counters);
-                block[pixel].add_tile_sample(radiance, weights[slot]);
+            for _ in 0..batch.len() {
+                block[pixel].add_tile_sample(radiance[slot], weights[slot]);
                 slot += 1;
             }
         }

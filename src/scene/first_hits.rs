@@ -140,34 +140,15 @@ impl Scene {
 mod tests {
     use crate::accel::PACKET;
     use crate::math::{Ray, Vec2, Vec3};
-    use std::path::Path;
 
     /// Every example scene (quads, spheres, planes, meshes, instances, motion, glTF, alpha
     /// cut-outs): each lane of a camera-ray packet gets the hit its ray alone gets, bit for bit,
     /// from coherent packets (one pixel's rays) and from spread ones (which diverge).
     #[test]
     fn packet_hits_are_the_single_ray_hits_on_every_example() {
-        let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
         let mut scenes = 0;
         let mut hits = 0;
-        for entry in std::fs::read_dir(&examples).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
-                continue;
-            }
-            let scene = match crate::scene_file::load_scene(&path) {
-                Ok(scene) => scene,
-                // the Stanford meshes are fetched (scripts/fetch-assets.sh, which .ci/run runs)
-                Err(e)
-                    if !Path::new(env!("CARGO_MANIFEST_DIR"))
-                        .join("assets/bunny.ply")
-                        .exists() =>
-                {
-                    eprintln!("skipped: {} needs the fetched assets ({e})", path.display());
-                    continue;
-                }
-                Err(e) => panic!("{}: {e}", path.display()),
-            };
+        for (path, scene) in crate::test_support::example_scenes() {
             scenes += 1;
             let camera = scene.camera();
             let mut seed = 0x2545_f491_4f6c_dd1du64;

@@ -1,0 +1,442 @@
+//! The camera rays of one packet shaded together: the first stage of a wavefront. Each lane's
+//! surface is found and its material shaded as alone; then, light by light, the light samples of
+//! several lanes share one run of the lane kernels ([`LightLanes`]) and one shadow packet
+//! ([`crate::scene::Scene::occluded_packet`]): a light with `samples` ≤ [`PACKET`]/2 serves
+//! [`PACKET`]/`samples` lanes at a time (two camera hits' four shadow rays fill one packet, and the
+//! one ray of eight point-lit hits shares a packet instead of eight single-ray traversals). Lights
+//! with more samples already fill a packet at one point, and go lane by lane. The secondary rays
+//! then leave lane by lane.
+//!
+//! Every lane draws from its own sample stream in the order [`Integrator::shade`] draws (each
+//! light's set, each emitter group's, the environment's, then the bounces); its samples, horizon
+//! tests and far ends come from the same kernels, lane for lane; each shadow ray is answered as
+//! alone; and its sums are added in the same order. So each lane's radiance is, bit for bit, what
+//! [`Integrator::camera_radiance_from`] gives for it.
+
+use super::direct::{SampleShading, ShadowOrigin};
+use super::{Integrator, NoObserver, RayCounters, ShadePoint, Surfaced};
+use crate::accel::{for_each_lane, PACKET};
+use crate::color::Color;
+use crate::light::{LaneFrames, LanePoints, LightLanes};
+use crate::math::{offset_ray_origin, Ray, Vec3};
+use crate::sampler::SampleStream;
+use crate::scene::{Hit, ShadowPacket};
+
+/// The lit surface points of a packet's lanes.
+struct LitLanes<'p> {
+    /// The lanes whose points take direct light, lowest first.
+    members: [u8; PACKET],
+    /// How many lanes `members` holds.
+    len: usize,
+    rays: &'p [Ray; PACKET],
+    points: &'p [Option<ShadePoint>; PACKET],
+    /// Per lit lane, where its shadow rays start.
+    origins: [Vec3; PACKET],
+    /// Whether the lane kernels run in AVX2.
+    avx2: bool,
+}
+
+/// The samples of a few lanes for one light: each lane's `count` samples in consecutive entries.
+struct Block {
+    /// The entries' sample points, by axis.
+    u: [[f32; PACKET]; 2],
+    /// The entries' shading points and normals.
+    frames: LaneFrames,
+    /// Where the entries' shadow rays start.
+    origin: LanePoints,
+    /// Entries in use.
+    len: usize,
+}
+
+/// Whether a light with `count` samples per camera hit shares its runs of the lane kernels and
+/// its shadow packets among several lanes: with more than [`PACKET`]/2 samples, one point fills
+/// them alone; with one, measured, the grouping costs more than the packet saves (whitted:
+/// +1.5% instructions per camera sample), as its single shadow ray needs no lane kernels.
+#[inline]
+fn grouped(count: u32) -> bool {
+    (2..=PACKET as u32 / 2).contains(&count)
+}
+
+impl<'a> Integrator<'a, NoObserver> {
+    /// Whether [`Integrator::camera_radiance_packet`] shares any light's samples among lanes
+    /// (some light or emitter group has 2 to [`PACKET`]/2 samples); if not, it would only add
+    /// its bookkeeping to [`Integrator::camera_radiance_from`] lane by lane.
+    pub fn groups_light_samples(&self) -> bool {
+        let scene = self.scene;
+        scene.lights().iter().any(|l| grouped(l.sample_count()))
+            || scene.emitters().groups().iter().any(|g| grouped(g.samples))
+    }
+
+    /// [`Integrator::camera_radiance_from`] for the camera rays `rays[..streams.len()]` with
+    /// their closest hits `hits`, lane `k` drawing from `streams[k]`: the same radiance, bit for
+    /// bit, with the light samples of several lanes drawn and shadow-tested together.
+    pub fn camera_radiance_packet(
+        &self,
+        rays: &[Ray; PACKET],
+        hits: &[Option<Hit<'_>>; PACKET],
+        streams: &mut [SampleStream],
+        counters: &mut RayCounters,
+    ) -> [Color; PACKET] {
+        let lanes = streams.len().min(PACKET);
+        counters.camera += lanes as u64;
+        let mut radiance = [Color::ZERO; PACKET];
+        let mut points: [Option<ShadePoint>; PACKET] = Default::default();
+        let mut lit = 0u32;
+        for lane in 0..lanes {
+            match self.surface_point(&rays[lane], hits[lane]) {
+                Surfaced::Done(color) => radiance[lane] = color,
+                Surfaced::Point(point) => {
+                    if point.needs_direct_light() {
+                        lit |= 1 << lane;
+                    }
+                    points[lane] = Some(point);
+                }
+            }
+        }
+        if lit != 0 {
+            let direct = self.direct_light_lanes(rays, &points, lit, streams, counters);
+            for_each_lane(lit, |k| {
+                if let Some(point) = &mut points[k] {
+                    point.color += direct[k];
+                }
+            });
+        }
+        for lane in 0..lanes {
+            if let Some(point) = &points[lane] {
+                radiance[lane] =
+                    self.bounces(&rays[lane], point, 0, true, &mut streams[lane], counters);
+            }
+        }
+        radiance
+    }
+
+    /// [`Integrator::direct_light`] (with all samples) of the points of the lanes in `lit`.
+    #[inline(never)]
+    fn direct_light_lanes(
+        &self,
+        rays: &[Ray; PACKET],
+        points: &[Option<ShadePoint>; PACKET],
+        lit: u32,
+        streams: &mut [SampleStream],
+        counters: &mut RayCounters,
+    ) -> [Color; PACKET] {
+        let scene = self.scene;
+        let mut lanes = LitLanes {
+            members: [0; PACKET],
+            len: 0,
+            rays,
+            points,
+            origins: [Vec3::ZERO; PACKET],
+            avx2: crate::accel::kernels::avx2_enabled(),
+        };
+        for_each_lane(lit, |k| {
+            if let Some(at) = &points[k] {
+                lanes.members[lanes.len] = k as u8;
+                lanes.len += 1;
+                // offset_ray_origin depends on the direction only through the sign of its dot
+                // product with ng, positive for ng itself as for every lit sample
+                lanes.origins[k] = offset_ray_origin(at.point, at.ng, at.error, at.ng);
+            }
+        });
+        let avx2 = lanes.avx2;
+        let mut total = [Color::ZERO; PACKET];
+        for (light_index, light) in scene.lights().iter().enumerate() {
+            let count = light.sample_count();
+            if !grouped(count) {
+                self.each_alone(
+                    &lanes,
+                    &mut total,
+                    streams,
+                    counters,
+                    |origin, shading, s, c| {
+                        self.light_share(light_index, light, count, origin, shading, s, c)
+                    },
+                );
+                continue;
+            }
+            let rect = if count > 1 {
+                light.rect_sampler()
+            } else {
+                None
+            };
+            self.grouped_samples(
+                &lanes,
+                count,
+                Some(light_index),
+                |block| match &rect {
+                    Some(rect) => {
+                        LightLanes::rect_at(rect, &block.frames, &block.u, block.len, avx2)
+                    }
+                    None => LightLanes::from_samples_at(
+                        block.len,
+                        |entry| light.sample(block.point(entry), block.sample_point(entry)),
+                        &block.frames,
+                    ),
+                },
+                &mut total,
+                streams,
+                counters,
+            );
+        }
+        for group in scene.emitters().groups() {
+            let count = group.samples;
+            if count == 0 {
+                continue;
+            }
+            if !grouped(count) {
+                self.each_alone(
+                    &lanes,
+                    &mut total,
+                    streams,
+                    counters,
+                    |origin, shading, s, c| self.emitter_share(group, count, origin, shading, s, c),
+                );
+                continue;
+            }
+            let ke = &scene.material(group.material).ke;
+            // the ray stops short of the sampled point, so the emitter does not shadow itself
+            self.grouped_samples(
+                &lanes,
+                count,
+                None,
+                |block| {
+                    LightLanes::from_samples_at(
+                        block.len,
+                        |entry| group.sample(block.point(entry), block.sample_point(entry), ke),
+                        &block.frames,
+                    )
+                },
+                &mut total,
+                streams,
+                counters,
+            );
+        }
+        if let Some(environment) = scene.environment() {
+            for &k in &lanes.members[..lanes.len] {
+                let k = k as usize;
+                if let Some(point) = &points[k] {
+                    total[k] += self.environment_light(
+                        environment,
+                        point,
+                        &rays[k],
+                        true,
+                        &mut streams[k],
+                        counters,
+                    );
+                }
+            }
+        }
+        total
+    }
+
+    /// Adds `share(origin, shading, stream, counters)` of every lit lane to its total: one light
+    /// at each point alone, as [`Integrator::direct_light`] takes it.
+    #[inline]
+    fn each_alone(
+        &self,
+        lanes: &LitLanes,
+        total: &mut [Color; PACKET],
+        streams: &mut [SampleStream],
+        counters: &mut RayCounters,
+        share: impl Fn(&mut ShadowOrigin, &SampleShading, &mut SampleStream, &mut RayCounters) -> Color,
+    ) {
+        for &k in &lanes.members[..lanes.len] {
+            let k = k as usize;
+            let Some(at) = &lanes.points[k] else { continue };
+            let ray = &lanes.rays[k];
+            let mut origin = ShadowOrigin::at(at, ray.time);
+            let shading = SampleShading::at(at, ray.direction);
+            total[k] += share(&mut origin, &shading, &mut streams[k], counters);
+        }
+    }
+
+    /// Adds to each lit lane's total the mean of its `count` (at most [`PACKET`]/2) samples of
+    /// one light (`light`: its index) or emitter group (`None`), as [`Integrator::light_share`]
+    /// makes it alone: [`PACKET`]/`count` lanes at a time, their samples drawn by one run of
+    /// `lanes_of` and their shadow rays traced as one packet.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn grouped_samples(
+        &self,
+        lanes: &LitLanes,
+        count: u32,
+        light: Option<usize>,
+        lanes_of: impl Fn(&Block) -> LightLanes,
+        total: &mut [Color; PACKET],
+        streams: &mut [SampleStream],
+        counters: &mut RayCounters,
+    ) {
+        let per = count as usize;
+        for group in lanes.members[..lanes.len].chunks(PACKET / per) {
+            let mut block = Block {
+                u: [[0.0; PACKET]; 2],
+                frames: LaneFrames::default(),
+                origin: [[0.0; PACKET]; 3],
+                len: group.len() * per,
+            };
+            for (m, &k) in group.iter().enumerate() {
+                let k = k as usize;
+                let Some(at) = &lanes.points[k] else { continue };
+                let origin = lanes.origins[k];
+                let set = streams[k].next_2d_set(count);
+                for (j, u) in set.points().enumerate() {
+                    let entry = m * per + j;
+                    block.u[0][entry] = u.x;
+                    block.u[1][entry] = u.y;
+                    block.frames.set(entry, at.point, at.n, at.ng);
+                    for axis in 0..3 {
+                        block.origin[axis][entry] = origin[axis];
+                    }
+                }
+            }
+            let mut samples = lanes_of(&block);
+            let mut blocked = 0;
+            if samples.lit != 0 {
+                samples.limits_at(&block.frames.point, &block.origin, lanes.avx2);
+                let mut packet = ShadowPacket::new();
+                let mut slot_of = [0u8; PACKET];
+                for_each_lane(samples.lit, |entry| {
+                    let k = group[entry / per] as usize;
+                    let from = Vec3::new(
+                        block.origin[0][entry],
+                        block.origin[1][entry],
+                        block.origin[2][entry],
+                    );
+                    let ray = Ray::with_time(from, samples.sample(entry).wi, lanes.rays[k].time);
+                    slot_of[entry] = packet.push(ray, samples.limit[entry]) as u8;
+                });
+                counters.shadow += packet.len() as u64;
+                if light.is_none() {
+                    counters.emitter += packet.len() as u64;
+                }
+                let blocked_slots = self.scene.occluded_packet(&packet, light);
+                for_each_lane(samples.lit, |entry| {
+                    blocked |= ((blocked_slots >> slot_of[entry]) & 1) << entry;
+                });
+            }
+            // each lane's samples in order, as sample_set adds them
+            for (m, &k) in group.iter().enumerate() {
+                let k = k as usize;
+                let Some(at) = &lanes.points[k] else { continue };
+                let shading = SampleShading::at(at, lanes.rays[k].direction);
+                let mut sum = Color::ZERO;
+                for entry in m * per..(m + 1) * per {
+                    if samples.valid & (1 << entry) == 0 {
+                        continue;
+                    }
+                    sum += if (samples.lit & !blocked) & (1 << entry) != 0 {
+                        shading
+                            .lit_value(&samples.sample(entry), samples.cosine[entry])
+                            .1
+                    } else {
+                        Color::ZERO
+                    };
+                }
+                total[k] += sum / count as f32;
+            }
+        }
+    }
+}
+
+impl Block {
+    /// The shading point of entry `entry`.
+    #[inline(always)]
+    fn point(&self, entry: usize) -> Vec3 {
+        let p = &self.frames.point;
+        Vec3::new(p[0][entry], p[1][entry], p[2][entry])
+    }
+
+    /// The sample point of entry `entry`.
+    #[inline(always)]
+    fn sample_point(&self, entry: usize) -> crate::math::Vec2 {
+        crate::math::Vec2::new(self.u[0][entry], self.u[1][entry])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec2;
+    use crate::sampler::Sampler;
+    use crate::scene_file::parse_scene;
+    use crate::Scene;
+    use std::path::{Path, PathBuf};
+
+    /// Every example scene, and Cornell with 2 and 3 shadow rays per hit (odd groups, a partial
+    /// last group): each lane's radiance from the packet is, bit for bit, its radiance alone, it
+    /// leaves its stream at the same dimension, and the packet counts the same rays; for full
+    /// and partial packets, coherent and spread.
+    #[test]
+    fn packet_radiance_is_each_lane_alone_on_every_example() {
+        let mut scenes = crate::test_support::example_scenes();
+        let cornell = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell.toml");
+        let text = std::fs::read_to_string(&cornell).unwrap();
+        assert!(
+            text.contains("\nsamples = 4 "),
+            "the Cornell light's sample line"
+        );
+        for count in [2, 3] {
+            let variant = text.replace("\nsamples = 4 ", &format!("\nsamples = {count} "));
+            let scene: Scene = parse_scene(&variant, &cornell).unwrap();
+            scenes.push((PathBuf::from(format!("cornell, {count} samples")), scene));
+        }
+        let (mut grouped_scenes, mut lanes_checked) = (0, 0);
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for (path, scene) in &scenes {
+            let integrator = Integrator::new(scene);
+            grouped_scenes += integrator.groups_light_samples() as u32;
+            let settings = scene.settings();
+            let sampler = Sampler::new(settings.sampler, settings.seed, settings.spp);
+            let camera = scene.camera();
+            for k in 0..48 {
+                let (px, py) = ((next() * 64.0) as u32, (next() * 64.0) as u32);
+                let batch = sampler.pixel_batch(px, py, 8 * k as u32, PACKET as u32);
+                let spread = [0.002, 0.05][k % 2];
+                let centre = Vec2::new(next(), next());
+                let rays: [Ray; PACKET] = std::array::from_fn(|_| {
+                    let film = centre + Vec2::new(next() - 0.5, next() - 0.5) * spread;
+                    camera.generate_ray(film, Vec2::new(next(), next()), next())
+                });
+                let lanes = [PACKET, PACKET, 5, 1][k % 4];
+                let hits = scene.intersect_packet(&rays, (1 << lanes) - 1);
+                let mut together: [SampleStream; PACKET] = std::array::from_fn(|l| batch.stream(l));
+                let mut alone = together;
+                let (mut counted_together, mut counted_alone) = Default::default();
+                let radiance = integrator.camera_radiance_packet(
+                    &rays,
+                    &hits,
+                    &mut together[..lanes],
+                    &mut counted_together,
+                );
+                for lane in 0..lanes {
+                    let expected = integrator.camera_radiance_from(
+                        &rays[lane],
+                        hits[lane],
+                        &mut alone[lane],
+                        &mut counted_alone,
+                    );
+                    assert_eq!(
+                        radiance[lane].to_array().map(f32::to_bits),
+                        expected.to_array().map(f32::to_bits),
+                        "{} packet {k} lane {lane}",
+                        path.display()
+                    );
+                    assert_eq!(together[lane].dimension(), alone[lane].dimension());
+                    lanes_checked += 1;
+                }
+                assert_eq!(counted_together, counted_alone, "{}", path.display());
+            }
+        }
+        assert!(
+            scenes.len() >= 12 && grouped_scenes >= 4 && lanes_checked > 4000,
+            "{} scenes, {grouped_scenes} grouped, {lanes_checked} lanes",
+            scenes.len()
+        );
+    }
+}
