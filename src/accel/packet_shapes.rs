@@ -1,9 +1,11 @@
-//! Any-hit shape tests across the lanes of a shadow-ray packet: spheres, quads and triangles
-//! tested against up to eight rays at once (AVX2), each lane giving the same boolean as the
-//! shape's own single-ray test.
+//! Shape tests across the lanes of a ray packet: spheres, quads, triangles and planes tested
+//! against up to eight rays at once (AVX2), each lane giving the same answer as the shape's own
+//! single-ray test — the boolean for shadow-ray packets, the hit itself, bit for bit, for
+//! camera-ray packets (the `_closest` forms).
 //!
 //! The portable twin *is* the single-ray test, lane by lane ([`crate::geometry::Sphere::intersect`],
-//! [`crate::geometry::Quad::intersect`], [`crate::geometry::Triangle::intersect`]). The AVX2
+//! [`crate::geometry::Quad::intersect`], [`crate::geometry::Triangle::intersect`],
+//! [`crate::geometry::Plane::intersect`]). The AVX2
 //! kernels repeat those tests operation for operation on eight lanes (same order, no fused
 //! multiply-add, ordered comparisons negated where the scalar code returns early, so NaNs go the
 //! same way), and an edge function that rounds to zero is redone in `f64` for that lane, as the
@@ -12,7 +14,7 @@
 
 use super::packet::{for_each_lane as each, PACKET};
 use super::watertight::RayShear;
-use crate::geometry::{Quad, ShapeHit, Sphere, Triangle};
+use crate::geometry::{Plane, Quad, ShapeHit, Sphere, Triangle};
 use crate::math::{Ray, Vec2, Vec3};
 
 /// A packet's rays as planes of lanes, with the watertight test's per-ray constants.
@@ -69,13 +71,7 @@ impl<'a> PacketRays<'a> {
     /// The lanes among `lanes` whose ray hits `sphere` within its `t_max`.
     #[inline]
     pub fn sphere(&mut self, sphere: &Sphere, lanes: u32) -> u32 {
-        let lanes = lanes & self.lanes;
-        #[cfg(target_arch = "x86_64")]
-        if self.use_avx2 {
-            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
-            return unsafe { avx2::sphere(self, sphere) } & lanes;
-        }
-        self.each_lane(lanes, |ray, t_max| sphere.intersect(ray, t_max).is_some())
+        self.distance_any(sphere, lanes)
     }
 
     /// The lanes among `lanes` whose ray hits `quad` within its `t_max`.
@@ -107,6 +103,12 @@ impl<'a> PacketRays<'a> {
         self.each_lane(lanes, |ray, t_max| triangle.intersect(ray, t_max).is_some())
     }
 
+    /// The lanes among `lanes` whose ray hits `plane` within its `t_max`.
+    #[inline]
+    pub fn plane(&self, plane: &Plane, lanes: u32) -> u32 {
+        self.distance_any(plane, lanes)
+    }
+
     /// The closest-hit form of [`PacketRays::sphere`]: the lanes among `lanes` whose ray hits
     /// `sphere` within `t_max[lane]` (not the packet's own limits), with each such lane's hit in
     /// `hits` — the same [`ShapeHit`], bit for bit, as [`Sphere::intersect`] gives.
@@ -118,15 +120,7 @@ impl<'a> PacketRays<'a> {
         t_max: &[f32; PACKET],
         hits: &mut [ShapeHit; PACKET],
     ) -> u32 {
-        let lanes = lanes & self.lanes;
-        #[cfg(target_arch = "x86_64")]
-        if self.use_avx2 {
-            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
-            return unsafe { avx2::sphere_closest(self, sphere, t_max, lanes, hits) };
-        }
-        self.closest_each_lane(lanes, t_max, hits, |ray, t_max| {
-            sphere.intersect(ray, t_max)
-        })
+        self.distance_closest(sphere, t_max, lanes, hits)
     }
 
     /// The closest-hit form of [`PacketRays::quad`], as [`PacketRays::sphere_closest`] is of
@@ -150,6 +144,50 @@ impl<'a> PacketRays<'a> {
             return unsafe { avx2::quad_closest(&shear, [c, c1, c12, c2], t_max, lanes, hits) };
         }
         self.closest_each_lane(lanes, t_max, hits, |ray, t_max| quad.intersect(ray, t_max))
+    }
+
+    /// The closest-hit form of [`PacketRays::plane`], as [`PacketRays::sphere_closest`] is of
+    /// [`PacketRays::sphere`].
+    #[inline]
+    pub fn plane_closest(
+        &self,
+        plane: &Plane,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        self.distance_closest(plane, t_max, lanes, hits)
+    }
+
+    /// The any-hit test of a sphere or plane: the AVX2 kernel, or the single-ray test lane by lane.
+    #[inline(always)]
+    fn distance_any(&self, shape: &impl DistanceShape, lanes: u32) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: `use_avx2` is only set when the CPU reports AVX2 and FMA.
+            return unsafe { avx2::distance_any(self, shape) } & lanes;
+        }
+        self.each_lane(lanes, |ray, t_max| shape.hit(ray, t_max).is_some())
+    }
+
+    /// The closest-hit test of a sphere or plane, as [`PacketRays::distance_any`] is its any-hit
+    /// test.
+    #[inline(always)]
+    fn distance_closest(
+        &self,
+        shape: &impl DistanceShape,
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let lanes = lanes & self.lanes;
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2 {
+            // SAFETY: as above.
+            return unsafe { avx2::distance_closest(self, shape, t_max, lanes, hits) };
+        }
+        self.closest_each_lane(lanes, t_max, hits, |ray, t_max| shape.hit(ray, t_max))
     }
 
     /// The portable twin of the closest-hit kernels: the single-ray test, lane by lane.
@@ -222,6 +260,52 @@ impl<'a> PacketRays<'a> {
         planes
     }
 }
+
+/// A shape whose hit is its distance alone (coordinates and part zero): spheres and planes, whose
+/// one AVX2 kernel serves both the any-hit and the closest-hit test.
+trait DistanceShape {
+    /// The single-ray test.
+    fn hit(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit>;
+
+    /// The single-ray test on every lane within `t_max`, in AVX2: the lanes hit (all eight: the
+    /// caller masks) and every lane's distance.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn hits_avx2(
+        &self,
+        rays: &PacketRays,
+        t_max: &[f32; PACKET],
+    ) -> (u32, std::arch::x86_64::__m256);
+}
+
+/// Implements [`DistanceShape`] for a shape with an `intersect` method and an AVX2 kernel of
+/// [`DistanceShape::hits_avx2`]'s form.
+macro_rules! distance_shape {
+    ($shape:ty, $kernel:ident) => {
+        impl DistanceShape for $shape {
+            #[inline(always)]
+            fn hit(&self, ray: &Ray, t_max: f32) -> Option<ShapeHit> {
+                self.intersect(ray, t_max)
+            }
+
+            #[cfg(target_arch = "x86_64")]
+            #[inline]
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn hits_avx2(
+                &self,
+                rays: &PacketRays,
+                t_max: &[f32; PACKET],
+            ) -> (u32, std::arch::x86_64::__m256) {
+                avx2::$kernel(rays, self, t_max)
+            }
+        }
+    };
+}
+
+distance_shape!(Sphere, sphere_hits);
+distance_shape!(Plane, plane_hits);
 
 /// The AVX2 kernels. Only called from functions compiled with AVX2 and FMA enabled.
 #[cfg(target_arch = "x86_64")]
@@ -307,10 +391,37 @@ mod avx2 {
         )
     }
 
-    /// [`Sphere::intersect`] on every lane; returns the lanes hit (all eight: the caller masks).
+    /// [`DistanceShape::hits_avx2`]'s verdict on every lane within the packet's limits (all
+    /// eight: the caller masks).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn sphere(rays: &PacketRays, sphere: &Sphere) -> u32 {
-        sphere_hits(rays, sphere, rays.t_max).0
+    pub(super) unsafe fn distance_any(rays: &PacketRays, shape: &impl DistanceShape) -> u32 {
+        shape.hits_avx2(rays, rays.t_max).0
+    }
+
+    /// [`DistanceShape::hits_avx2`]'s hits on the lanes of `lanes` within `t_max`, written to
+    /// `hits` (coordinates and part zero); returns the lanes hit.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn distance_closest(
+        rays: &PacketRays,
+        shape: &impl DistanceShape,
+        t_max: &[f32; PACKET],
+        lanes: u32,
+        hits: &mut [ShapeHit; PACKET],
+    ) -> u32 {
+        let (hit, t) = shape.hits_avx2(rays, t_max);
+        let hit = hit & lanes;
+        if hit != 0 {
+            let mut ts = [0.0f32; PACKET];
+            _mm256_storeu_ps(ts.as_mut_ptr(), t);
+            each(hit, |lane| {
+                hits[lane] = ShapeHit {
+                    t: ts[lane],
+                    uv: Vec2::ZERO,
+                    part: 0,
+                }
+            });
+        }
+        hit
     }
 
     /// [`Sphere::intersect`] on every lane within `t_max`: the lanes hit (all eight: the caller
@@ -361,30 +472,29 @@ mod avx2 {
         (_mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32, t)
     }
 
-    /// [`Sphere::intersect`]'s hits on the lanes of `lanes` within `t_max`, written to `hits`;
-    /// returns the lanes hit.
+    /// [`Plane::intersect`] on every lane within `t_max`: the lanes hit (all eight: the caller
+    /// masks) and every lane's distance.
+    #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn sphere_closest(
+    pub(super) unsafe fn plane_hits(
         rays: &PacketRays,
-        sphere: &Sphere,
+        plane: &Plane,
         t_max: &[f32; PACKET],
-        lanes: u32,
-        hits: &mut [ShapeHit; PACKET],
-    ) -> u32 {
-        let (hit, t) = sphere_hits(rays, sphere, t_max);
-        let hit = hit & lanes;
-        if hit != 0 {
-            let mut ts = [0.0f32; PACKET];
-            _mm256_storeu_ps(ts.as_mut_ptr(), t);
-            each(hit, |lane| {
-                hits[lane] = ShapeHit {
-                    t: ts[lane],
-                    uv: Vec2::ZERO,
-                    part: 0,
-                }
-            });
-        }
-        hit
+    ) -> (u32, __m256) {
+        let zero = _mm256_setzero_ps();
+        let d = [0, 1, 2].map(|axis| load(&rays.direction[axis]));
+        let n = [0, 1, 2].map(|axis| _mm256_set1_ps(plane.normal[axis]));
+        let denominator = dot(n, d);
+        // `denominator == 0` returns early in the scalar test; NaN goes on
+        let go_on = _mm256_cmp_ps::<_CMP_NEQ_UQ>(denominator, zero);
+        let f = [0, 1, 2]
+            .map(|axis| _mm256_sub_ps(_mm256_set1_ps(plane.point[axis]), load(&rays.origin[axis])));
+        let t = _mm256_div_ps(dot(f, n), denominator);
+        let hit = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, load(t_max)),
+        );
+        (_mm256_movemask_ps(_mm256_and_ps(hit, go_on)) as u32, t)
     }
 
     /// A vertex in every lane's sheared ray space ([`RayShear::vertex`]).

@@ -1,8 +1,9 @@
 //! The closest hits of a packet of coherent rays (a pixel's camera rays): one lockstep traversal
-//! of the top level ([`crate::accel::Bvh::closest_hit_packet`]), whose still shapes are tested
-//! eight lanes at a time ([`PacketRays`]), and everything else lane by lane with the single-ray
-//! object test. Each lane's [`Hit`] is the one [`Scene::intersect`] finds for its ray alone, bit
-//! for bit: lanes whose traversal would differ from the packet's are traced again alone.
+//! of the top level ([`crate::accel::Bvh::closest_hit_packet`]), whose still shapes (and the
+//! still unbounded planes before it) are tested eight lanes at a time ([`PacketRays`]), and
+//! everything else lane by lane with the single-ray object test. Each lane's [`Hit`] is the one
+//! [`Scene::intersect`] finds for its ray alone, bit for bit: lanes whose traversal would differ
+//! from the packet's are traced again alone.
 
 use super::graph::{Geometry, ObjectKind, ObjectSet};
 use super::hit::{Candidate, Closest, Leaf};
@@ -43,9 +44,6 @@ impl ObjectSet {
         closest: &mut [Closest<'a>; PACKET],
     ) -> u32 {
         let mut nearest = [f32::INFINITY; PACKET];
-        for &index in &self.unbounded {
-            self.intersect_lanes(scene, index, rays, lanes, &mut nearest, closest);
-        }
         // the shape kernels are given each lane's limit when called, not the packet's
         const UNLIMITED: [f32; PACKET] = [f32::INFINITY; PACKET];
         let mut soa = PacketRays::new(rays, &UNLIMITED, lanes, self.bvh.uses_avx2());
@@ -54,38 +52,46 @@ impl ObjectSet {
             uv: Vec2::ZERO,
             part: 0,
         }; PACKET];
+        let mut test = |index: u32, lanes: u32, nearest: &mut [f32; PACKET]| {
+            let object = &self.objects[index as usize];
+            let found = match (&object.kind, self.moving) {
+                (ObjectKind::Shape(Shape::Sphere(s)), false) => {
+                    soa.sphere_closest(s, lanes, nearest, &mut hits)
+                }
+                (ObjectKind::Shape(Shape::Quad(q)), false) => {
+                    soa.quad_closest(q, lanes, nearest, &mut hits)
+                }
+                (ObjectKind::Shape(Shape::Plane(p)), false) => {
+                    soa.plane_closest(p, lanes, nearest, &mut hits)
+                }
+                _ => {
+                    self.intersect_lanes(scene, index, rays, lanes, nearest, closest);
+                    return;
+                }
+            };
+            let ObjectKind::Shape(shape) = &object.kind else {
+                return;
+            };
+            // what the single-ray object test records for a still shape
+            each(found, |lane| {
+                let hit = hits[lane];
+                closest[lane].set_leaf(Candidate {
+                    t: hit.t,
+                    leaf: Leaf::Shape(shape, hit),
+                    local_ray: rays[lane],
+                    material: object.material.unwrap_or(DEFAULT_MATERIAL),
+                    emission: object.emission,
+                });
+                closest[lane].enclosed_by(index, false);
+                nearest[lane] = hit.t;
+            });
+        };
+        for &index in &self.unbounded {
+            test(index, lanes, &mut nearest);
+        }
         self.bvh
             .closest_hit_packet(rays, &mut nearest, lanes, |prim, lanes, nearest| {
-                let index = self.bounded[prim as usize];
-                let object = &self.objects[index as usize];
-                let found = match (&object.kind, self.moving) {
-                    (ObjectKind::Shape(Shape::Sphere(s)), false) => {
-                        soa.sphere_closest(s, lanes, nearest, &mut hits)
-                    }
-                    (ObjectKind::Shape(Shape::Quad(q)), false) => {
-                        soa.quad_closest(q, lanes, nearest, &mut hits)
-                    }
-                    _ => {
-                        self.intersect_lanes(scene, index, rays, lanes, nearest, closest);
-                        return;
-                    }
-                };
-                let ObjectKind::Shape(shape) = &object.kind else {
-                    return;
-                };
-                // what the single-ray object test records for a still shape
-                each(found, |lane| {
-                    let hit = hits[lane];
-                    closest[lane].set_leaf(Candidate {
-                        t: hit.t,
-                        leaf: Leaf::Shape(shape, hit),
-                        local_ray: rays[lane],
-                        material: object.material.unwrap_or(DEFAULT_MATERIAL),
-                        emission: object.emission,
-                    });
-                    closest[lane].enclosed_by(index, false);
-                    nearest[lane] = hit.t;
-                });
+                test(self.bounded[prim as usize], lanes, nearest)
             })
     }
 }

@@ -2,13 +2,13 @@
 //! traced through the top-level BVH in one traversal ([`crate::accel::packet`]), each answered
 //! exactly as [`Scene::occluded`] or [`Scene::occluded_towards_light`] answers it alone.
 //!
-//! The packet shares the walk through the scene's top level. A leaf's sphere, quad or triangle
-//! that stands still is tested across the lanes at once ([`PacketRays`]: AVX2, or the single-ray
-//! test lane by lane); a mesh that stands still, placed as it is or by an instance, takes the
-//! packet through its own BVH ([`crate::accel::MeshAccel::occluded_packet`]); anything else
-//! (moving objects, groups, boxes, disks, planes) is tested lane by lane with the single-ray
-//! object test. Alpha-masked scenes re-check each blocked lane with the single-ray cut-out loop. A packet
-//! of one ray takes the single-ray query, which it would only slow down.
+//! The packet shares the walk through the scene's top level. A leaf's sphere, quad or triangle,
+//! or an unbounded plane, that stands still is tested across the lanes at once ([`PacketRays`]:
+//! AVX2, or the single-ray test lane by lane); a mesh that stands still, placed as it is or by an
+//! instance, takes the packet through its own BVH ([`crate::accel::MeshAccel::occluded_packet`]);
+//! anything else (moving objects, groups, boxes, disks) is tested lane by lane with the single-ray
+//! object test. Alpha-masked scenes re-check each blocked lane with the single-ray cut-out loop. A
+//! packet of one ray takes the single-ray query, which it would only slow down.
 
 use super::graph::{Geometry, ObjectSet};
 use super::{ObjectKind, Scene};
@@ -149,6 +149,7 @@ impl ObjectSet {
                     ObjectKind::Shape(Shape::Sphere(s)) => return soa.sphere(s, lanes),
                     ObjectKind::Shape(Shape::Quad(q)) => return soa.quad(q, lanes),
                     ObjectKind::Shape(Shape::Triangle(t)) => return soa.triangle(t, lanes),
+                    ObjectKind::Shape(Shape::Plane(p)) => return soa.plane(p, lanes),
                     ObjectKind::Mesh(g) => {
                         if let Geometry::Mesh(mesh, _) = &scene[g.0 as usize] {
                             return mesh.accel.occluded_packet(rays, t_max, lanes);

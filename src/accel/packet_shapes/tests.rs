@@ -107,7 +107,6 @@ fn quad_and_triangle_lanes_match_the_single_ray_test() {
 fn closest_hit_lanes_match_the_single_ray_hits() {
     let mut rng = TestRng::new(13);
     let mut found = 0;
-    let bits = |h: &ShapeHit| (h.t.to_bits(), h.uv.x.to_bits(), h.uv.y.to_bits(), h.part);
     for k in 0..3000 {
         let quad = random_quad(&mut rng, k % 3 == 0);
         let Quad {
@@ -163,6 +162,102 @@ fn closest_hit_lanes_match_the_single_ray_hits() {
     assert!(found > 3000, "{found}");
 }
 
+/// The plane kernels against [`Plane::intersect`] with both kernel sets: the same lanes, any-hit
+/// and closest-hit, and each hit bit for bit. The shared random packets are changed lane by lane:
+/// made parallel to the plane (a direction whose dot product with the normal is exactly zero, the
+/// scalar test's early return) or not a number, started on the plane (`t` zero), or given a
+/// limit at the hit distance itself (a miss) or one step past it (a hit).
+#[test]
+fn plane_lanes_match_the_single_ray_test() {
+    let mut rng = TestRng::new(17);
+    let (mut found, mut parallel, mut at_limit) = (0, 0, 0);
+    for k in 0..4000 {
+        let normal = if k % 3 == 0 {
+            [Vec3::X, Vec3::Y, -Vec3::Z][k % 9 / 3]
+        } else {
+            rng.point_in(Vec3::splat(-1.0), Vec3::splat(1.0))
+                .normalize_or(Vec3::Y)
+        };
+        let plane = Plane {
+            point: rng.point_in(Vec3::splat(-2.0), Vec3::splat(2.0)),
+            normal,
+        };
+        // n·along = n.x·n.y − n.y·n.x + n.z·0, exactly zero
+        let along = if normal.x == 0.0 && normal.y == 0.0 {
+            Vec3::X
+        } else {
+            Vec3::new(normal.y, -normal.x, 0.0)
+        };
+        let aims = [
+            plane.point,
+            plane.point + along,
+            plane.point - normal.cross(along),
+        ];
+        let (mut rays, mut t_max) = packets(&mut rng, &aims);
+        for lane in 0..PACKET {
+            match rng.next_u64() % 8 {
+                0 => rays[lane].direction = along,
+                1 => rays[lane].direction = -along,
+                2 => rays[lane].origin = plane.point,
+                3 | 4 => {
+                    if let Some(h) = plane.intersect(&rays[lane], f32::INFINITY) {
+                        t_max[lane] = if rng.next_u64() % 2 == 0 {
+                            h.t
+                        } else {
+                            f32::from_bits(h.t.to_bits() + 1)
+                        };
+                        at_limit += 1;
+                    }
+                }
+                5 if k % 8 == 0 => rays[lane].direction = Vec3::new(f32::NAN, 0.0, 1.0),
+                _ => {}
+            }
+        }
+        let lanes = if k % 4 == 0 {
+            rng.next_u64() as u32 & 0xff
+        } else {
+            0xff
+        };
+        for use_avx2 in [false, true] {
+            let any = PacketRays::new(&rays, &t_max, lanes, use_avx2).plane(&plane, lanes);
+            // the closest-hit form takes its limits per call, not the packet's
+            let ignored = [0.5; PACKET];
+            let mut hits = [ShapeHit {
+                t: -1.0,
+                uv: Vec2::ZERO,
+                part: 9,
+            }; PACKET];
+            let closest = PacketRays::new(&rays, &ignored, lanes, use_avx2)
+                .plane_closest(&plane, lanes, &t_max, &mut hits);
+            for lane in 0..PACKET {
+                let in_packet = lanes & (1 << lane) != 0;
+                let single = plane
+                    .intersect(&rays[lane], t_max[lane])
+                    .filter(|_| in_packet);
+                let what = format!(
+                    "avx2 {use_avx2} lane {lane}: {:?} {}",
+                    rays[lane], t_max[lane]
+                );
+                assert_eq!(any & (1 << lane) != 0, single.is_some(), "any hit, {what}");
+                assert_eq!(
+                    closest & (1 << lane) != 0,
+                    single.is_some(),
+                    "closest, {what}"
+                );
+                if let Some(h) = single {
+                    assert_eq!(bits(&hits[lane]), bits(&h), "{what}");
+                    found += 1;
+                }
+                parallel += (in_packet && rays[lane].direction.dot(normal) == 0.0) as u32;
+            }
+        }
+    }
+    assert!(
+        found > 10_000 && parallel > 2000 && at_limit > 4000,
+        "{found} {parallel} {at_limit}"
+    );
+}
+
 #[test]
 fn packets_reuse_their_shear_across_shapes() {
     let mut rng = TestRng::new(2);
@@ -178,6 +273,11 @@ fn packets_reuse_their_shear_across_shapes() {
         };
         assert_eq!(vector.quad(&quad, 0xff), portable.quad(&quad, 0xff));
     }
+}
+
+/// A hit's distance, coordinates and part, as bits.
+fn bits(h: &ShapeHit) -> (u32, u32, u32, u32) {
+    (h.t.to_bits(), h.uv.x.to_bits(), h.uv.y.to_bits(), h.part)
 }
 
 /// A random quad in [-2, 2]³ (`axis_aligned`: spanning x and z, like Cornell's walls).
