@@ -30,6 +30,9 @@ from pathlib import Path
 PHASES: list[tuple[str, str]] = [
     # camera-ray packets are closest-hit work, though their names say "packet"
     ("closest hit", r"closest_hit_packet|intersect_packet|first_hits|packet_closest|_closest"),
+    # the camera hits of a packet are shaded in camera_radiance_packet; its direct_light_lanes
+    # draws light samples and traces their shadow rays, as shadowed_samples does for one point
+    ("shading", r"camera_radiance_packet"),
     ("shadow rays", r"any_hit|occluded|occlusion|shadow|packet"),
     (
         "closest hit",

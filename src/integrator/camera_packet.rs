@@ -49,17 +49,16 @@ struct Block {
 }
 
 /// Whether a light with `count` samples per camera hit shares its runs of the lane kernels and
-/// its shadow packets among several lanes: with more than [`PACKET`]/2 samples, one point fills
-/// them alone; with one, measured, the grouping costs more than the packet saves (whitted:
-/// +1.5% instructions per camera sample), as its single shadow ray needs no lane kernels.
+/// its shadow packets among several lanes: with more than [`PACKET`]/2 samples one point fills
+/// them alone.
 #[inline]
 fn grouped(count: u32) -> bool {
-    (2..=PACKET as u32 / 2).contains(&count)
+    (1..=PACKET as u32 / 2).contains(&count)
 }
 
 impl<'a> Integrator<'a, NoObserver> {
     /// Whether [`Integrator::camera_radiance_packet`] shares any light's samples among lanes
-    /// (some light or emitter group has 2 to [`PACKET`]/2 samples); if not, it would only add
+    /// (some light or emitter group has 1 to [`PACKET`]/2 samples); if not, it would only add
     /// its bookkeeping to [`Integrator::camera_radiance_from`] lane by lane.
     pub fn groups_light_samples(&self) -> bool {
         let scene = self.scene;
