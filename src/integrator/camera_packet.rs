@@ -355,6 +355,7 @@ impl Block {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::accel::test_util::TestRng;
     use crate::math::Vec2;
     use crate::sampler::Sampler;
     use crate::scene_file::parse_scene;
@@ -380,13 +381,8 @@ mod tests {
             scenes.push((PathBuf::from(format!("cornell, {count} samples")), scene));
         }
         let (mut grouped_scenes, mut lanes_checked) = (0, 0);
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = TestRng::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.next_f32();
         for (path, scene) in &scenes {
             let integrator = Integrator::new(scene);
             grouped_scenes += integrator.groups_light_samples() as u32;

@@ -418,6 +418,15 @@ mod tests {
         rng.point_in(Vec3::splat(-r), Vec3::splat(r))
     }
 
+    fn random_rect(rng: &mut TestRng) -> RectSampler {
+        RectSampler::new(
+            vec(rng, 2.0),
+            vec(rng, 1.5),
+            vec(rng, 1.5),
+            Color::new(rng.range(0.0, 20.0), 3.0, rng.range(0.0, 1.0)),
+        )
+    }
+
     fn bits(v: Vec3) -> [u32; 3] {
         v.to_array().map(f32::to_bits)
     }
@@ -429,12 +438,7 @@ mod tests {
         let mut rng = TestRng::new(7);
         let (mut lit_lanes, mut unlit, mut invalid) = (0, 0, 0);
         for case in 0..3000 {
-            let rect = RectSampler::new(
-                vec(&mut rng, 2.0),
-                vec(&mut rng, 1.5),
-                vec(&mut rng, 1.5),
-                Color::new(rng.range(0.0, 20.0), 3.0, rng.range(0.0, 1.0)),
-            );
+            let rect = random_rect(&mut rng);
             let count = 1 + case % PACKET;
             let us: Vec<Vec2> = (0..count)
                 .map(|_| Vec2::new(rng.next_f32(), rng.next_f32()))
@@ -491,12 +495,7 @@ mod tests {
         let mut rng = TestRng::new(11);
         let mut lit_lanes = 0;
         for case in 0..1500 {
-            let rect = RectSampler::new(
-                vec(&mut rng, 2.0),
-                vec(&mut rng, 1.5),
-                vec(&mut rng, 1.5),
-                Color::new(rng.range(0.0, 20.0), 3.0, rng.range(0.0, 1.0)),
-            );
+            let rect = random_rect(&mut rng);
             let count = 1 + case % PACKET;
             let mut frames = LaneFrames::default();
             let (mut u, mut origins) = ([[0.0; PACKET]; 2], [[0.0; PACKET]; 3]);
