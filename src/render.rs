@@ -651,7 +651,8 @@ fn render_tile<const AOV: bool>(
     );
     let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
-    // the camera hits of a packet shaded together, where some light's samples are shared
+    // the camera hits of a packet shaded together, where some light's samples are shared (a
+    // render with AOVs counts each sample's rays, so it shades them one by one)
     let grouped = !AOV && integrator.groups_light_samples();
     if !AOV && to > from && to - from < LANES as u32 {
         // fewer samples than a packet: several pixels' camera rays share one
@@ -709,7 +710,7 @@ fn render_tile<const AOV: bool>(
                     let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
                     // the closest hits of the pixel's camera rays as one packet (the same hits)
                     let hits = scene.intersect_packet(&rays, (1 << LANES) - 1);
-                    if AOV || !grouped {
+                    if !grouped {
                         for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
                             shade(lane, ray, hits[lane], f.weight);
                         }

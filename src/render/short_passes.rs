@@ -1,9 +1,10 @@
 //! The render's first, short passes (fewer than eight samples per pixel) with camera-ray packets
 //! across neighbouring pixels: the samples of several pixels of a tile fill one packet of eight
 //! camera rays, whose closest hits are found together ([`Scene::intersect_packet`]); each sample
-//! is then shaded as alone (the shadow rays of the packet's lanes share packets,
-//! [`Integrator::camera_radiance_packet`]). Every sample's ray, stream and weight are its pixel's own, and each
-//! pixel adds its samples in index order, so the image is the same, bit for bit, as pixel by pixel.
+//! is then shaded as alone, or together with the packet's other samples where their light samples
+//! are grouped ([`Integrator::camera_radiance_packet`]: the same radiance). Every sample's ray,
+//! stream and weight are its pixel's own, and each pixel adds its samples in index order, so the
+//! image is the same, bit for bit, as pixel by pixel.
 
 use super::Tile;
 use crate::color::Color;
