@@ -42,6 +42,7 @@ use crate::sampler::SampleStream;
 use crate::scene::{Hit, Scene};
 use crate::shading::Shading;
 
+mod bounce_packet;
 mod camera_packet;
 mod counters;
 mod direct;
@@ -68,6 +69,87 @@ struct Bounce {
     count: u32,
     /// Whether the next glossy event may still send several rays.
     may_split: bool,
+}
+
+impl RayKind {
+    /// Counts one ray of this kind.
+    #[inline(always)]
+    fn count(self, counters: &mut RayCounters) {
+        match self {
+            RayKind::Reflection => counters.reflection += 1,
+            RayKind::Refraction => counters.refraction += 1,
+        }
+    }
+}
+
+impl Bounce {
+    /// What the rays leaving `point` (hit by `ray` at recursion `depth`) share; `may_split` is
+    /// true until the path's first glossy event, which sends `glossy_samples` rays per lobe.
+    #[inline(always)]
+    fn leaving(
+        point: &ShadePoint,
+        ray: &Ray,
+        depth: u32,
+        may_split: bool,
+        glossy_samples: u32,
+    ) -> Bounce {
+        let exponent = gloss_exponent(point.material.gloss);
+        let glossy = exponent.is_finite();
+        Bounce {
+            point: point.point,
+            ng: point.ng,
+            error: point.error,
+            time: ray.time,
+            depth,
+            exponent,
+            count: if may_split && glossy {
+                glossy_samples.max(1)
+            } else {
+                1
+            },
+            may_split: may_split && !glossy,
+        }
+    }
+
+    /// The secondary ray leaving in `direction`, its origin offset to the direction's side.
+    #[inline(always)]
+    fn ray(&self, direction: Vec3) -> Ray {
+        let origin = offset_ray_origin(self.point, self.ng, self.error, direction);
+        Ray::with_time(origin, direction, self.time)
+    }
+}
+
+/// How a transmissive surface divides `kt` between its reflected and refracted rays.
+#[derive(Clone, Copy)]
+enum Dielectric {
+    /// Total internal reflection: all of it goes to the reflected ray.
+    TotalInternalReflection,
+    /// Schlick's reflectance `r` to the reflected ray, the rest along `refracted`.
+    Split { refracted: Vec3, r: f32 },
+}
+
+impl Dielectric {
+    /// The division for a ray of direction `d` meeting `material` where the shading normal on
+    /// its side is `n`; `entering` says whether it arrives from outside.
+    #[inline(always)]
+    fn at(material: &Shading, d: Vec3, n: Vec3, entering: bool) -> Dielectric {
+        let (eta_i, eta_t) = if entering {
+            (1.0, material.ior)
+        } else {
+            (material.ior, 1.0)
+        };
+        match refract(d, n, eta_i, eta_t) {
+            None => Dielectric::TotalInternalReflection,
+            Some(t) => {
+                // Schlick's cosine on the less dense side keeps R continuous up to the critical angle
+                let cosine = if eta_i <= eta_t { -d.dot(n) } else { -t.dot(n) };
+                Dielectric::Split {
+                    refracted: t,
+                    r: schlick_reflectance(cosine, material.ior),
+                }
+            }
+        }
+    }
 }
 
 /// A surface point that [`Integrator::shade`] lights: what its direct light and its bounces need.
@@ -108,6 +190,8 @@ enum Surfaced {
 pub struct Integrator<'a, O: RayObserver = NoObserver> {
     scene: &'a Scene,
     observer: O,
+    /// How [`Integrator::camera_radiance_packet`] shades a packet's camera hits together.
+    packets: camera_packet::Together,
 }
 
 impl<'a> Integrator<'a> {
@@ -116,6 +200,7 @@ impl<'a> Integrator<'a> {
         Integrator {
             scene,
             observer: NoObserver,
+            packets: camera_packet::Together::for_scene(scene),
         }
     }
 }
@@ -123,7 +208,11 @@ impl<'a> Integrator<'a> {
 impl<'a, O: RayObserver> Integrator<'a, O> {
     /// An integrator over `scene` that reports what it traces to `observer`.
     pub fn with_observer(scene: &'a Scene, observer: O) -> Self {
-        Integrator { scene, observer }
+        Integrator {
+            scene,
+            observer,
+            packets: camera_packet::Together::for_scene(scene),
+        }
     }
 
     /// The observer.
@@ -276,22 +365,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             point.ng,
             point.entering,
         );
-        let exponent = gloss_exponent(material.gloss);
-        let glossy = exponent.is_finite();
-        let bounce = Bounce {
-            point: point.point,
-            ng,
-            error: point.error,
-            time: ray.time,
-            depth,
-            exponent,
-            count: if may_split && glossy {
-                settings.glossy_samples.max(1)
-            } else {
-                1
-            },
-            may_split: may_split && !glossy,
-        };
+        let bounce = Bounce::leaving(point, ray, depth, may_split, settings.glossy_samples);
+        let glossy = bounce.exponent.is_finite();
         let reflected_dir = reflect(d, n);
 
         if material.km != Color::ZERO {
@@ -308,14 +383,9 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         }
 
         if material.kt != Color::ZERO {
-            let (eta_i, eta_t) = if entering {
-                (1.0, material.ior)
-            } else {
-                (material.ior, 1.0)
-            };
-            let transmitted = match refract(d, n, eta_i, eta_t) {
+            let transmitted = match Dielectric::at(material, d, n, entering) {
                 // total internal reflection: all of kt goes to the reflected ray
-                None => {
+                Dielectric::TotalInternalReflection => {
                     self.observer
                         .transmission(material.kt, Fresnel::TotalInternalReflection);
                     self.lobe(
@@ -327,10 +397,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                         counters,
                     )
                 }
-                Some(t) => {
-                    // Schlick's cosine on the less dense side keeps R continuous up to the critical angle
-                    let cosine = if eta_i <= eta_t { -d.dot(n) } else { -t.dot(n) };
-                    let r = schlick_reflectance(cosine, material.ior);
+                Dielectric::Split { refracted: t, r } => {
                     if glossy && !may_split {
                         // past the first glossy event, follow one branch with probability R: the
                         // same expectation without doubling the rays at every bounce
@@ -384,12 +451,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         counters: &mut RayCounters,
     ) -> Color {
         let mut trace = |direction: Vec3, stream: &mut SampleStream| {
-            match kind {
-                RayKind::Reflection => counters.reflection += 1,
-                RayKind::Refraction => counters.refraction += 1,
-            }
-            let origin = offset_ray_origin(bounce.point, bounce.ng, bounce.error, direction);
-            let ray = Ray::with_time(origin, direction, bounce.time);
+            kind.count(counters);
+            let ray = bounce.ray(direction);
             let (traced, lobe) = match (bounce.exponent.is_finite(), kind) {
                 (false, RayKind::Reflection) => (TracedKind::Reflection, None),
                 (false, RayKind::Refraction) => (TracedKind::Refraction, None),

@@ -651,9 +651,9 @@ fn render_tile<const AOV: bool>(
     );
     let (uses_lens, uses_time) = (scene.camera().uses_lens(), scene.camera().uses_time());
     let mut block = vec![PixelSum::default(); (tile.width * tile.height) as usize];
-    // the camera hits of a packet shaded together, where some light's samples are shared (a
-    // render with AOVs counts each sample's rays, so it shades them one by one)
-    let grouped = !AOV && integrator.groups_light_samples();
+    // the camera hits of a packet shaded together, where some light's samples or the secondary
+    // rays are shared (a render with AOVs counts each sample's rays, so it shades them one by one)
+    let grouped = !AOV && integrator.shares_packet_work();
     if !AOV && to > from && to - from < LANES as u32 {
         // fewer samples than a packet: several pixels' camera rays share one
         short_passes::render_short_pass(

@@ -5,7 +5,7 @@
 //! [`PACKET`]/`samples` lanes at a time (two camera hits' four shadow rays fill one packet, and the
 //! one ray of eight point-lit hits shares a packet instead of eight single-ray traversals). Lights
 //! with more samples already fill a packet at one point, and go lane by lane. The secondary rays
-//! then leave lane by lane.
+//! then leave as packets too ([`Integrator::bounces_packet`]).
 //!
 //! Every lane draws from its own sample stream in the order [`Integrator::shade`] draws (each
 //! light's set, each emitter group's, the environment's, then the bounces); its samples, horizon
@@ -20,7 +20,7 @@ use crate::color::Color;
 use crate::light::{LaneFrames, LanePoints, LightLanes};
 use crate::math::{offset_ray_origin, Ray, Vec3};
 use crate::sampler::SampleStream;
-use crate::scene::{Hit, ShadowPacket};
+use crate::scene::{Hit, Scene, ShadowPacket};
 
 /// The lit surface points of a packet's lanes.
 struct LitLanes<'p> {
@@ -56,19 +56,45 @@ fn grouped(count: u32) -> bool {
     (1..=PACKET as u32 / 2).contains(&count)
 }
 
+/// What shading a packet's camera hits together shares, for one scene.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Together {
+    /// Some light or emitter group has 1 to [`PACKET`]/2 samples: several lanes share its runs
+    /// of the lane kernels and its shadow packets.
+    lights: bool,
+    /// Some material may reflect or transmit and `max_depth` > 0: the lanes' secondary rays go
+    /// out as packets ([`Integrator::bounces_packet`]).
+    bounces: bool,
+}
+
+impl Together {
+    /// What `scene`'s packets share.
+    pub(super) fn for_scene(scene: &Scene) -> Together {
+        let lights = scene.lights().iter().any(|l| grouped(l.sample_count()))
+            || scene.emitters().groups().iter().any(|g| grouped(g.samples));
+        // a texture map may make any coefficient nonzero
+        let bounces = scene.settings().max_depth > 0
+            && scene
+                .materials()
+                .iter()
+                .any(|m| m.km != Color::ZERO || m.kt != Color::ZERO || m.maps.is_some());
+        Together { lights, bounces }
+    }
+}
+
 impl<'a> Integrator<'a, NoObserver> {
-    /// Whether [`Integrator::camera_radiance_packet`] shares any light's samples among lanes
-    /// (some light or emitter group has 1 to [`PACKET`]/2 samples); if not, it would only add
-    /// its bookkeeping to [`Integrator::camera_radiance_from`] lane by lane.
-    pub fn groups_light_samples(&self) -> bool {
-        let scene = self.scene;
-        scene.lights().iter().any(|l| grouped(l.sample_count()))
-            || scene.emitters().groups().iter().any(|g| grouped(g.samples))
+    /// Whether [`Integrator::camera_radiance_packet`] shares any work among lanes: some light's
+    /// samples (some light or emitter group has 1 to [`PACKET`]/2 samples), or the secondary
+    /// rays (some material may reflect or transmit); if not, it would only add its bookkeeping
+    /// to [`Integrator::camera_radiance_from`] lane by lane.
+    pub fn shares_packet_work(&self) -> bool {
+        self.packets.lights || self.packets.bounces
     }
 
     /// [`Integrator::camera_radiance_from`] for the camera rays `rays[..streams.len()]` with
     /// their closest hits `hits`, lane `k` drawing from `streams[k]`: the same radiance, bit for
-    /// bit, with the light samples of several lanes drawn and shadow-tested together.
+    /// bit, with the light samples of several lanes drawn and shadow-tested together, and their
+    /// secondary rays traced as packets.
     pub fn camera_radiance_packet(
         &self,
         rays: &[Ray; PACKET],
@@ -92,18 +118,29 @@ impl<'a> Integrator<'a, NoObserver> {
                 }
             }
         }
-        if lit != 0 {
+        if lit != 0 && self.packets.lights {
             let direct = self.direct_light_lanes(rays, &points, lit, streams, counters);
             for_each_lane(lit, |k| {
                 if let Some(point) = &mut points[k] {
                     point.color += direct[k];
                 }
             });
+        } else {
+            for_each_lane(lit, |k| {
+                if let Some(point) = &mut points[k] {
+                    point.color +=
+                        self.direct_light(point, &rays[k], true, &mut streams[k], counters);
+                }
+            });
         }
-        for lane in 0..lanes {
-            if let Some(point) = &points[lane] {
-                radiance[lane] =
-                    self.bounces(&rays[lane], point, 0, true, &mut streams[lane], counters);
+        if self.packets.bounces {
+            self.bounces_packet(rays, &points, streams, counters, &mut radiance);
+        } else {
+            for lane in 0..lanes {
+                if let Some(point) = &points[lane] {
+                    radiance[lane] =
+                        self.bounces(&rays[lane], point, 0, true, &mut streams[lane], counters);
+                }
             }
         }
         radiance
@@ -178,10 +215,10 @@ impl<'a> Integrator<'a, NoObserver> {
             );
         }
         for group in scene.emitters().groups() {
-            let count = group.samples;
-            if count == 0 {
+            if group.samples == 0 {
                 continue;
             }
+            let count = group.samples;
             if !grouped(count) {
                 self.each_alone(
                     &lanes,
@@ -362,10 +399,13 @@ mod tests {
     use crate::Scene;
     use std::path::{Path, PathBuf};
 
-    /// Every example scene, and Cornell with 2 and 3 shadow rays per hit (odd groups, a partial
-    /// last group): each lane's radiance from the packet is, bit for bit, its radiance alone, it
-    /// leaves its stream at the same dimension, and the packet counts the same rays; for full
-    /// and partial packets, coherent and spread.
+    /// Every example scene, and Cornell variants: 2 and 3 shadow rays per hit (odd groups, a
+    /// partial last group); several glossy rays per camera hit (a lobe traced lane by lane);
+    /// glossy glass that is also a mirror (three lobes, drawn between subtrees); `max_depth` 0
+    /// and 1; and 16 shadow rays (light samples lane by lane, bounces in packets). Each lane's
+    /// radiance from the packet is, bit for bit, its radiance alone, it leaves its stream at the
+    /// same dimension, and the packet counts the same rays; for full and partial packets,
+    /// coherent and spread.
     #[test]
     fn packet_radiance_is_each_lane_alone_on_every_example() {
         let mut scenes = crate::test_support::example_scenes();
@@ -375,17 +415,41 @@ mod tests {
             text.contains("\nsamples = 4 "),
             "the Cornell light's sample line"
         );
-        for count in [2, 3] {
-            let variant = text.replace("\nsamples = 4 ", &format!("\nsamples = {count} "));
-            let scene: Scene = parse_scene(&variant, &cornell).unwrap();
-            scenes.push((PathBuf::from(format!("cornell, {count} samples")), scene));
+        let mut variants: Vec<(String, String)> = [2, 3, 16]
+            .iter()
+            .map(|count| {
+                let variant = text.replace("\nsamples = 4 ", &format!("\nsamples = {count} "));
+                (format!("cornell, {count} samples"), variant)
+            })
+            .collect();
+        for (name, from, to) in [
+            (
+                "3 glossy rays",
+                "glossy_samples = 1 ",
+                "glossy_samples = 3 ",
+            ),
+            ("max_depth 0", "max_depth = 8 ", "max_depth = 0 "),
+            ("max_depth 1", "max_depth = 8 ", "max_depth = 1 "),
+            (
+                "glossy mirror glass",
+                "ior = 1.5\n",
+                "ior = 1.5\nkm = [0.2, 0.3, 0.4]\ngloss = 0.3\n",
+            ),
+        ] {
+            assert!(text.contains(from), "Cornell's line {from:?}");
+            variants.push((format!("cornell, {name}"), text.replace(from, to)));
         }
-        let (mut grouped_scenes, mut lanes_checked) = (0, 0);
+        for (name, variant) in variants {
+            let scene: Scene = parse_scene(&variant, &cornell).unwrap();
+            scenes.push((PathBuf::from(name), scene));
+        }
+        let (mut grouped_scenes, mut bouncing_scenes, mut lanes_checked) = (0, 0, 0);
         let mut rng = TestRng::new(0x9e37_79b9_7f4a_7c15);
         let mut next = || rng.next_f32();
         for (path, scene) in &scenes {
             let integrator = Integrator::new(scene);
-            grouped_scenes += integrator.groups_light_samples() as u32;
+            grouped_scenes += integrator.packets.lights as u32;
+            bouncing_scenes += integrator.packets.bounces as u32;
             let settings = scene.settings();
             let sampler = Sampler::new(settings.sampler, settings.seed, settings.spp);
             let camera = scene.camera();
@@ -429,8 +493,8 @@ mod tests {
             }
         }
         assert!(
-            scenes.len() >= 12 && grouped_scenes >= 4 && lanes_checked > 4000,
-            "{} scenes, {grouped_scenes} grouped, {lanes_checked} lanes",
+            scenes.len() >= 19 && grouped_scenes >= 4 && bouncing_scenes >= 10 && lanes_checked > 4000,
+            "{} scenes, {grouped_scenes} grouped, {bouncing_scenes} bouncing, {lanes_checked} lanes",
             scenes.len()
         );
     }

@@ -17,7 +17,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     /// The light that arrives at `at`, hit by `ray`, from the lights, the emissive surfaces and
     /// the environment, reflected towards the ray: every light's `samples` shadow rays when
     /// `all_samples` (camera-ray hits), else one.
-    #[inline]
+    #[inline(always)]
     pub(super) fn direct_light(
         &self,
         at: &ShadePoint,

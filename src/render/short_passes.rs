@@ -2,7 +2,7 @@
 //! across neighbouring pixels: the samples of several pixels of a tile fill one packet of eight
 //! camera rays, whose closest hits are found together ([`Scene::intersect_packet`]); each sample
 //! is then shaded as alone, or together with the packet's other samples where their light samples
-//! are grouped ([`Integrator::camera_radiance_packet`]: the same radiance). Every sample's ray,
+//! or secondary rays are shared ([`Integrator::camera_radiance_packet`]: the same radiance). Every sample's ray,
 //! stream and weight are its pixel's own, and each pixel adds its samples in index order, so the
 //! image is the same, bit for bit, as pixel by pixel.
 
