@@ -132,7 +132,7 @@ impl Light {
     /// Rect lights are sampled uniformly by area. Sampling them uniformly by solid angle (Ureña et
     /// al. 2013) was measured against it at equal time and lost on both scenes tried: the estimate
     /// was no less noisy there and cost 1.7–2.7× as much (BENCHMARKS.md, "Rect lights").
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
         match *self {
             Light::Spot(ref spot) => spot.sample(point),
