@@ -437,10 +437,10 @@ impl SampleShading {
     /// whose cosine with the shading normal is `cosine`.
     #[inline]
     pub(super) fn lit_value(&self, s: &LightSample, cosine: f32) -> (Color, Color) {
-        let half = (s.wi - self.d).normalize_or_zero();
         let specular = if self.ks == Color::ZERO {
             Color::ZERO
         } else {
+            let half = (s.wi - self.d).normalize_or_zero();
             self.ks * self.n.dot(half).max(0.0).powf(self.shininess)
         };
         (specular, s.radiance * (self.kd * cosine + specular))
