@@ -304,8 +304,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer.miss(escaped);
             return Surfaced::Done(escaped);
         };
-        let material = scene.material(hit.material);
-        let mut surface = hit.surface_with(material.uses_uv());
+        let known = scene.hit_material(hit.material);
+        let mut surface = hit.surface_with(known.uses_uv);
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
         self.observer.hit(&hit, &surface, entering);
@@ -316,7 +316,10 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             return Surfaced::Done(emitted);
         }
         // the per-hit coefficients (textures, vertex colour); a normal map bends the normal
-        let material = material.shade(&hit, &mut surface);
+        let material = match &known.constant {
+            Some(shading) if !hit.has_vertex_colors() => *shading,
+            _ => scene.material(hit.material).shade(&hit, &mut surface),
+        };
         let (n, ng) = if entering {
             (surface.shading_normal, surface.geometric_normal)
         } else {

@@ -54,21 +54,7 @@ impl Material {
     pub fn shade(&self, hit: &Hit, surface: &mut SurfaceHit) -> Shading {
         let uv = surface.uv;
         let vertex = hit.vertex_color();
-        let mut s = Shading {
-            ka: self.ka.evaluate(uv),
-            kd: self.kd.evaluate(uv),
-            ks: self.ks,
-            shininess: self.shininess,
-            km: self.km,
-            kt: self.kt,
-            ior: self.ior,
-            gloss: self.gloss,
-            ke: if self.emits() {
-                self.ke.evaluate(uv)
-            } else {
-                Color::ZERO
-            },
-        };
+        let mut s = self.textured_at(uv);
         let rgb = vertex.map(|[r, g, b, _]| Color::new(r, g, b));
         let Some(maps) = &self.maps else {
             if let Some(c) = rgb {
@@ -88,6 +74,34 @@ impl Material {
             surface.shading_normal = perturb_normal(n, tangent, sign, [r, g, b], normal.strength);
         }
         s
+    }
+}
+
+impl Material {
+    /// The textures' coefficients at `uv`, before vertex colours and maps.
+    #[inline]
+    fn textured_at(&self, uv: Vec2) -> Shading {
+        Shading {
+            ka: self.ka.evaluate(uv),
+            kd: self.kd.evaluate(uv),
+            ks: self.ks,
+            shininess: self.shininess,
+            km: self.km,
+            kt: self.kt,
+            ior: self.ior,
+            gloss: self.gloss,
+            ke: if self.emits() {
+                self.ke.evaluate(uv)
+            } else {
+                Color::ZERO
+            },
+        }
+    }
+
+    /// The coefficients of a material that does not vary over its surfaces (constant textures,
+    /// no maps): [`Material::shade`] at every hit without a vertex colour.
+    pub fn constant_shading(&self) -> Option<Shading> {
+        (!self.uses_uv()).then(|| self.textured_at(Vec2::ZERO))
     }
 }
 
@@ -245,6 +259,50 @@ mod tests {
     use super::*;
     use crate::texture::{ColorSpace, ImageTexture, Sampler, UvTransform};
     use std::sync::Arc;
+
+    /// At the camera-ray hits of every example scene, the per-material record the integrator
+    /// reads gives what `Material::shade` gives, bit for bit: the constant coefficients where the
+    /// material has them and the hit no vertex colours (and texture coordinates only where a
+    /// texture reads them); textured materials fall back to `shade`.
+    #[test]
+    fn constant_shading_is_shade_at_every_hit_without_vertex_colours() {
+        let (mut constant, mut textured) = (0, 0);
+        for (path, scene) in crate::test_support::example_scenes() {
+            let camera = scene.camera();
+            for k in 0..900 {
+                let film = Vec2::new(
+                    ((k % 30) as f32 + 0.5) / 30.0,
+                    ((k / 30) as f32 + 0.5) / 30.0,
+                );
+                let ray = camera.generate_ray(film, Vec2::splat(0.5), 0.0);
+                let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+                    continue;
+                };
+                let material = scene.material(hit.material);
+                let known = scene.hit_material(hit.material);
+                assert_eq!(known.uses_uv, material.uses_uv(), "{}", path.display());
+                let mut surface = hit.surface_with(material.uses_uv());
+                let shaded = material.shade(&hit, &mut surface);
+                match known.constant {
+                    Some(c) if !hit.has_vertex_colors() => {
+                        // Debug tells -0.0 from 0.0, as bits do
+                        assert_eq!(
+                            format!("{c:?}"),
+                            format!("{shaded:?}"),
+                            "{}",
+                            path.display()
+                        );
+                        constant += 1;
+                    }
+                    _ => textured += 1,
+                }
+            }
+        }
+        assert!(
+            constant > 5000 && textured > 500,
+            "{constant} constant, {textured} textured"
+        );
+    }
 
     #[test]
     fn a_flat_normal_map_leaves_the_normal_unchanged() {

@@ -14,7 +14,7 @@ use super::checks::{
 use super::graph::{Geometry, GeometryDraft, GeometryId, Mesh, Object, ObjectKind, ObjectSet};
 use super::settings::RenderSettings;
 use super::stats::{mesh_data_bytes, ACCEL_BYTES_PER_TRIANGLE, BVH_BYTES_PER_OBJECT};
-use super::{Scene, DEFAULT_MATERIAL, MAX_INSTANCE_DEPTH};
+use super::{HitMaterial, Scene, DEFAULT_MATERIAL, MAX_INSTANCE_DEPTH};
 use crate::accel::{BuildOptions, MESH_BUILD_OPTIONS};
 use crate::camera::{Camera, CameraDescription};
 use crate::color::Color;
@@ -426,6 +426,7 @@ impl SceneBuilder {
             settings: self.settings,
             camera_description,
             camera,
+            hit_materials: self.materials.iter().map(HitMaterial::of).collect(),
             materials: self.materials,
             lights: self.lights,
             geometries,

@@ -265,6 +265,15 @@ impl<'a> Hit<'a> {
         }
     }
 
+    /// Whether the surface hit has vertex colours.
+    #[inline]
+    pub fn has_vertex_colors(&self) -> bool {
+        match self.leaf {
+            Leaf::Mesh(mesh, _) => mesh.data.colors.is_some(),
+            Leaf::Shape(..) => false,
+        }
+    }
+
     /// The interpolated vertex colour (linear RGBA) at the hit, on meshes with colours.
     #[inline]
     pub fn vertex_color(&self) -> Option<[f32; 4]> {

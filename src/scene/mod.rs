@@ -51,6 +51,8 @@ pub struct Scene {
     camera: Camera,
     /// Indexed by [`MaterialId`]; index 0 is the default grey.
     materials: Vec<Material>,
+    /// Per material, what every hit on it needs from it, made once.
+    hit_materials: Vec<HitMaterial>,
     lights: Vec<Light>,
     geometries: Vec<Geometry>,
     top: ObjectSet,
@@ -239,5 +241,31 @@ impl Scene {
     #[inline]
     pub fn material(&self, id: MaterialId) -> &Material {
         &self.materials[id.0 as usize]
+    }
+
+    /// What a hit on the material of an id needs from it.
+    #[inline]
+    pub(crate) fn hit_material(&self, id: MaterialId) -> &HitMaterial {
+        &self.hit_materials[id.0 as usize]
+    }
+}
+
+/// What every hit on one material needs from it, made once per scene: whether its surfaces must
+/// compute texture coordinates, and its coefficients when they are the same everywhere.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct HitMaterial {
+    /// [`Material::uses_uv`].
+    pub(crate) uses_uv: bool,
+    /// [`Material::constant_shading`].
+    pub(crate) constant: Option<crate::shading::Shading>,
+}
+
+impl HitMaterial {
+    /// The record of `material`.
+    pub(crate) fn of(material: &Material) -> HitMaterial {
+        HitMaterial {
+            uses_uv: material.uses_uv(),
+            constant: material.constant_shading(),
+        }
     }
 }
