@@ -274,7 +274,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         stream: &mut SampleStream,
         counters: &mut RayCounters,
     ) -> Color {
-        let mut point = match self.surface_point(ray, hit) {
+        let mut point = match self.surface_point(ray, &hit) {
             Surfaced::Done(radiance) => return radiance,
             Surfaced::Point(point) => point,
         };
@@ -293,7 +293,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     /// shaded there and its ambient and emitted light; or the whole radiance when the ray
     /// escapes or meets an area light's surface.
     #[inline(never)]
-    fn surface_point(&self, ray: &Ray, hit: Option<Hit<'_>>) -> Surfaced {
+    fn surface_point(&self, ray: &Ray, hit: &Option<Hit<'_>>) -> Surfaced {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = hit else {

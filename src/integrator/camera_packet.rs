@@ -108,7 +108,7 @@ impl<'a> Integrator<'a, NoObserver> {
         let mut points: [Option<ShadePoint>; PACKET] = Default::default();
         let mut lit = 0u32;
         for lane in 0..lanes {
-            match self.surface_point(&rays[lane], hits[lane]) {
+            match self.surface_point(&rays[lane], &hits[lane]) {
                 Surfaced::Done(color) => radiance[lane] = color,
                 Surfaced::Point(point) => {
                     if point.needs_direct_light() {
