@@ -308,7 +308,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         let mut surface = hit.surface_with(known.uses_uv);
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
-        self.observer.hit(&hit, &surface, entering);
+        self.observer.hit(hit, &surface, entering);
         if hit.emission != Color::ZERO {
             // one-sided emitters light their front only; spheres are seen from outside
             let emitted = if entering { hit.emission } else { Color::ZERO };
@@ -318,7 +318,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         // the per-hit coefficients (textures, vertex colour); a normal map bends the normal
         let material = match &known.constant {
             Some(shading) if !hit.has_vertex_colors() => *shading,
-            _ => scene.material(hit.material).shade(&hit, &mut surface),
+            _ => scene.material(hit.material).shade(hit, &mut surface),
         };
         let (n, ng) = if entering {
             (surface.shading_normal, surface.geometric_normal)
