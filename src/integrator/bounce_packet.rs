@@ -4,6 +4,9 @@
 //! of every lane that has one joins a packet whose closest hits are found in one traversal
 //! ([`crate::scene::Scene::intersect_packet`]), where each lane took a single-ray traversal of its
 //! own. Each hit is then shaded lane by lane, its subtree whole, before the lane's next lobe.
+//! Only a camera hit's own bounces go this way: deeper hits bounce lane by lane inside
+//! [`Integrator::shade`], since taking every depth as packets cost more bookkeeping than its
+//! fuller traversals saved (BENCHMARKS.md, "Issue 11, ninth session").
 //!
 //! Each lane draws from its own sample stream in the order [`Integrator::bounces`] does: a
 //! glossy lobe draws its set after the subtrees of the lobes before it, so its directions are
