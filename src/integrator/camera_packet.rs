@@ -215,10 +215,10 @@ impl<'a> Integrator<'a, NoObserver> {
             );
         }
         for group in scene.emitters().groups() {
-            if group.samples == 0 {
+            let count = group.samples;
+            if count == 0 {
                 continue;
             }
-            let count = group.samples;
             if !grouped(count) {
                 self.each_alone(
                     &lanes,
