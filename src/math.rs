@@ -13,6 +13,7 @@ pub use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 /// `direction` need not be normalised for intersection, but every ray that the integrator makes is
 /// unit length so that `t` is a distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(16))]
 pub struct Ray {
     /// Where the ray starts.
     pub origin: Vec3,

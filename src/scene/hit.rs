@@ -12,25 +12,31 @@ use crate::material::MaterialId;
 use crate::math::Ray;
 
 /// Enclosing objects a [`Hit`] carries by value; deeper paths are found again when the surface
-/// is asked for (see [`Frame`]). Eight covers instances nested seven deep in groups.
-const FRAME_PATH: usize = 8;
+/// is asked for (see [`Frame`]). Seven covers instances nested six deep in groups, and keeps a
+/// [`Hit`] within 128 bytes.
+const FRAME_PATH: usize = 7;
 
 /// Where the closest hit is, in enough detail to finish the surface later.
 ///
 /// Kept at 128 bytes at most: hits are returned and copied by value, and a larger record is
 /// copied by a `memcpy` call instead of a few vector moves (it was 5% of a Cornell render).
+///
+/// The fields are laid out in 16-byte pieces (`repr(C)`, the ray first): a copy then moves whole
+/// pieces, and a load of one never straddles two earlier stores of a fresh copy, which stalls
+/// store-to-load forwarding (about 1.5% of a Cornell render).
 #[derive(Clone, Copy)]
+#[repr(C)]
 pub struct Hit<'a> {
-    /// Ray parameter (world and object space agree).
-    pub t: f32,
-    leaf: Leaf<'a>,
     /// The ray in the leaf's space (the world ray for a [`Frame::is_deep`] hit).
     local_ray: Ray,
+    leaf: Leaf<'a>,
+    frame: Frame<'a>,
+    /// Ray parameter (world and object space agree).
+    pub t: f32,
     /// The material at the hit.
     pub material: MaterialId,
     /// Emitted radiance of the surface hit.
     pub emission: Color,
-    frame: Frame<'a>,
 }
 
 const _: () = assert!(std::mem::size_of::<Hit<'static>>() <= 128);
@@ -49,6 +55,7 @@ impl std::fmt::Debug for Hit<'_> {
 }
 
 #[derive(Clone, Copy, Debug)]
+#[repr(C, u64)]
 pub(super) enum Leaf<'a> {
     Shape(&'a Shape, ShapeHit),
     Mesh(&'a Mesh, TriangleHit),
@@ -124,7 +131,7 @@ impl<'a> Closest<'a> {
     /// The finished hit of a traversal of `scene` along the world-space `ray`.
     #[inline]
     pub(super) fn to_hit(&self, scene: &'a Scene, ray: &Ray) -> Option<Hit<'a>> {
-        let c = self.hit?;
+        let c = self.hit.as_ref()?;
         let mut frame = Frame {
             scene,
             len: 0,
@@ -133,7 +140,7 @@ impl<'a> Closest<'a> {
         let mut local_ray = c.local_ray;
         if self.transformed {
             if self.len <= FRAME_PATH {
-                frame.len = self.len as u8;
+                frame.len = self.len as u32;
                 frame.path.copy_from_slice(&self.path[..FRAME_PATH]);
             } else {
                 // too deep to carry: keep the top-level object and the world ray, and trace that
@@ -159,14 +166,15 @@ impl<'a> Closest<'a> {
 /// is asked for. `len` 0 is the identity (most hits); [`Frame::DEEP`] means the path was too
 /// long to carry and `path[0]` is the top-level object to trace again.
 #[derive(Clone, Copy)]
+#[repr(C)]
 struct Frame<'a> {
     scene: &'a Scene,
-    len: u8,
+    len: u32,
     path: [u32; FRAME_PATH],
 }
 
 impl Frame<'_> {
-    const DEEP: u8 = u8::MAX;
+    const DEEP: u32 = u32::MAX;
 
     #[inline]
     fn is_deep(&self) -> bool {
