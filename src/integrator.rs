@@ -305,7 +305,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             return Surfaced::Done(escaped);
         };
         let known = scene.hit_material(hit.material);
-        let mut surface = hit.surface_with(known.uses_uv);
+        let surface = hit.surface_with(known.uses_uv);
         let d = ray.direction;
         let entering = d.dot(surface.geometric_normal) < 0.0;
         self.observer.hit(hit, &surface, entering);
@@ -315,15 +315,21 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer.emitter_surface(emitted);
             return Surfaced::Done(emitted);
         }
-        // the per-hit coefficients (textures, vertex colour); a normal map bends the normal
-        let material = match &known.constant {
-            Some(shading) if !hit.has_vertex_colors() => *shading,
-            _ => scene.material(hit.material).shade(hit, &mut surface),
+        // the per-hit coefficients (textures, vertex colour); a normal map bends the normal.
+        // Only the shading call sees the surface by reference: a surface kept in memory for it
+        // is stored and read back in differently split pieces, which stalls every hit.
+        let (material, shading_normal) = match &known.constant {
+            Some(shading) if !hit.has_vertex_colors() => (*shading, surface.shading_normal),
+            _ => {
+                let mut shaded = surface;
+                let material = scene.material(hit.material).shade(hit, &mut shaded);
+                (material, shaded.shading_normal)
+            }
         };
         let (n, ng) = if entering {
-            (surface.shading_normal, surface.geometric_normal)
+            (shading_normal, surface.geometric_normal)
         } else {
-            (-surface.shading_normal, -surface.geometric_normal)
+            (-shading_normal, -surface.geometric_normal)
         };
         let ka = material.ka;
         let mut color = ka * settings.ambient;

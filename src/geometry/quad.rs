@@ -65,12 +65,13 @@ impl Quad {
     #[inline]
     pub fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let (s, t) = (hit.uv.x, hit.uv.y);
-        let vertices = self.halves()[hit.part as usize & 1];
-        // back from (s, t) to the half's barycentrics (u weighs vertex 1, v vertex 2)
-        let (u, v) = if hit.part == 0 {
-            (s - t, t)
+        let [[c, c1, c12], [_, _, c2]] = self.halves();
+        // back from (s, t) to the half's barycentrics (u weighs vertex 1, v vertex 2); the half
+        // is chosen by value, not by indexing an array, which would go through memory
+        let (vertices, u, v) = if hit.part & 1 == 0 {
+            ([c, c1, c12], s - t, t)
         } else {
-            (s, t - s)
+            ([c, c12, c2], s, t - s)
         };
         let w = 1.0 - u - v;
         let point = vertices[0] * w + vertices[1] * u + vertices[2] * v;
