@@ -305,14 +305,16 @@ impl SampleSet2d {
     /// of several come up to eight at a time from a vectorised kernel.
     #[inline(always)]
     pub fn points(&self) -> SetPoints {
-        let mut points = SetPoints {
+        // the first chunk is made before the record, not by `SetPoints::fill` on it: a record
+        // copied out right after `fill` stores its end reads that store back straddled
+        let mut chunk = [Vec2::ZERO; CHUNK];
+        self.fill_chunk(0, self.count.min(CHUNK as u32), &mut chunk);
+        SetPoints {
             set: *self,
             next: 0,
-            chunk: [Vec2::ZERO; CHUNK],
-            chunk_end: 0,
-        };
-        points.fill();
-        points
+            chunk,
+            chunk_end: CHUNK as u32,
+        }
     }
 
     /// Points `start .. start + used` of the set (`used ≤ CHUNK`) into the start of `chunk`.

@@ -310,6 +310,8 @@ impl<'a> Integrator<'a, NoObserver> {
                 origin: [[0.0; PACKET]; 3],
                 len: group.len() * per,
             };
+            // each entry's ray time, looked up here rather than by dividing the entry by `per`
+            let mut time = [0.0f32; PACKET];
             for (m, &k) in group.iter().enumerate() {
                 let k = k as usize;
                 let Some(at) = &lanes.points[k] else { continue };
@@ -320,6 +322,7 @@ impl<'a> Integrator<'a, NoObserver> {
                     block.u[0][entry] = u.x;
                     block.u[1][entry] = u.y;
                     block.frames.set(entry, at.point, at.n, at.ng);
+                    time[entry] = lanes.rays[k].time;
                     for axis in 0..3 {
                         block.origin[axis][entry] = origin[axis];
                     }
@@ -332,13 +335,12 @@ impl<'a> Integrator<'a, NoObserver> {
                 let mut packet = ShadowPacket::new();
                 let mut slot_of = [0u8; PACKET];
                 for_each_lane(samples.lit, |entry| {
-                    let k = group[entry / per] as usize;
                     let from = Vec3::new(
                         block.origin[0][entry],
                         block.origin[1][entry],
                         block.origin[2][entry],
                     );
-                    let ray = Ray::with_time(from, samples.sample(entry).wi, lanes.rays[k].time);
+                    let ray = Ray::with_time(from, samples.sample(entry).wi, time[entry]);
                     slot_of[entry] = packet.push(ray, samples.limit[entry]) as u8;
                 });
                 counters.shadow += packet.len() as u64;
