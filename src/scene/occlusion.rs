@@ -26,8 +26,15 @@ pub struct ShadowPacket {
 
 impl Default for ShadowPacket {
     fn default() -> Self {
+        // a constant, copied from memory: a ray built on the stack and then copied eight times
+        // is read back straddling the stores that built it
+        const UNUSED: Ray = Ray {
+            origin: Vec3::ZERO,
+            direction: Vec3::Z,
+            time: 0.0,
+        };
         ShadowPacket {
-            rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET],
+            rays: [UNUSED; PACKET],
             t_max: [0.0; PACKET],
             len: 0,
         }
