@@ -11,7 +11,7 @@ use crate::color::Color;
 use crate::film::PixelSum;
 use crate::filter::Filter;
 use crate::integrator::{Integrator, RayCounters};
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::Vec2;
 use crate::sampler::{SampleBatch, Sampler, LANES};
 use crate::scene::Scene;
 
@@ -41,11 +41,11 @@ pub(super) fn render_short_pass(
     let (uses_lens, uses_time) = (camera.uses_lens(), camera.uses_time());
     let pixels_per_packet = LANES / count;
     let pixels = (tile.width * tile.height) as usize;
-    let unused = Ray::new(Vec3::ZERO, Vec3::Z);
     let mut first_pixel = 0;
     while first_pixel < pixels {
         let group = first_pixel..(first_pixel + pixels_per_packet).min(pixels);
-        let mut rays = [unused; LANES];
+        let (mut film, mut lenses, mut times) =
+            ([Vec2::ZERO; LANES], [Vec2::ZERO; LANES], [0.0; LANES]);
         let mut weights = [0.0f32; LANES];
         let mut batches: [Option<SampleBatch>; LANES] = [None; LANES];
         let mut filled = 0;
@@ -59,16 +59,18 @@ pub(super) fn render_short_pass(
             let (filter_u, lens, time) = super::camera_dimensions(&mut batch, uses_lens, uses_time);
             for lane in 0..batch.len() {
                 let f = filter.sample(filter_u[lane]);
-                let film = Vec2::new(
+                film[filled] = Vec2::new(
                     (px as f32 + 0.5 + f.offset.x) / width,
                     (py as f32 + 0.5 + f.offset.y) / height,
                 );
-                rays[filled] = camera.generate_ray(film, lens[lane], time[lane]);
+                (lenses[filled], times[filled]) = (lens[lane], time[lane]);
                 weights[filled] = f.weight;
                 filled += 1;
             }
             batches[member] = Some(batch);
         }
+        // all the packet's rays at once, which vectorises (and builds each ray in place)
+        let rays = camera.generate_rays(&film, &lenses, &times, filled);
         let hits = scene.intersect_packet(&rays, (1 << filled) - 1);
         // each filled slot gets its sample's stream; the first one stands in for the rest
         let mut streams = [batches[0].expect("a group has a pixel").stream(0); LANES];
