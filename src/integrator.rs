@@ -177,14 +177,6 @@ impl ShadePoint {
     }
 }
 
-/// What [`Integrator::surface_point`] finds along a ray.
-enum Surfaced {
-    /// The ray's whole radiance: it escaped, or met a light's surface.
-    Done(Color),
-    /// A surface to light.
-    Point(ShadePoint),
-}
-
 /// Whitted-style shading with distribution effects over a [`Scene`], reporting to observer `O`
 /// (none for a render: [`NoObserver`] compiles to nothing; `glint explain` records the ray tree).
 pub struct Integrator<'a, O: RayObserver = NoObserver> {
@@ -274,10 +266,11 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         stream: &mut SampleStream,
         counters: &mut RayCounters,
     ) -> Color {
-        let mut point = match self.surface_point(ray, &hit) {
-            Surfaced::Done(radiance) => return radiance,
-            Surfaced::Point(point) => point,
-        };
+        let mut found = None;
+        if let Some(radiance) = self.surface_point(ray, &hit, &mut found) {
+            return radiance;
+        }
+        let point = found.as_mut().expect("surface_point found a point");
         if point.needs_direct_light() {
             self.observer.direct_begin(
                 point.material.kd,
@@ -290,10 +283,18 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     }
 
     /// The first part of [`Integrator::shade`]: the surface that `ray` hits (`hit`), its material
-    /// shaded there and its ambient and emitted light; or the whole radiance when the ray
-    /// escapes or meets an area light's surface.
+    /// shaded there and its ambient and emitted light, written to `point`; or the whole radiance
+    /// when the ray escapes or meets an area light's surface (and `point` is left alone).
+    ///
+    /// The point is written in place rather than returned: a returned record is stored piece by
+    /// piece and then copied whole, which reads it back straddling those stores and stalls.
     #[inline(never)]
-    fn surface_point(&self, ray: &Ray, hit: &Option<Hit<'_>>) -> Surfaced {
+    fn surface_point(
+        &self,
+        ray: &Ray,
+        hit: &Option<Hit<'_>>,
+        point: &mut Option<ShadePoint>,
+    ) -> Option<Color> {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = hit else {
@@ -302,7 +303,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 None => settings.background,
             };
             self.observer.miss(escaped);
-            return Surfaced::Done(escaped);
+            return Some(escaped);
         };
         let known = scene.hit_material(hit.material);
         let surface = hit.surface_with(known.uses_uv);
@@ -313,7 +314,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             // one-sided emitters light their front only; spheres are seen from outside
             let emitted = if entering { hit.emission } else { Color::ZERO };
             self.observer.emitter_surface(emitted);
-            return Surfaced::Done(emitted);
+            return Some(emitted);
         }
         // the per-hit coefficients (textures, vertex colour); a normal map bends the normal.
         // Only the shading call sees the surface by reference: a surface kept in memory for it
@@ -339,7 +340,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             self.observer.emission(material.ke);
             color += material.ke;
         }
-        Surfaced::Point(ShadePoint {
+        *point = Some(ShadePoint {
             material,
             point: surface.point,
             n,
@@ -347,7 +348,8 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             error: surface.error,
             entering,
             color,
-        })
+        });
+        None
     }
 
     /// The last part of [`Integrator::shade`]: `point.color` plus the mirror and transmitted

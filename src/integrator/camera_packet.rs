@@ -14,7 +14,7 @@
 //! [`Integrator::camera_radiance_from`] gives for it.
 
 use super::direct::{SampleShading, ShadowOrigin};
-use super::{Integrator, NoObserver, RayCounters, ShadePoint, Surfaced};
+use super::{Integrator, NoObserver, RayCounters, ShadePoint};
 use crate::accel::{for_each_lane, PACKET};
 use crate::color::Color;
 use crate::light::{LaneFrames, LanePoints, LightLanes};
@@ -108,13 +108,15 @@ impl<'a> Integrator<'a, NoObserver> {
         let mut points: [Option<ShadePoint>; PACKET] = Default::default();
         let mut lit = 0u32;
         for lane in 0..lanes {
-            match self.surface_point(&rays[lane], &hits[lane]) {
-                Surfaced::Done(color) => radiance[lane] = color,
-                Surfaced::Point(point) => {
-                    if point.needs_direct_light() {
+            match self.surface_point(&rays[lane], &hits[lane], &mut points[lane]) {
+                Some(color) => radiance[lane] = color,
+                None => {
+                    if points[lane]
+                        .as_ref()
+                        .is_some_and(ShadePoint::needs_direct_light)
+                    {
                         lit |= 1 << lane;
                     }
-                    points[lane] = Some(point);
                 }
             }
         }
