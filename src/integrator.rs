@@ -277,9 +277,9 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                 point.material.ks,
                 point.material.shininess,
             );
-            point.color += self.direct_light(&point, ray, depth == 0, stream, counters);
+            point.color += self.direct_light(point, ray, depth == 0, stream, counters);
         }
-        self.bounces(ray, &point, depth, may_split, stream, counters)
+        self.bounces(ray, point, depth, may_split, stream, counters)
     }
 
     /// The first part of [`Integrator::shade`]: the surface that `ray` hits (`hit`), its material
