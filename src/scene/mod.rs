@@ -143,12 +143,13 @@ impl Scene {
     /// The closest hit along `ray` in `(0, t_max)`, passing through alpha cut-outs.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit<'_>> {
-        let hit = self.intersect_surfaces(ray, t_max);
+        // tested first, so that the common path builds its hit where the caller keeps it
+        // instead of in a temporary that is then copied (read back straddling its stores)
         if self.alpha_masked {
-            self.past_cut_outs(ray, t_max, hit)
-        } else {
-            hit
+            let hit = self.intersect_surfaces(ray, t_max);
+            return self.past_cut_outs(ray, t_max, hit);
         }
+        self.intersect_surfaces(ray, t_max)
     }
 
     /// The closest hit of any surface, alpha cut-outs included.
