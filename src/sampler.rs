@@ -38,7 +38,9 @@ mod stratified;
 use glam::Vec2;
 use hash::{combine, mix64, unit_float};
 use serde::{Deserialize, Serialize};
-use sobol::{sobol_1d, sobol_2d_with, SobolSeeds, CHUNK};
+use sobol::{sobol_1d, sobol_2d_with, SobolSeeds};
+/// Points a set computes at once (see [`SampleSet2d::first_points`]).
+pub(crate) use sobol::CHUNK;
 use stratified::{stratified_1d, stratified_2d, StrataGrid};
 
 pub use batch::{SampleBatch, LANES};
@@ -308,13 +310,20 @@ impl SampleSet2d {
         // the first chunk is made before the record, not by `SetPoints::fill` on it: a record
         // copied out right after `fill` stores its end reads that store back straddled
         let mut chunk = [Vec2::ZERO; CHUNK];
-        self.fill_chunk(0, self.count.min(CHUNK as u32), &mut chunk);
+        self.first_points(&mut chunk);
         SetPoints {
             set: *self,
             next: 0,
             chunk,
             chunk_end: CHUNK as u32,
         }
+    }
+
+    /// The first `min(len(), CHUNK)` points of [`SampleSet2d::points`] into the start of `chunk`
+    /// (the rest is left alone): for sets of at most eight points, without the iterator's record.
+    #[inline(always)]
+    pub(crate) fn first_points(&self, chunk: &mut [Vec2; CHUNK]) {
+        self.fill_chunk(0, self.count.min(CHUNK as u32), chunk);
     }
 
     /// Points `start .. start + used` of the set (`used ≤ CHUNK`) into the start of `chunk`.

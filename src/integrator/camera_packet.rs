@@ -18,8 +18,8 @@ use super::{Integrator, NoObserver, RayCounters, ShadePoint};
 use crate::accel::{for_each_lane, PACKET};
 use crate::color::Color;
 use crate::light::{LaneFrames, LanePoints, LightLanes};
-use crate::math::{offset_ray_origin, Ray, Vec3};
-use crate::sampler::SampleStream;
+use crate::math::{offset_ray_origin, Ray, Vec2, Vec3};
+use crate::sampler::{SampleStream, CHUNK};
 use crate::scene::{Hit, Scene, ShadowPacket};
 
 /// The lit surface points of a packet's lanes.
@@ -318,8 +318,9 @@ impl<'a> Integrator<'a, NoObserver> {
                 let k = k as usize;
                 let Some(at) = &lanes.points[k] else { continue };
                 let origin = lanes.origins[k];
-                let set = streams[k].next_2d_set(count);
-                for (j, u) in set.points().enumerate() {
+                let mut set = [Vec2::ZERO; CHUNK];
+                streams[k].next_2d_set(count).first_points(&mut set);
+                for (j, u) in set[..per].iter().enumerate() {
                     let entry = m * per + j;
                     block.u[0][entry] = u.x;
                     block.u[1][entry] = u.y;
