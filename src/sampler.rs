@@ -38,9 +38,9 @@ mod stratified;
 use glam::Vec2;
 use hash::{combine, mix64, unit_float};
 use serde::{Deserialize, Serialize};
-use sobol::{sobol_1d, sobol_2d_with, SobolSeeds};
 /// Points a set computes at once (see [`SampleSet2d::first_points`]).
 pub(crate) use sobol::CHUNK;
+use sobol::{sobol_1d, sobol_2d_with, SobolSeeds};
 use stratified::{stratified_1d, stratified_2d, StrataGrid};
 
 pub use batch::{SampleBatch, LANES};

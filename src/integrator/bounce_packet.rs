@@ -176,8 +176,7 @@ impl<'a> Integrator<'a, NoObserver> {
                     lobe.ideal
                 } else if bounce.count == 1 {
                     // the lobe's one point, drawn where Integrator::lobe draws it
-                    let set = streams[lane].next_2d_set(1);
-                    let u = set.points().next().unwrap_or_default();
+                    let u = streams[lane].next_2d_set(1).point(0);
                     glossy_direction(lobe.ideal, bounce.exponent, lobe.side, u)
                 } else {
                     let value = self.lobe(

@@ -10,7 +10,7 @@ use crate::environment::Environment;
 use crate::explain::observer::{LightSampleRecord, LightSource, ShadowTest};
 use crate::light::{Light, LightLanes, LightSample, RectSampler};
 use crate::math::{offset_ray_origin, shadow_ray_limit, Ray, Vec2, Vec3};
-use crate::sampler::{SampleSet2d, SampleStream};
+use crate::sampler::{SampleSet2d, SampleStream, CHUNK};
 use crate::scene::ShadowPacket;
 
 impl<'a, O: RayObserver> Integrator<'a, O> {
@@ -124,6 +124,23 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
     ) -> Color {
         let mut sum = Color::ZERO;
         let (mut us, mut drawn) = ([Vec2::ZERO; PACKET], 0);
+        let count = set.len() as usize;
+        const _: () = assert!(PACKET == CHUNK, "a packet of points is a chunk");
+        if count <= PACKET {
+            // one packet: the points straight from the kernel, without the iterator's record
+            set.first_points(&mut us);
+            self.shadowed_samples(
+                &us[..count],
+                sample,
+                rect,
+                light,
+                surface,
+                shading,
+                counters,
+                &mut sum,
+            );
+            return sum;
+        }
         for u in set.points() {
             us[drawn] = u;
             drawn += 1;
