@@ -319,12 +319,15 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         // the per-hit coefficients (textures, vertex colour); a normal map bends the normal.
         // Only the shading call sees the surface by reference: a surface kept in memory for it
         // is stored and read back in differently split pieces, which stalls every hit.
+        // A constant record is copied once, from the scene's table into the point: a copy
+        // through a local would read its odd-sized tail back straddling two stores.
+        let evaluated;
         let (material, shading_normal) = match &known.constant {
-            Some(shading) if !hit.has_vertex_colors() => (*shading, surface.shading_normal),
+            Some(shading) if !hit.has_vertex_colors() => (shading, surface.shading_normal),
             _ => {
                 let mut shaded = surface;
-                let material = scene.material(hit.material).shade(hit, &mut shaded);
-                (material, shaded.shading_normal)
+                evaluated = scene.material(hit.material).shade(hit, &mut shaded);
+                (&evaluated, shaded.shading_normal)
             }
         };
         let (n, ng) = if entering {
@@ -341,7 +344,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             color += material.ke;
         }
         *point = Some(ShadePoint {
-            material,
+            material: *material,
             point: surface.point,
             n,
             ng,
