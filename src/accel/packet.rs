@@ -14,7 +14,7 @@
 //! soon as they are blocked.
 
 use super::build::MAX_DEPTH;
-use super::wide::{stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
+use super::wide::{nearest_slot, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
 use crate::math::Ray;
 use std::mem::MaybeUninit;
 
@@ -35,36 +35,17 @@ pub fn for_each_lane(lanes: u32, mut f: impl FnMut(usize)) {
 /// `MAX_DEPTH` nodes leaves at most seven entries per level behind (as in [`super::wide`]).
 const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 
-/// The children of `node` that a single ray visits, given its slab-test mask `mask` (used slots
-/// only) and entry distances `entry`: those entered within `t_max`, or else the nearest one
-/// entered (ties broken by the child reference, as the sorted stack breaks them).
+/// The children of `node` that a single ray visits, given its slab-test masks (used slots
+/// only): `mask`, those entered, and `within`, those entered within `t_max`; or else the nearest
+/// one entered (ties broken by the child reference, as the sorted stack breaks them).
 #[inline(always)]
-fn visited_children(node: &WideNode, mask: u32, entry: &[f32; WIDTH], t_max: f32) -> u32 {
-    let mut within = 0u32;
-    let mut bits = mask;
-    while bits != 0 {
-        let slot = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
-        within |= ((entry[slot] <= t_max) as u32) << slot;
-    }
+fn visited_children(node: &WideNode, mask: u32, within: u32, entry: &[f32; WIDTH]) -> u32 {
     if within != 0 || mask == 0 {
         return within;
     }
     // Every entered child starts beyond t_max (the slab test's far side is widened for rounding):
     // a single ray still descends into the nearest one, taken from the top of its stack.
-    let mut best = u64::MAX;
-    let mut best_slot = 0;
-    let mut bits = mask;
-    while bits != 0 {
-        let slot = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
-        let key = stack_entry(entry[slot], node.children[slot]);
-        if key < best {
-            best = key;
-            best_slot = slot;
-        }
-    }
-    1 << best_slot
+    1 << nearest_slot(node, mask, entry)
 }
 
 /// Any-hit traversal of `nodes` for the lanes set in `lanes` (bit `i`: `rays[i]`, within
@@ -112,9 +93,10 @@ pub(super) fn any_hit<K: NodeKernels>(
                     remaining &= remaining - 1;
                     // SAFETY: `lane` is in `active`, a subset of `lanes`, whose rays were made.
                     let ray = unsafe { traversal[lane].assume_init_ref() };
-                    let mask =
-                        K::hit_children(node, ray, t_max[lane], &mut entry) & node.used_mask();
-                    let mut visited = visited_children(node, mask, &entry, t_max[lane]);
+                    let (entered, within) =
+                        K::hit_children_within(node, ray, t_max[lane], &mut entry);
+                    let used = node.used_mask();
+                    let mut visited = visited_children(node, entered & used, within & used, &entry);
                     while visited != 0 {
                         let slot = visited.trailing_zeros() as usize;
                         visited &= visited - 1;

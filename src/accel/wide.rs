@@ -169,6 +169,18 @@ fn min_f32(a: f32, b: f32) -> f32 {
 /// lies in that plane and so within the slab for every `t`.
 #[inline(always)]
 fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
+    hit_children_within(node, ray, t_max, entry).0
+}
+
+/// [`hit_children`], also returning the mask of the children entered at most `t_max` away (of
+/// those entered: the ones an any-hit traversal visits, see [`super::packet`]).
+#[inline(always)]
+fn hit_children_within(
+    node: &WideNode,
+    ray: &TraversalRay,
+    t_max: f32,
+    entry: &mut [f32; WIDTH],
+) -> (u32, u32) {
     let mut near = [[0.0f32; WIDTH]; 3];
     let mut far = [[0.0f32; WIDTH]; 3];
     for axis in 0..3 {
@@ -180,7 +192,7 @@ fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f3
             far[axis][lane] = (far_plane[lane] - o) * inv;
         }
     }
-    let mut mask = 0u32;
+    let (mut mask, mut within) = (0u32, 0u32);
     for lane in 0..WIDTH {
         let t_near = max_f32(
             near[0][lane],
@@ -192,9 +204,11 @@ fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f3
             min_f32(far[1][lane], min_f32(far[2][lane], t_max)),
         ) * ROBUST_FAR_SCALE;
         entry[lane] = t_near;
-        mask |= ((t_near <= t_far) as u32) << lane;
+        let entered = t_near <= t_far;
+        mask |= (entered as u32) << lane;
+        within |= ((entered && t_near <= t_max) as u32) << lane;
     }
-    mask
+    (mask, within)
 }
 
 /// The node operations of traversal; traversal is generic over them and compiled once per
@@ -207,6 +221,13 @@ pub(super) trait NodeKernels {
         t_max: f32,
         entry: &mut [f32; WIDTH],
     ) -> u32;
+    /// See [`hit_children_within`].
+    fn hit_children_within(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> (u32, u32);
     /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
     /// The address need not be valid: a prefetch never faults.
     #[inline(always)]
@@ -225,6 +246,16 @@ impl NodeKernels for Portable {
         entry: &mut [f32; WIDTH],
     ) -> u32 {
         hit_children(node, ray, t_max, entry)
+    }
+
+    #[inline(always)]
+    fn hit_children_within(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> (u32, u32) {
+        hit_children_within(node, ray, t_max, entry)
     }
 }
 
@@ -250,7 +281,18 @@ pub(super) mod avx2 {
             entry: &mut [f32; WIDTH],
         ) -> u32 {
             // SAFETY: `Avx2` kernels are only reached through functions that require AVX2.
-            unsafe { hit_children_avx2(node, ray, t_max, entry) }
+            unsafe { hit_children_avx2::<false>(node, ray, t_max, entry).0 }
+        }
+
+        #[inline(always)]
+        fn hit_children_within(
+            node: &WideNode,
+            ray: &TraversalRay,
+            t_max: f32,
+            entry: &mut [f32; WIDTH],
+        ) -> (u32, u32) {
+            // SAFETY: as above.
+            unsafe { hit_children_avx2::<true>(node, ray, t_max, entry) }
         }
 
         #[inline(always)]
@@ -262,13 +304,14 @@ pub(super) mod avx2 {
         }
     }
 
+    /// The slab test; with `WITHIN`, also the mask of children entered within `t_max`.
     #[inline(always)]
-    unsafe fn hit_children_avx2(
+    unsafe fn hit_children_avx2<const WITHIN: bool>(
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
         entry: &mut [f32; WIDTH],
-    ) -> u32 {
+    ) -> (u32, u32) {
         let plane = |k: usize| _mm256_loadu_ps(node.planes[k].as_ptr());
         let distance = |k: usize, axis: usize| {
             _mm256_mul_ps(
@@ -293,7 +336,14 @@ pub(super) mod avx2 {
         );
         let far = _mm256_mul_ps(far, _mm256_set1_ps(ROBUST_FAR_SCALE));
         _mm256_storeu_ps(entry.as_mut_ptr(), near);
-        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(near, far)) as u32
+        let entered = _mm256_cmp_ps::<_CMP_LE_OQ>(near, far);
+        let within = if WITHIN {
+            let close = _mm256_cmp_ps::<_CMP_LE_OQ>(near, _mm256_set1_ps(t_max));
+            _mm256_movemask_ps(_mm256_and_ps(entered, close)) as u32
+        } else {
+            0
+        };
+        (_mm256_movemask_ps(entered) as u32, within)
     }
 }
 
@@ -302,6 +352,23 @@ pub(super) mod avx2 {
 #[inline(always)]
 pub(super) fn stack_entry(distance: f32, reference: u32) -> u64 {
     ((distance.to_bits() as u64) << 32) | reference as u64
+}
+
+/// The slot of the child the sorted stack puts on top among the entered children `mask` (not
+/// empty): the smallest entry distance, ties broken by the smaller child reference.
+#[inline(never)]
+pub(super) fn nearest_slot(node: &WideNode, mask: u32, entry: &[f32; WIDTH]) -> usize {
+    let (mut best, mut best_slot) = (u64::MAX, 0);
+    let mut bits = mask;
+    while bits != 0 {
+        let slot = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let key = stack_entry(entry[slot], node.children[slot]);
+        if key < best {
+            (best, best_slot) = (key, slot);
+        }
+    }
+    best_slot
 }
 
 /// Near-child-first traversal of `nodes` from the root.
