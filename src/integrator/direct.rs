@@ -129,26 +129,17 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         if count <= PACKET {
             // one packet: the points straight from the kernel, without the iterator's record
             set.first_points(&mut us);
-            self.shadowed_samples(
-                &us[..count],
-                sample,
-                rect,
-                light,
-                surface,
-                shading,
-                counters,
-                &mut sum,
-            );
-            return sum;
-        }
-        for u in set.points() {
-            us[drawn] = u;
-            drawn += 1;
-            if drawn == PACKET {
-                self.shadowed_samples(
-                    &us, sample, rect, light, surface, shading, counters, &mut sum,
-                );
-                drawn = 0;
+            drawn = count;
+        } else {
+            for u in set.points() {
+                us[drawn] = u;
+                drawn += 1;
+                if drawn == PACKET {
+                    self.shadowed_samples(
+                        &us, sample, rect, light, surface, shading, counters, &mut sum,
+                    );
+                    drawn = 0;
+                }
             }
         }
         self.shadowed_samples(
