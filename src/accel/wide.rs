@@ -167,13 +167,9 @@ fn min_f32(a: f32, b: f32) -> f32 {
 /// `0 · ∞ = NaN` for that plane. Every NaN-capable value is the *first* operand of [`max_f32`] and
 /// [`min_f32`], which then return the second: a NaN plane is ignored, which is right because the ray
 /// lies in that plane and so within the slab for every `t`.
-#[inline(always)]
-fn hit_children(node: &WideNode, ray: &TraversalRay, t_max: f32, entry: &mut [f32; WIDTH]) -> u32 {
-    hit_children_within(node, ray, t_max, entry).0
-}
-
-/// [`hit_children`], also returning the mask of the children entered at most `t_max` away (of
-/// those entered: the ones an any-hit traversal visits, see [`super::packet`]).
+///
+/// The second mask is that of the children entered at most `t_max` away (of those entered: the
+/// ones an any-hit traversal visits, see [`super::packet`]).
 #[inline(always)]
 fn hit_children_within(
     node: &WideNode,
@@ -214,13 +210,6 @@ fn hit_children_within(
 /// The node operations of traversal; traversal is generic over them and compiled once per
 /// implementation ([`Portable`] everywhere, [`avx2::Avx2`] where the CPU has it).
 pub(super) trait NodeKernels {
-    /// See [`hit_children`].
-    fn hit_children(
-        node: &WideNode,
-        ray: &TraversalRay,
-        t_max: f32,
-        entry: &mut [f32; WIDTH],
-    ) -> u32;
     /// See [`hit_children_within`].
     fn hit_children_within(
         node: &WideNode,
@@ -228,6 +217,17 @@ pub(super) trait NodeKernels {
         t_max: f32,
         entry: &mut [f32; WIDTH],
     ) -> (u32, u32);
+    /// The mask of children entered of [`NodeKernels::hit_children_within`] (the other mask's
+    /// compare is dead code once this inlines, and is dropped).
+    #[inline(always)]
+    fn hit_children(
+        node: &WideNode,
+        ray: &TraversalRay,
+        t_max: f32,
+        entry: &mut [f32; WIDTH],
+    ) -> u32 {
+        Self::hit_children_within(node, ray, t_max, entry).0
+    }
     /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
     /// The address need not be valid: a prefetch never faults.
     #[inline(always)]
@@ -238,16 +238,6 @@ pub(super) trait NodeKernels {
 pub(super) struct Portable;
 
 impl NodeKernels for Portable {
-    #[inline(always)]
-    fn hit_children(
-        node: &WideNode,
-        ray: &TraversalRay,
-        t_max: f32,
-        entry: &mut [f32; WIDTH],
-    ) -> u32 {
-        hit_children(node, ray, t_max, entry)
-    }
-
     #[inline(always)]
     fn hit_children_within(
         node: &WideNode,
@@ -274,25 +264,14 @@ pub(super) mod avx2 {
 
     impl NodeKernels for Avx2 {
         #[inline(always)]
-        fn hit_children(
-            node: &WideNode,
-            ray: &TraversalRay,
-            t_max: f32,
-            entry: &mut [f32; WIDTH],
-        ) -> u32 {
-            // SAFETY: `Avx2` kernels are only reached through functions that require AVX2.
-            unsafe { hit_children_avx2::<false>(node, ray, t_max, entry).0 }
-        }
-
-        #[inline(always)]
         fn hit_children_within(
             node: &WideNode,
             ray: &TraversalRay,
             t_max: f32,
             entry: &mut [f32; WIDTH],
         ) -> (u32, u32) {
-            // SAFETY: as above.
-            unsafe { hit_children_avx2::<true>(node, ray, t_max, entry) }
+            // SAFETY: `Avx2` kernels are only reached through functions that require AVX2.
+            unsafe { hit_children_avx2(node, ray, t_max, entry) }
         }
 
         #[inline(always)]
@@ -304,9 +283,9 @@ pub(super) mod avx2 {
         }
     }
 
-    /// The slab test; with `WITHIN`, also the mask of children entered within `t_max`.
+    /// The slab test and the mask of children entered within `t_max`.
     #[inline(always)]
-    unsafe fn hit_children_avx2<const WITHIN: bool>(
+    unsafe fn hit_children_avx2(
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
@@ -337,12 +316,8 @@ pub(super) mod avx2 {
         let far = _mm256_mul_ps(far, _mm256_set1_ps(ROBUST_FAR_SCALE));
         _mm256_storeu_ps(entry.as_mut_ptr(), near);
         let entered = _mm256_cmp_ps::<_CMP_LE_OQ>(near, far);
-        let within = if WITHIN {
-            let close = _mm256_cmp_ps::<_CMP_LE_OQ>(near, _mm256_set1_ps(t_max));
-            _mm256_movemask_ps(_mm256_and_ps(entered, close)) as u32
-        } else {
-            0
-        };
+        let close = _mm256_cmp_ps::<_CMP_LE_OQ>(near, _mm256_set1_ps(t_max));
+        let within = _mm256_movemask_ps(_mm256_and_ps(entered, close)) as u32;
         (_mm256_movemask_ps(entered) as u32, within)
     }
 }
