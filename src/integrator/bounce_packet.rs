@@ -3,7 +3,9 @@
 //! mirror lobe, then the dielectric's reflected and refracted lobes); step by step, the next ray
 //! of every lane that has one joins a packet whose closest hits are found in one traversal
 //! ([`crate::scene::Scene::intersect_packet`]), where each lane took a single-ray traversal of its
-//! own. Each hit is then shaded lane by lane, its subtree whole, before the lane's next lobe.
+//! own. The hits' surfaces are then found and their one sample of each light drawn and
+//! shadow-tested together, as the camera hits' are ([`Integrator::lit_points`]: eight lanes'
+//! shadow rays share one packet); then each lane's subtree is traced whole, before its next lobe.
 //! Only a camera hit's own bounces go this way: deeper hits bounce lane by lane inside
 //! [`Integrator::shade`], since taking every depth as packets cost more bookkeeping than its
 //! fuller traversals saved (BENCHMARKS.md, "Issue 11, ninth session").
@@ -198,19 +200,37 @@ impl<'a> Integrator<'a, NoObserver> {
                 continue;
             }
             let hits = self.scene.intersect_packet(&next, traced);
+            // each hit's surface and its one sample of each light, the lanes' shadow rays in
+            // shared packets; then each lane's subtree
+            let mut points: [Option<ShadePoint>; PACKET] = Default::default();
+            let mut values = [Color::ZERO; PACKET];
+            self.lit_points(
+                &next,
+                &hits,
+                traced,
+                false,
+                true,
+                &mut points,
+                &mut values,
+                streams,
+                counters,
+            );
             for_each_lane(traced, |lane| {
                 let Some(at) = &mut bouncing[lane] else {
                     return;
                 };
                 let bounce = &at.bounce;
-                let value = self.shade(
-                    &next[lane],
-                    hits[lane],
-                    1,
-                    bounce.may_split,
-                    &mut streams[lane],
-                    counters,
-                );
+                let value = match &points[lane] {
+                    Some(point) => self.bounces(
+                        &next[lane],
+                        point,
+                        1,
+                        bounce.may_split,
+                        &mut streams[lane],
+                        counters,
+                    ),
+                    None => values[lane],
+                };
                 // a glossy lobe's mean over its one ray, as Integrator::lobe takes it
                 let value = if bounce.exponent.is_finite() {
                     (Color::ZERO + value) / 1.0

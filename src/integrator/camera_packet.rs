@@ -106,35 +106,17 @@ impl<'a> Integrator<'a, NoObserver> {
         counters.camera += lanes as u64;
         let mut radiance = [Color::ZERO; PACKET];
         let mut points: [Option<ShadePoint>; PACKET] = Default::default();
-        let mut lit = 0u32;
-        for lane in 0..lanes {
-            match self.surface_point(&rays[lane], &hits[lane], &mut points[lane]) {
-                Some(color) => radiance[lane] = color,
-                None => {
-                    if points[lane]
-                        .as_ref()
-                        .is_some_and(ShadePoint::needs_direct_light)
-                    {
-                        lit |= 1 << lane;
-                    }
-                }
-            }
-        }
-        if lit != 0 && self.packets.lights {
-            let direct = self.direct_light_lanes(rays, &points, lit, streams, counters);
-            for_each_lane(lit, |k| {
-                if let Some(point) = &mut points[k] {
-                    point.color += direct[k];
-                }
-            });
-        } else {
-            for_each_lane(lit, |k| {
-                if let Some(point) = &mut points[k] {
-                    point.color +=
-                        self.direct_light(point, &rays[k], true, &mut streams[k], counters);
-                }
-            });
-        }
+        self.lit_points(
+            rays,
+            hits,
+            (1u32 << lanes) - 1,
+            true,
+            self.packets.lights,
+            &mut points,
+            &mut radiance,
+            streams,
+            counters,
+        );
         if self.packets.bounces {
             self.bounces_packet(rays, &points, streams, counters, &mut radiance);
         } else {
@@ -148,13 +130,66 @@ impl<'a> Integrator<'a, NoObserver> {
         radiance
     }
 
-    /// [`Integrator::direct_light`] (with all samples) of the points of the lanes in `lit`.
+    /// The first part of [`Integrator::shade`] and its direct light, for the hits `hits` of the
+    /// lanes in `lanes` on `rays`: lane `k`'s whole radiance goes to `radiance[k]` when its ray
+    /// escapes or meets an area light, else its point, direct light added, to `points[k]` (left
+    /// `None` otherwise). `all_samples` is [`Integrator::direct_light`]'s (camera hits); with
+    /// `grouped` the lanes' light samples are drawn and shadow-tested together
+    /// ([`Integrator::direct_light_lanes`]), else lane by lane.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(super) fn lit_points(
+        &self,
+        rays: &[Ray; PACKET],
+        hits: &[Option<Hit<'_>>; PACKET],
+        lanes: u32,
+        all_samples: bool,
+        grouped: bool,
+        points: &mut [Option<ShadePoint>; PACKET],
+        radiance: &mut [Color; PACKET],
+        streams: &mut [SampleStream],
+        counters: &mut RayCounters,
+    ) {
+        let mut lit = 0u32;
+        for_each_lane(lanes, |lane| {
+            match self.surface_point(&rays[lane], &hits[lane], &mut points[lane]) {
+                Some(color) => radiance[lane] = color,
+                None => {
+                    if points[lane]
+                        .as_ref()
+                        .is_some_and(ShadePoint::needs_direct_light)
+                    {
+                        lit |= 1 << lane;
+                    }
+                }
+            }
+        });
+        if lit != 0 && grouped {
+            let direct = self.direct_light_lanes(rays, points, lit, all_samples, streams, counters);
+            for_each_lane(lit, |k| {
+                if let Some(point) = &mut points[k] {
+                    point.color += direct[k];
+                }
+            });
+        } else {
+            for_each_lane(lit, |k| {
+                if let Some(point) = &mut points[k] {
+                    point.color +=
+                        self.direct_light(point, &rays[k], all_samples, &mut streams[k], counters);
+                }
+            });
+        }
+    }
+
+    /// [`Integrator::direct_light`] of the points of the lanes in `lit`, hit by `rays`: every
+    /// light's samples when `all_samples` (camera hits), else one (deeper hits).
     #[inline(never)]
-    fn direct_light_lanes(
+    pub(super) fn direct_light_lanes(
         &self,
         rays: &[Ray; PACKET],
         points: &[Option<ShadePoint>; PACKET],
         lit: u32,
+        all_samples: bool,
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
     ) -> [Color; PACKET] {
@@ -179,7 +214,7 @@ impl<'a> Integrator<'a, NoObserver> {
         let avx2 = lanes.avx2;
         let mut total = [Color::ZERO; PACKET];
         for (light_index, light) in scene.lights().iter().enumerate() {
-            let count = light.sample_count();
+            let count = if all_samples { light.sample_count() } else { 1 };
             if !grouped(count) {
                 self.each_alone(
                     &lanes,
@@ -217,10 +252,10 @@ impl<'a> Integrator<'a, NoObserver> {
             );
         }
         for group in scene.emitters().groups() {
-            let count = group.samples;
-            if count == 0 {
+            if group.samples == 0 {
                 continue;
             }
+            let count = if all_samples { group.samples } else { 1 };
             if !grouped(count) {
                 self.each_alone(
                     &lanes,
@@ -257,7 +292,7 @@ impl<'a> Integrator<'a, NoObserver> {
                         environment,
                         point,
                         &rays[k],
-                        true,
+                        all_samples,
                         &mut streams[k],
                         counters,
                     );
