@@ -168,14 +168,71 @@ impl PixelSum {
         if self.weight == 0 {
             return Color::ZERO;
         }
-        let w = self.weight as f64;
+        let w = fixed_to_f64(self.weight);
         Color::new(
-            (self.rgb[0] as f64 / w) as f32,
-            (self.rgb[1] as f64 / w) as f32,
-            (self.rgb[2] as f64 / w) as f32,
+            (fixed_to_f64(self.rgb[0]) / w) as f32,
+            (fixed_to_f64(self.rgb[1]) / w) as f32,
+            (fixed_to_f64(self.rgb[2]) / w) as f32,
         )
     }
 }
+
+/// `x as f64`, by one hardware conversion when `x` fits in an `i64` (every sum but a huge
+/// one): both conversions round to nearest, so they give the same value, and the 128-bit one
+/// is a library call that took a third of writing a 512² image.
+#[inline]
+fn fixed_to_f64(x: i128) -> f64 {
+    match i64::try_from(x) {
+        // through black_box: knowing that the value fits, LLVM would turn the narrow
+        // conversion back into the 128-bit library call
+        Ok(narrow) => std::hint::black_box(narrow) as f64,
+        Err(_) => x as f64,
+    }
+}
+
+/// `n` empty pixels, in memory that comes zeroed from the allocator. Writing
+/// `PixelSum::default()` into each instead touched every 4 KiB page of the film, one fault each,
+/// before the first ray: 20 ms for a 512² film's 21 MB. The fresh pages are asked for as huge
+/// pages where the system offers them, so the tiles' first writes fault a few times, not
+/// thousands.
+fn empty_pixels(n: usize) -> Vec<PixelSum> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<PixelSum>(n).expect("film too large to address");
+    // SAFETY: the layout has a nonzero size. A PixelSum whose bytes are all zero is
+    // PixelSum::default() (its fields are integers; padding may hold anything). The memory
+    // comes from the global allocator with the layout of a Vec<PixelSum> of capacity `n`, which
+    // is what Vec::from_raw_parts requires, and all `n` elements are initialised.
+    let pixels = unsafe {
+        let pixels = std::alloc::alloc_zeroed(layout).cast::<PixelSum>();
+        if pixels.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(pixels, n, n)
+    };
+    advise_huge_pages(pixels.as_ptr().cast(), layout.size());
+    pixels
+}
+
+/// Asks Linux to back the whole pages of `len` bytes at `start` with transparent huge pages (a
+/// hint: nothing changes where they are off or unavailable).
+#[cfg(target_os = "linux")]
+fn advise_huge_pages(start: *const u8, len: usize) {
+    const PAGE: usize = 4096;
+    let first = (start as usize).next_multiple_of(PAGE);
+    let end = (start as usize + len) / PAGE * PAGE;
+    if end > first {
+        // SAFETY: madvise only reads the range's addresses, which lie inside the allocation;
+        // MADV_HUGEPAGE does not change the memory's contents.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages(_start: *const u8, _len: usize) {}
 
 /// A width × height grid of [`PixelSum`]s: the whole image, or a window of it whose top-left
 /// pixel is the film's origin (a farm part holds only its crop). Pixels are addressed in image
@@ -208,7 +265,7 @@ impl Film {
             y0,
             width,
             height,
-            pixels: vec![PixelSum::default(); width as usize * height as usize],
+            pixels: empty_pixels(width as usize * height as usize),
         }
     }
 
@@ -295,7 +352,9 @@ impl Film {
 
     /// The image (of the film's window): linear RGB per pixel, row-major from the top-left.
     pub fn to_rgb(&self) -> Vec<Color> {
-        self.pixels.iter().map(PixelSum::value).collect()
+        use rayon::prelude::*;
+        // pixel by pixel, so how the threads split the work does not change a value
+        self.pixels.par_iter().map(PixelSum::value).collect()
     }
 }
 
@@ -323,6 +382,52 @@ mod tests {
             -4095.9998,
             4194303.8,
         ]
+    }
+
+    #[test]
+    fn a_new_film_holds_empty_pixels() {
+        for (w, h) in [(0, 0), (0, 5), (1, 1), (3, 2), (512, 512)] {
+            let film = Film::new(w, h);
+            assert_eq!(film.pixels().len(), (w * h) as usize);
+            assert!(film.pixels().iter().all(|p| *p == PixelSum::default()));
+        }
+        let mut film = Film::window(2, 3, 4, 4);
+        film.pixel_mut(3, 4)
+            .add_sample(Color::new(1.0, 2.0, 3.0), 1.0);
+        assert_eq!(film.pixel(3, 4).value(), Color::new(1.0, 2.0, 3.0));
+        assert_eq!(film.pixel(2, 3).count, 0);
+    }
+
+    #[test]
+    fn fixed_sums_convert_to_f64_like_the_128_bit_conversion() {
+        // the i64 bounds, either side of them, ties of the 53-bit rounding, and a spread of
+        // magnitudes and signs
+        let mut values: Vec<i128> = vec![
+            0,
+            1,
+            -1,
+            i64::MAX as i128,
+            i64::MIN as i128,
+            i64::MAX as i128 + 1,
+            i64::MIN as i128 - 1,
+            (1 << 53) + 1,
+            -((1 << 53) + 1),
+            (1 << 54) + 2,
+            (1 << 54) + 6,
+            i128::MAX,
+            i128::MIN,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for shift in 0..127 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let v = (state as i128) << (shift % 64) | (state >> 7) as i128;
+            values.extend([v, -v, v >> shift, -(v >> shift)]);
+        }
+        for v in values {
+            assert_eq!(fixed_to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+        }
     }
 
     #[test]
