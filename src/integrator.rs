@@ -56,6 +56,7 @@ enum RayKind {
 }
 
 /// What the secondary rays leaving one hit share.
+#[derive(Clone, Copy)]
 struct Bounce {
     point: Vec3,
     /// Geometric normal on the incoming side.

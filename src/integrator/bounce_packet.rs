@@ -1,21 +1,22 @@
 //! The secondary rays that leave a camera packet's hits, traced together: the second stage of a
-//! wavefront. Each lane's bounces are the lobes [`Integrator::bounces`] traces, in its order (the
-//! mirror lobe, then the dielectric's reflected and refracted lobes); step by step, the next ray
-//! of every lane that has one joins a packet whose closest hits are found in one traversal
-//! ([`crate::scene::Scene::intersect_packet`]), where each lane took a single-ray traversal of its
-//! own. The hits' surfaces are then found and their one sample of each light drawn and
-//! shadow-tested together, as the camera hits' are ([`Integrator::lit_points`]: eight lanes'
-//! shadow rays share one packet); then each lane's subtree is traced whole, before its next lobe.
-//! Only a camera hit's own bounces go this way: deeper hits bounce lane by lane inside
-//! [`Integrator::shade`], since taking every depth as packets cost more bookkeeping than its
-//! fuller traversals saved (BENCHMARKS.md, "Issue 11, ninth session").
+//! wavefront. Each lane walks its own ray tree depth first, in [`Integrator::bounces`]'s order
+//! (at each point the mirror lobe, then the dielectric's reflected and refracted lobes, or its
+//! Fresnel choice past a glossy event), keeping the points whose lobes are still open on a stack
+//! of its own. Step by step, the next ray of every lane that has one joins a packet whose
+//! closest hits are found in one traversal ([`crate::scene::Scene::intersect_packet`]); the hits'
+//! surfaces are then found and their one sample of each light drawn and shadow-tested together
+//! ([`Integrator::lit_points`]: eight lanes' shadow rays share one packet). A hit that bounces
+//! again opens its lobes on its lane's stack, so lanes whose trees have the same shape (the
+//! samples of one pixel through a glass sphere) stay in one packet at every depth. Points deeper
+//! than [`STACK_DEPTH`] trace their subtrees lane by lane, as [`Integrator::bounces`] does.
 //!
-//! Each lane draws from its own sample stream in the order [`Integrator::bounces`] does: a
-//! glossy lobe draws its set after the subtrees of the lobes before it, so its directions are
-//! drawn at its step; a glossy lobe of several rays (`glossy_samples` > 1) is traced lane by lane
-//! at its step, as [`Integrator::lobe`] traces it. The packet's hits are the single-ray hits bit
-//! for bit, and each lane's radiance is added up in the same order, so it is, bit for bit, its
-//! radiance alone.
+//! Each lane draws from its own sample stream in the order [`Integrator::shade`] draws: a hit's
+//! light samples when it is shaded, then its lobes in order, a glossy lobe's direction (and a
+//! Fresnel choice) at its step, after the subtrees of the lobes before it; a glossy lobe of
+//! several rays (`glossy_samples` > 1) is traced lane by lane at its step, as
+//! [`Integrator::lobe`] traces it. The packet's hits are the single-ray hits bit for bit, and
+//! each point's radiance is added up in the same order, so each lane's radiance is, bit for
+//! bit, its radiance alone.
 
 use super::{Bounce, Dielectric, Integrator, NoObserver, RayCounters, RayKind, ShadePoint};
 use crate::accel::{for_each_lane, PACKET};
@@ -27,34 +28,39 @@ use crate::sampler::SampleStream;
 /// Lobes that can leave one point: the mirror's, and a dielectric's two.
 const MOST_LOBES: usize = 3;
 
-/// Where a lobe's radiance goes in the point's sum.
+/// Points per lane whose lobes are traced in lockstep with the other lanes (depths 0 to
+/// `STACK_DEPTH` − 1); a deeper point's subtree is traced by its lane alone.
+pub(super) const STACK_DEPTH: usize = 8;
+
+/// One lobe leaving a point, and where its radiance goes in the point's sum.
 #[derive(Clone, Copy)]
-enum Share {
-    /// `km ·` it.
+enum Lobe {
+    /// The mirror reflection: `km ·` it.
     Mirror,
-    /// `kt ·` it: the dielectric's total internal reflection.
+    /// The dielectric's total internal reflection: `kt ·` it.
     Total,
-    /// The dielectric's reflected radiance, kept for its refracted lobe.
+    /// The dielectric's reflected lobe, whose radiance is kept for its refracted lobe.
     Reflected,
-    /// The dielectric's refracted radiance: `kt · (reflected·r + it·(1 − r))`.
-    Refracted { r: f32 },
+    /// The dielectric's refracted lobe: `kt · (reflected·r + it·(1 − r))`.
+    Refracted,
+    /// Past a glossy event, the dielectric's one lobe: the reflected with probability `r`, else
+    /// the refracted, drawn at its step; `kt ·` it.
+    Choice,
 }
 
-/// One lobe leaving a point.
+/// A point whose lobes are being traced: its lobes, the next one, and its sum so far.
 #[derive(Clone, Copy)]
-struct Lobe {
-    kind: RayKind,
-    ideal: Vec3,
-    /// The side of the surface its rays stay on.
-    side: Vec3,
-    share: Share,
-}
-
-/// A lane's bounces: its lobes and its sum so far.
-struct LaneBounces {
+struct OpenPoint {
     bounce: Bounce,
+    /// The mirror direction, and the dielectric's refracted one.
+    reflected_dir: Vec3,
+    refracted_dir: Vec3,
+    /// Schlick's reflectance of the dielectric.
+    r: f32,
     lobes: [Lobe; MOST_LOBES],
-    len: usize,
+    len: u8,
+    /// The lobe being traced (or next to be).
+    step: u8,
     km: Color,
     kt: Color,
     /// The point's radiance so far.
@@ -63,65 +69,114 @@ struct LaneBounces {
     reflected: Color,
 }
 
-impl LaneBounces {
-    /// The lobes leaving `point`, hit by the camera ray `ray`, in [`Integrator::bounces`]'s order.
+impl OpenPoint {
+    /// Writes to `slot` the lobes leaving `point`, hit by `ray` at `depth` (`may_split` as for
+    /// [`Integrator::bounces`]), in [`Integrator::bounces`]'s order; false (and `slot` left
+    /// alone) when no ray leaves. Written in place: a returned record would be copied whole
+    /// right after being stored in pieces.
     #[inline(always)]
-    fn of(point: &ShadePoint, ray: &Ray, glossy_samples: u32) -> LaneBounces {
+    fn open(
+        slot: &mut OpenPoint,
+        point: &ShadePoint,
+        ray: &Ray,
+        (depth, may_split): (u32, bool),
+        (max_depth, glossy_samples): (u32, u32),
+    ) -> bool {
         let material = &point.material;
-        let (d, n, ng) = (ray.direction, point.n, point.ng);
-        let reflected_dir = reflect(d, n);
-        let reflection = |share| Lobe {
-            kind: RayKind::Reflection,
-            ideal: reflected_dir,
-            side: ng,
-            share,
-        };
-        let mut lane = LaneBounces {
-            bounce: Bounce::leaving(point, ray, 0, true, glossy_samples),
-            lobes: [reflection(Share::Mirror); MOST_LOBES],
-            len: 0,
-            km: material.km,
-            kt: material.kt,
-            color: point.color,
-            reflected: Color::ZERO,
-        };
+        if depth >= max_depth || (material.km == Color::ZERO && material.kt == Color::ZERO) {
+            return false;
+        }
+        let (d, n) = (ray.direction, point.n);
+        slot.bounce = Bounce::leaving(point, ray, depth, may_split, glossy_samples);
+        slot.reflected_dir = reflect(d, n);
+        slot.km = material.km;
+        slot.kt = material.kt;
+        slot.color = point.color;
+        slot.step = 0;
+        let mut len = 0;
         if material.km != Color::ZERO {
-            lane.len = 1;
+            slot.lobes[0] = Lobe::Mirror;
+            len = 1;
         }
         if material.kt != Color::ZERO {
             match Dielectric::at(material, d, n, point.entering) {
                 Dielectric::TotalInternalReflection => {
-                    lane.lobes[lane.len] = reflection(Share::Total);
-                    lane.len += 1;
+                    slot.lobes[len] = Lobe::Total;
+                    len += 1;
                 }
-                // a camera hit is before any glossy event: both lobes, weighted
                 Dielectric::Split { refracted, r } => {
-                    lane.lobes[lane.len] = reflection(Share::Reflected);
-                    lane.lobes[lane.len + 1] = Lobe {
-                        kind: RayKind::Refraction,
-                        ideal: refracted,
-                        side: -ng,
-                        share: Share::Refracted { r },
-                    };
-                    lane.len += 2;
+                    slot.refracted_dir = refracted;
+                    slot.r = r;
+                    if slot.bounce.exponent.is_finite() && !may_split {
+                        slot.lobes[len] = Lobe::Choice;
+                        len += 1;
+                    } else {
+                        slot.lobes[len] = Lobe::Reflected;
+                        slot.lobes[len + 1] = Lobe::Refracted;
+                        len += 2;
+                    }
                 }
             }
         }
-        lane
+        slot.len = len as u8;
+        true
     }
 
-    /// Adds lobe `step`'s average radiance `radiance` to the sum, as [`Integrator::bounces`] does.
+    /// Adds the current lobe's average radiance `radiance` to the sum, as [`Integrator::bounces`]
+    /// does, and moves to the next lobe.
     #[inline(always)]
-    fn add(&mut self, step: usize, radiance: Color) {
-        match self.lobes[step].share {
-            Share::Mirror => self.color += self.km * radiance,
-            Share::Total => self.color += self.kt * radiance,
-            Share::Reflected => self.reflected = radiance,
-            Share::Refracted { r } => {
+    fn add(&mut self, radiance: Color) {
+        match self.lobes[self.step as usize] {
+            Lobe::Mirror => self.color += self.km * radiance,
+            Lobe::Total | Lobe::Choice => self.color += self.kt * radiance,
+            Lobe::Reflected => self.reflected = radiance,
+            Lobe::Refracted => {
+                let r = self.r;
                 let transmitted = self.reflected * r + radiance * (1.0 - r);
                 self.color += self.kt * transmitted;
             }
         }
+        self.step += 1;
+    }
+
+    /// The radiance a lobe of this point returns for the radiance `traced` of its one ray: a
+    /// glossy lobe's mean over that ray, as [`Integrator::lobe`] takes it.
+    #[inline(always)]
+    fn lobe_value(&self, traced: Color) -> Color {
+        if self.bounce.exponent.is_finite() {
+            (Color::ZERO + traced) / 1.0
+        } else {
+            traced
+        }
+    }
+}
+
+/// One lane's open points, the camera hit's at the bottom.
+#[derive(Clone, Copy)]
+struct LaneStack {
+    /// The open points in `points[..len]`; the rest are unused.
+    points: [OpenPoint; STACK_DEPTH],
+    len: usize,
+}
+
+impl LaneStack {
+    /// The deepest open point.
+    #[inline(always)]
+    fn top(&mut self) -> &mut OpenPoint {
+        &mut self.points[self.len - 1]
+    }
+
+    /// Opens the lobes of `point` (see [`OpenPoint::open`]) above the others; false when no ray
+    /// leaves it or the stack is full.
+    #[inline(always)]
+    fn push(&mut self, point: &ShadePoint, ray: &Ray, at: (u32, bool), limits: (u32, u32)) -> bool {
+        if self.len == STACK_DEPTH
+            || !OpenPoint::open(&mut self.points[self.len], point, ray, at, limits)
+        {
+            return false;
+        }
+        self.len += 1;
+        true
     }
 }
 
@@ -129,7 +184,7 @@ impl<'a> Integrator<'a, NoObserver> {
     /// Sets `radiance[k]` to [`Integrator::bounces`] of the camera hit `points[k]` (on
     /// `rays[k]`, at depth 0) for every lane that has a point, lane `k` drawing from
     /// `streams[k]`: the same radiance, bit for bit, with the lanes' secondary rays traced as
-    /// packets.
+    /// packets at every depth up to [`STACK_DEPTH`].
     pub(super) fn bounces_packet(
         &self,
         rays: &[Ray; PACKET],
@@ -139,70 +194,42 @@ impl<'a> Integrator<'a, NoObserver> {
         radiance: &mut [Color; PACKET],
     ) {
         let settings = self.scene.settings();
+        let limits = (settings.max_depth, settings.glossy_samples);
         let lanes = streams.len().min(PACKET);
-        let mut leaving = 0u32;
+        let mut stacks: [LaneStack; PACKET] = [LaneStack {
+            points: [UNUSED; STACK_DEPTH],
+            len: 0,
+        }; PACKET];
+        let mut open_lanes = 0u32;
         for lane in 0..lanes {
             let Some(point) = &points[lane] else { continue };
-            let material = &point.material;
-            if settings.max_depth > 0 && (material.km != Color::ZERO || material.kt != Color::ZERO)
-            {
-                leaving |= 1 << lane;
+            if stacks[lane].push(point, &rays[lane], (0, true), limits) {
+                open_lanes |= 1 << lane;
             } else {
                 // no ray leaves: Integrator::bounces returns the point's radiance
                 radiance[lane] = point.color;
             }
         }
-        if leaving == 0 {
-            return;
-        }
-        let mut bouncing: [Option<LaneBounces>; PACKET] = Default::default();
-        let mut steps = 0;
-        for_each_lane(leaving, |lane| {
-            if let Some(point) = &points[lane] {
-                let bounces = LaneBounces::of(point, &rays[lane], settings.glossy_samples);
-                steps = steps.max(bounces.len);
-                bouncing[lane] = Some(bounces);
-            }
-        });
-        for step in 0..steps {
-            let mut next = *rays;
+        let mut next = *rays;
+        while open_lanes != 0 {
             let mut traced = 0u32;
-            for (lane, bounces) in bouncing.iter_mut().enumerate() {
-                let Some(at) = bounces else { continue };
-                if step >= at.len {
-                    continue;
+            for_each_lane(open_lanes, |lane| {
+                match self.next_ray(&mut stacks[lane], &mut streams[lane], counters) {
+                    NextRay::Trace(ray) => {
+                        next[lane] = ray;
+                        traced |= 1 << lane;
+                    }
+                    NextRay::Done(value) => {
+                        radiance[lane] = value;
+                        open_lanes &= !(1 << lane);
+                    }
                 }
-                let lobe = at.lobes[step];
-                let bounce = &at.bounce;
-                let direction = if !bounce.exponent.is_finite() {
-                    lobe.ideal
-                } else if bounce.count == 1 {
-                    // the lobe's one point, drawn where Integrator::lobe draws it
-                    let u = streams[lane].next_2d_set(1).point(0);
-                    glossy_direction(lobe.ideal, bounce.exponent, lobe.side, u)
-                } else {
-                    let value = self.lobe(
-                        bounce,
-                        lobe.ideal,
-                        lobe.side,
-                        lobe.kind,
-                        &mut streams[lane],
-                        counters,
-                    );
-                    at.add(step, value);
-                    continue;
-                };
-                lobe.kind.count(counters);
-                next[lane] = bounce.ray(direction);
-                traced |= 1 << lane;
-            }
+            });
             if traced == 0 {
-                continue;
+                break;
             }
             let hits = self.scene.intersect_packet(&next, traced);
-            // each hit's surface and its one sample of each light, the lanes' shadow rays in
-            // shared packets; then each lane's subtree
-            let mut points: [Option<ShadePoint>; PACKET] = Default::default();
+            let mut hit_points: [Option<ShadePoint>; PACKET] = Default::default();
             let mut values = [Color::ZERO; PACKET];
             self.lit_points(
                 &next,
@@ -210,40 +237,123 @@ impl<'a> Integrator<'a, NoObserver> {
                 traced,
                 false,
                 true,
-                &mut points,
+                &mut hit_points,
                 &mut values,
                 streams,
                 counters,
             );
             for_each_lane(traced, |lane| {
-                let Some(at) = &mut bouncing[lane] else {
+                let stack = &mut stacks[lane];
+                let bounce = stack.top().bounce;
+                let (depth, may_split) = (bounce.depth + 1, bounce.may_split);
+                let Some(point) = &hit_points[lane] else {
+                    let parent = stack.top();
+                    let value = parent.lobe_value(values[lane]);
+                    parent.add(value);
                     return;
                 };
-                let bounce = &at.bounce;
-                let value = match &points[lane] {
-                    Some(point) => self.bounces(
-                        &next[lane],
-                        point,
-                        1,
-                        bounce.may_split,
-                        &mut streams[lane],
-                        counters,
-                    ),
-                    None => values[lane],
-                };
-                // a glossy lobe's mean over its one ray, as Integrator::lobe takes it
-                let value = if bounce.exponent.is_finite() {
-                    (Color::ZERO + value) / 1.0
-                } else {
-                    value
-                };
-                at.add(step, value);
+                if stack.push(point, &next[lane], (depth, may_split), limits) {
+                    return;
+                }
+                let value = self.bounces(
+                    &next[lane],
+                    point,
+                    depth,
+                    may_split,
+                    &mut streams[lane],
+                    counters,
+                );
+                let parent = stack.top();
+                let value = parent.lobe_value(value);
+                parent.add(value);
             });
         }
-        for (lane, bounces) in bouncing.iter().enumerate() {
-            if let Some(at) = bounces {
-                radiance[lane] = at.color;
+    }
+
+    /// Walks lane `stack` to its next ray: closes the points whose lobes are all traced (adding
+    /// each one's radiance to the point below it), traces a glossy lobe of several rays alone,
+    /// and draws the next lobe's direction (and Fresnel choice) from `stream`. `Done` carries the
+    /// camera hit's radiance once its last lobe is closed.
+    #[inline(always)]
+    fn next_ray(
+        &self,
+        stack: &mut LaneStack,
+        stream: &mut SampleStream,
+        counters: &mut RayCounters,
+    ) -> NextRay {
+        loop {
+            let top = stack.top();
+            if top.step == top.len {
+                let value = top.color;
+                stack.len -= 1;
+                if stack.len == 0 {
+                    return NextRay::Done(value);
+                }
+                let parent = stack.top();
+                let value = parent.lobe_value(value);
+                parent.add(value);
+                continue;
             }
+            let bounce = &top.bounce;
+            let reflection = (RayKind::Reflection, top.reflected_dir, bounce.ng);
+            let refraction = (RayKind::Refraction, top.refracted_dir, -bounce.ng);
+            let (kind, ideal, side) = match top.lobes[top.step as usize] {
+                Lobe::Mirror | Lobe::Total | Lobe::Reflected => reflection,
+                Lobe::Refracted => refraction,
+                Lobe::Choice => {
+                    if stream.next_1d() < top.r {
+                        reflection
+                    } else {
+                        refraction
+                    }
+                }
+            };
+            let direction = if !bounce.exponent.is_finite() {
+                ideal
+            } else if bounce.count == 1 {
+                // the lobe's one point, drawn where Integrator::lobe draws it
+                let u = stream.next_2d_set(1).point(0);
+                glossy_direction(ideal, bounce.exponent, side, u)
+            } else {
+                let bounce = *bounce;
+                let value = self.lobe(&bounce, ideal, side, kind, stream, counters);
+                stack.top().add(value);
+                continue;
+            };
+            kind.count(counters);
+            return NextRay::Trace(bounce.ray(direction));
         }
     }
+}
+
+/// A stack slot not in use.
+const UNUSED: OpenPoint = OpenPoint {
+    bounce: Bounce {
+        point: Vec3::ZERO,
+        ng: Vec3::ZERO,
+        error: Vec3::ZERO,
+        time: 0.0,
+        depth: 0,
+        exponent: 0.0,
+        count: 0,
+        may_split: false,
+    },
+    reflected_dir: Vec3::ZERO,
+    refracted_dir: Vec3::ZERO,
+    r: 0.0,
+    lobes: [Lobe::Mirror; MOST_LOBES],
+    len: 0,
+    step: 0,
+    km: Color::ZERO,
+    kt: Color::ZERO,
+    color: Color::ZERO,
+    reflected: Color::ZERO,
+};
+
+/// What a lane does next.
+enum NextRay {
+    /// Trace this ray.
+    Trace(Ray),
+    /// Its camera hit's radiance is complete.
+    Done(Color),
 }

@@ -441,8 +441,9 @@ mod tests {
 
     /// Every example scene, and Cornell variants: 2 and 3 shadow rays per hit (odd groups, a
     /// partial last group); several glossy rays per camera hit (a lobe traced lane by lane);
-    /// glossy glass that is also a mirror (three lobes, drawn between subtrees); `max_depth` 0
-    /// and 1; and 16 shadow rays (light samples lane by lane, bounces in packets). Each lane's
+    /// glossy glass that is also a mirror (three lobes, drawn between subtrees, and Fresnel
+    /// choices past the first glossy event); `max_depth` 0, 1 and 12 (deeper than the lanes'
+    /// stacks of open points); and 16 shadow rays (light samples lane by lane, bounces in packets). Each lane's
     /// radiance from the packet is, bit for bit, its radiance alone, it leaves its stream at the
     /// same dimension, and the packet counts the same rays; for full and partial packets,
     /// coherent and spread.
@@ -470,6 +471,8 @@ mod tests {
             ),
             ("max_depth 0", "max_depth = 8 ", "max_depth = 0 "),
             ("max_depth 1", "max_depth = 8 ", "max_depth = 1 "),
+            // deeper than the lanes' stacks: the glass's inner reflections go on lane by lane
+            ("max_depth 12", "max_depth = 8 ", "max_depth = 12 "),
             (
                 "glossy mirror glass",
                 "ior = 1.5\n",
