@@ -72,11 +72,11 @@ struct OpenPoint {
 impl OpenPoint {
     /// Writes to `slot` the lobes leaving `point`, hit by `ray` at `depth` (`may_split` as for
     /// [`Integrator::bounces`]), in [`Integrator::bounces`]'s order; false (and `slot` left
-    /// alone) when no ray leaves. Written in place: a returned record would be copied whole
-    /// right after being stored in pieces.
+    /// alone) when no ray leaves. The record is written into the slot at once: one returned and
+    /// then moved was copied whole right after being stored in pieces.
     #[inline(always)]
     fn open(
-        slot: &mut OpenPoint,
+        slot: &mut Option<OpenPoint>,
         point: &ShadePoint,
         ray: &Ray,
         (depth, may_split): (u32, bool),
@@ -87,38 +87,48 @@ impl OpenPoint {
             return false;
         }
         let (d, n) = (ray.direction, point.n);
-        slot.bounce = Bounce::leaving(point, ray, depth, may_split, glossy_samples);
-        slot.reflected_dir = reflect(d, n);
-        slot.km = material.km;
-        slot.kt = material.kt;
-        slot.color = point.color;
-        slot.step = 0;
+        let bounce = Bounce::leaving(point, ray, depth, may_split, glossy_samples);
+        let mut lobes = [Lobe::Mirror; MOST_LOBES];
+        let (mut refracted_dir, mut r) = (Vec3::ZERO, 0.0);
         let mut len = 0;
         if material.km != Color::ZERO {
-            slot.lobes[0] = Lobe::Mirror;
             len = 1;
         }
         if material.kt != Color::ZERO {
             match Dielectric::at(material, d, n, point.entering) {
                 Dielectric::TotalInternalReflection => {
-                    slot.lobes[len] = Lobe::Total;
+                    lobes[len] = Lobe::Total;
                     len += 1;
                 }
-                Dielectric::Split { refracted, r } => {
-                    slot.refracted_dir = refracted;
-                    slot.r = r;
-                    if slot.bounce.exponent.is_finite() && !may_split {
-                        slot.lobes[len] = Lobe::Choice;
+                Dielectric::Split {
+                    refracted,
+                    r: reflectance,
+                } => {
+                    (refracted_dir, r) = (refracted, reflectance);
+                    if bounce.exponent.is_finite() && !may_split {
+                        lobes[len] = Lobe::Choice;
                         len += 1;
                     } else {
-                        slot.lobes[len] = Lobe::Reflected;
-                        slot.lobes[len + 1] = Lobe::Refracted;
+                        lobes[len] = Lobe::Reflected;
+                        lobes[len + 1] = Lobe::Refracted;
                         len += 2;
                     }
                 }
             }
         }
-        slot.len = len as u8;
+        *slot = Some(OpenPoint {
+            bounce,
+            reflected_dir: reflect(d, n),
+            refracted_dir,
+            r,
+            lobes,
+            len: len as u8,
+            step: 0,
+            km: material.km,
+            kt: material.kt,
+            color: point.color,
+            reflected: Color::ZERO,
+        });
         true
     }
 
@@ -154,8 +164,9 @@ impl OpenPoint {
 /// One lane's open points, the camera hit's at the bottom.
 #[derive(Clone, Copy)]
 struct LaneStack {
-    /// The open points in `points[..len]`; the rest are unused.
-    points: [OpenPoint; STACK_DEPTH],
+    /// The open points in `points[..len]`; the rest are unused. (Options, so that a fresh stack
+    /// only clears their tags: clearing whole records cost 5% of a Cornell render.)
+    points: [Option<OpenPoint>; STACK_DEPTH],
     len: usize,
 }
 
@@ -163,7 +174,9 @@ impl LaneStack {
     /// The deepest open point.
     #[inline(always)]
     fn top(&mut self) -> &mut OpenPoint {
-        &mut self.points[self.len - 1]
+        self.points[self.len - 1]
+            .as_mut()
+            .expect("the points below len are open")
     }
 
     /// Opens the lobes of `point` (see [`OpenPoint::open`]) above the others; false when no ray
@@ -197,7 +210,7 @@ impl<'a> Integrator<'a, NoObserver> {
         let limits = (settings.max_depth, settings.glossy_samples);
         let lanes = streams.len().min(PACKET);
         let mut stacks: [LaneStack; PACKET] = [LaneStack {
-            points: [UNUSED; STACK_DEPTH],
+            points: [None; STACK_DEPTH],
             len: 0,
         }; PACKET];
         let mut open_lanes = 0u32;
@@ -325,30 +338,6 @@ impl<'a> Integrator<'a, NoObserver> {
         }
     }
 }
-
-/// A stack slot not in use.
-const UNUSED: OpenPoint = OpenPoint {
-    bounce: Bounce {
-        point: Vec3::ZERO,
-        ng: Vec3::ZERO,
-        error: Vec3::ZERO,
-        time: 0.0,
-        depth: 0,
-        exponent: 0.0,
-        count: 0,
-        may_split: false,
-    },
-    reflected_dir: Vec3::ZERO,
-    refracted_dir: Vec3::ZERO,
-    r: 0.0,
-    lobes: [Lobe::Mirror; MOST_LOBES],
-    len: 0,
-    step: 0,
-    km: Color::ZERO,
-    kt: Color::ZERO,
-    color: Color::ZERO,
-    reflected: Color::ZERO,
-};
 
 /// What a lane does next.
 enum NextRay {
