@@ -258,10 +258,17 @@ pub struct RenderOutput {
     pub wall_seconds: f64,
 }
 
-/// Where pass `k` of a progressive render ends: passes of 1, 1, 2, 4, … samples up to 16 per pass,
-/// so the first complete image arrives quickly and later passes amortise their overhead.
+/// Where the pass that starts at sample `done` ends: passes of 1, 7, 8, 16, 16, … samples, so the
+/// first complete image arrives quickly and later passes amortise their overhead. After the first
+/// sample the passes line up with [`crate::sampler`]'s batches of eight: passes of 1, 2 and 4
+/// samples (the schedule's first form) went through the short-batch path, whose samples cost
+/// about 8% more, and carried half of a 16-spp render.
 fn pass_end(done: u32, end: u32) -> u32 {
-    let step = done.clamp(1, 16);
+    let step = match done {
+        0 => 1,
+        1..=7 => 8 - done,
+        _ => done.min(16),
+    };
     done.saturating_add(step).min(end)
 }
 

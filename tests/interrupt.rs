@@ -157,9 +157,9 @@ fn interrupting_at_several_points_and_resuming_gives_the_uninterrupted_bytes() {
     for output in ["image.png", "image.exr"] {
         let expected = reference(&ws, output);
         let checkpoint = format!("{output}.ckpt");
-        // 12 tiles, 16 samples in passes of 1, 1, 2, 4, 8: 60 tile-passes in all (with two
-        // threads one more may finish after the cancel, so stop short of the last)
-        for after in [1, 7, 12, 13, 35, 55] {
+        // 12 tiles, 16 samples in passes of 1, 7, 8: 36 tile-passes in all (with two threads
+        // one more may finish after the cancel, so stop short of the last)
+        for after in [1, 7, 12, 13, 24, 33] {
             let out = ws.run(output, &["--test-cancel-after", &after.to_string()]);
             assert_status(&out, 130);
             let message = stderr(&out);
@@ -173,7 +173,7 @@ fn interrupting_at_several_points_and_resuming_gives_the_uninterrupted_bytes() {
                 "the resume command drops the test hook: {message}"
             );
             assert!(ws.path(output).exists() && ws.path(&checkpoint).exists());
-            if after + 15 < 60 {
+            if after + 15 < 36 {
                 // interrupt the resumed render once more, then finish it
                 let out = ws.run(
                     output,
