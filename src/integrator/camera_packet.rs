@@ -227,11 +227,9 @@ impl<'a> Integrator<'a, NoObserver> {
                 );
                 continue;
             }
-            let rect = if count > 1 {
-                light.rect_sampler()
-            } else {
-                None
-            };
+            // a block holds up to PACKET samples whatever `count` is: the rect kernel serves
+            // eight lanes' single samples as it serves two lanes' four
+            let rect = light.rect_sampler();
             self.grouped_samples(
                 &lanes,
                 count,
