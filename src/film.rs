@@ -194,7 +194,9 @@ fn fixed_to_f64(x: i128) -> f64 {
 /// `PixelSum::default()` into each instead touched every 4 KiB page of the film, one fault each,
 /// before the first ray: 20 ms for a 512² film's 21 MB. The fresh pages are asked for as huge
 /// pages where the system offers them, so the tiles' first writes fault a few times, not
-/// thousands.
+/// thousands. (A block the allocator hands out again is already backed and zeroed by `calloc`,
+/// as before; the advice then changes nothing. `HugeArray` in `accel::mesh_accel` maps memory of
+/// its own for the BVH's arrays, which are built once and never resized.)
 fn empty_pixels(n: usize) -> Vec<PixelSum> {
     if n == 0 {
         return Vec::new();
