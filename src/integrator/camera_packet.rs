@@ -353,15 +353,40 @@ impl<'a> Integrator<'a, NoObserver> {
                 let origin = lanes.origins[k];
                 let mut set = [Vec2::ZERO; CHUNK];
                 streams[k].next_2d_set(count).first_points(&mut set);
+                let first = m * per;
                 for (j, u) in set[..per].iter().enumerate() {
-                    let entry = m * per + j;
-                    block.u[0][entry] = u.x;
-                    block.u[1][entry] = u.y;
-                    block.frames.set(entry, at.point, at.n, at.ng);
-                    time[entry] = lanes.rays[k].time;
-                    for axis in 0..3 {
-                        block.origin[axis][entry] = origin[axis];
-                    }
+                    block.u[0][first + j] = u.x;
+                    block.u[1][first + j] = u.y;
+                }
+                // the lane's point, normals, origin and time repeated over its entries: one
+                // store per plane for a run of fixed length, where entry by entry took `per`
+                let values = [
+                    at.point.x,
+                    at.point.y,
+                    at.point.z,
+                    at.n.x,
+                    at.n.y,
+                    at.n.z,
+                    at.ng.x,
+                    at.ng.y,
+                    at.ng.z,
+                    origin.x,
+                    origin.y,
+                    origin.z,
+                    lanes.rays[k].time,
+                ];
+                let frames = &mut block.frames;
+                let [px, py, pz] = &mut frames.point;
+                let [nx, ny, nz] = &mut frames.n;
+                let [gx, gy, gz] = &mut frames.ng;
+                let [ox, oy, oz] = &mut block.origin;
+                let planes = [px, py, pz, nx, ny, nz, gx, gy, gz, ox, oy, oz, &mut time];
+                debug_assert!(grouped(count), "a grouped light has 1 to PACKET/2 samples");
+                match per {
+                    1 => fill_runs::<1>(planes, first, &values),
+                    2 => fill_runs::<2>(planes, first, &values),
+                    3 => fill_runs::<3>(planes, first, &values),
+                    _ => fill_runs::<4>(planes, first, &values),
                 }
             }
             let mut samples = lanes_of(&block);
@@ -409,6 +434,14 @@ impl<'a> Integrator<'a, NoObserver> {
                 total[k] += sum / count as f32;
             }
         }
+    }
+}
+
+/// Sets entries `first..first + N` of each of `planes` to its value in `values`.
+#[inline(always)]
+fn fill_runs<const N: usize>(planes: [&mut [f32; PACKET]; 13], first: usize, values: &[f32; 13]) {
+    for (plane, &value) in planes.into_iter().zip(values) {
+        plane[first..first + N].copy_from_slice(&[value; N]);
     }
 }
 
