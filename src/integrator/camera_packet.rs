@@ -358,22 +358,21 @@ impl<'a> Integrator<'a, NoObserver> {
                     block.u[0][first + j] = u.x;
                     block.u[1][first + j] = u.y;
                 }
+                let time_of = lanes.rays[k].time;
+                if per == 1 {
+                    // a single entry: stored field by field, with nothing to repeat
+                    block.frames.set(first, at.point, at.n, at.ng);
+                    time[first] = time_of;
+                    for axis in 0..3 {
+                        block.origin[axis][first] = origin[axis];
+                    }
+                    continue;
+                }
                 // the lane's point, normals, origin and time repeated over its entries: one
                 // store per plane for a run of fixed length, where entry by entry took `per`
                 let values = [
-                    at.point.x,
-                    at.point.y,
-                    at.point.z,
-                    at.n.x,
-                    at.n.y,
-                    at.n.z,
-                    at.ng.x,
-                    at.ng.y,
-                    at.ng.z,
-                    origin.x,
-                    origin.y,
-                    origin.z,
-                    lanes.rays[k].time,
+                    at.point.x, at.point.y, at.point.z, at.n.x, at.n.y, at.n.z, at.ng.x, at.ng.y,
+                    at.ng.z, origin.x, origin.y, origin.z, time_of,
                 ];
                 let frames = &mut block.frames;
                 let [px, py, pz] = &mut frames.point;
@@ -383,7 +382,6 @@ impl<'a> Integrator<'a, NoObserver> {
                 let planes = [px, py, pz, nx, ny, nz, gx, gy, gz, ox, oy, oz, &mut time];
                 debug_assert!(grouped(count), "a grouped light has 1 to PACKET/2 samples");
                 match per {
-                    1 => fill_runs::<1>(planes, first, &values),
                     2 => fill_runs::<2>(planes, first, &values),
                     3 => fill_runs::<3>(planes, first, &values),
                     _ => fill_runs::<4>(planes, first, &values),

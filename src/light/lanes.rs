@@ -98,9 +98,8 @@ impl LaneFrames {
         }
     }
 
-    /// Puts lane `lane` at `point` with normals `n` and `ng` (the renderer fills runs of lanes
-    /// plane by plane: `camera_packet`'s `fill_runs`).
-    #[cfg(test)]
+    /// Puts lane `lane` at `point` with normals `n` and `ng`.
+    #[inline(always)]
     pub fn set(&mut self, lane: usize, point: Vec3, n: Vec3, ng: Vec3) {
         for axis in 0..3 {
             self.point[axis][lane] = point[axis];
