@@ -30,7 +30,7 @@ const MOST_LOBES: usize = 3;
 
 /// Points per lane whose lobes are traced in lockstep with the other lanes (depths 0 to
 /// `STACK_DEPTH` − 1); a deeper point's subtree is traced by its lane alone.
-pub(super) const STACK_DEPTH: usize = 8;
+const STACK_DEPTH: usize = 8;
 
 /// One lobe leaving a point, and where its radiance goes in the point's sum.
 #[derive(Clone, Copy)]
@@ -257,8 +257,8 @@ impl<'a> Integrator<'a, NoObserver> {
             );
             for_each_lane(traced, |lane| {
                 let stack = &mut stacks[lane];
-                let bounce = stack.top().bounce;
-                let (depth, may_split) = (bounce.depth + 1, bounce.may_split);
+                let leaving = &stack.top().bounce;
+                let (depth, may_split) = (leaving.depth + 1, leaving.may_split);
                 let Some(point) = &hit_points[lane] else {
                     let parent = stack.top();
                     let value = parent.lobe_value(values[lane]);
