@@ -716,7 +716,8 @@ fn render_tile<const AOV: bool>(
                     let film = filter_samples.map(|f| film_position(f.offset));
                     let rays = scene.camera().generate_rays(&film, &lens, &time, LANES);
                     // the closest hits of the pixel's camera rays as one packet (the same hits)
-                    let hits = scene.intersect_packet(&rays, (1 << LANES) - 1);
+                    let mut hits = [None; LANES];
+                    scene.intersect_packet_into(&rays, (1 << LANES) - 1, &mut hits);
                     if !grouped {
                         for (lane, (ray, f)) in rays.iter().zip(&filter_samples).enumerate() {
                             shade(lane, ray, hits[lane], f.weight);

@@ -102,7 +102,10 @@ impl Shape {
 
     /// [`Shape::surface`], skipping texture coordinates that cost extra work (a sphere's angles)
     /// unless `with_uv`; `uv` is then unspecified.
-    #[inline]
+    ///
+    /// Always inlined: returned from a call, the record is stored piece by piece and read back
+    /// whole, which stalls on every hit.
+    #[inline(always)]
     pub fn surface_with(&self, ray: &Ray, hit: &ShapeHit, with_uv: bool) -> SurfaceHit {
         match self {
             Shape::Sphere(s) => s.surface_with(ray, hit, with_uv),

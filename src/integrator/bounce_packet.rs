@@ -224,6 +224,7 @@ impl<'a> Integrator<'a, NoObserver> {
             }
         }
         let mut next = *rays;
+        let mut hits = [None; PACKET];
         while open_lanes != 0 {
             let mut traced = 0u32;
             for_each_lane(open_lanes, |lane| {
@@ -241,7 +242,7 @@ impl<'a> Integrator<'a, NoObserver> {
             if traced == 0 {
                 break;
             }
-            let hits = self.scene.intersect_packet(&next, traced);
+            self.scene.intersect_packet_into(&next, traced, &mut hits);
             let mut hit_points: [Option<ShadePoint>; PACKET] = Default::default();
             let mut values = [Color::ZERO; PACKET];
             self.lit_points(

@@ -101,14 +101,30 @@ impl Scene {
     /// traced as one packet: the same hits, bit for bit, at less cost when the rays are coherent.
     /// Lanes not in `lanes` are `None`.
     pub fn intersect_packet(&self, rays: &[Ray; PACKET], lanes: u32) -> [Option<Hit<'_>>; PACKET] {
+        let mut hits = [None; PACKET];
+        self.intersect_packet_into(rays, lanes, &mut hits);
+        hits
+    }
+
+    /// [`Scene::intersect_packet`] written into `hits`, every lane of it: the renderer's form,
+    /// which keeps the eight hits (about a kilobyte) where the caller holds them instead of
+    /// copying them out.
+    #[inline]
+    pub fn intersect_packet_into<'s>(
+        &'s self,
+        rays: &[Ray; PACKET],
+        lanes: u32,
+        hits: &mut [Option<Hit<'s>>; PACKET],
+    ) {
         let lanes = lanes & ((1 << PACKET) - 1);
         if self.alpha_masked {
             // cut-outs restart traversals past each masked hit: lane by lane
-            return std::array::from_fn(|lane| {
-                (lanes & (1 << lane) != 0)
+            for (lane, hit) in hits.iter_mut().enumerate() {
+                *hit = (lanes & (1 << lane) != 0)
                     .then(|| self.intersect(&rays[lane], f32::INFINITY))
-                    .flatten()
-            });
+                    .flatten();
+            }
+            return;
         }
         const _: () = assert!(PACKET == 8, "one record per lane");
         let mut closest = [
@@ -134,11 +150,13 @@ impl Scene {
                 &mut closest[lane],
             );
         });
-        let mut hits = [None; PACKET];
-        each(lanes, |lane| {
-            hits[lane] = closest[lane].to_hit(self, &rays[lane])
-        });
-        hits
+        for (lane, hit) in hits.iter_mut().enumerate() {
+            *hit = if lanes & (1 << lane) != 0 {
+                closest[lane].to_hit(self, &rays[lane])
+            } else {
+                None
+            };
+        }
     }
 }
 
