@@ -185,6 +185,8 @@ pub struct Integrator<'a, O: RayObserver = NoObserver> {
     observer: O,
     /// How [`Integrator::camera_radiance_packet`] shades a packet's camera hits together.
     packets: camera_packet::Together,
+    /// Whether the render path runs its AVX2 copies ([`Scene::uses_avx2`]).
+    avx2: bool,
 }
 
 impl<'a> Integrator<'a> {
@@ -194,6 +196,7 @@ impl<'a> Integrator<'a> {
             scene,
             observer: NoObserver,
             packets: camera_packet::Together::for_scene(scene),
+            avx2: scene.uses_avx2(),
         }
     }
 }
@@ -205,6 +208,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             scene,
             observer,
             packets: camera_packet::Together::for_scene(scene),
+            avx2: scene.uses_avx2(),
         }
     }
 
@@ -283,19 +287,17 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
         self.bounces(ray, point, depth, may_split, stream, counters)
     }
 
+    crate::accel::kernels::avx2_twin! {
     /// The first part of [`Integrator::shade`]: the surface that `ray` hits (`hit`), its material
     /// shaded there and its ambient and emitted light, written to `point`; or the whole radiance
     /// when the ray escapes or meets an area light's surface (and `point` is left alone).
     ///
     /// The point is written in place rather than returned: a returned record is stored piece by
     /// piece and then copied whole, which reads it back straddling those stores and stalls.
-    #[inline(never)]
-    fn surface_point(
-        &self,
-        ray: &Ray,
-        hit: &Option<Hit<'_>>,
-        point: &mut Option<ShadePoint>,
-    ) -> Option<Color> {
+    fn surface_point(&self, ray: &Ray, hit: &Option<Hit<'_>>, point: &mut Option<ShadePoint>)
+        -> Option<Color>
+        => surface_point_avx2, surface_point_baseline if self.avx2;
+    {
         let scene = self.scene;
         let settings = &scene.settings();
         let Some(hit) = hit else {
@@ -354,6 +356,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             color,
         });
         None
+    }
     }
 
     /// The last part of [`Integrator::shade`]: `point.color` plus the mirror and transmitted

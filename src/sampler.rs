@@ -199,8 +199,9 @@ impl SampleStream {
     /// so a power-of-two `count` gives a (0, m, 2)-net per sample and a bigger net over a
     /// power-of-two number of samples; for stratified, a jittered grid of `count` cells shuffled
     /// afresh per sample; for independent, independent points. (Sobol indices are 32-bit:
-    /// `samples·count` should stay below 2³².)
-    #[inline]
+    /// `samples·count` should stay below 2³².) Always inlined, so that the render path's AVX2
+    /// copies ([`crate::accel::kernels`]) take it in.
+    #[inline(always)]
     pub fn next_2d_set(&mut self, count: u32) -> SampleSet2d {
         let key = self.take_dimension();
         let rule = match self.kind {

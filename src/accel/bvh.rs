@@ -159,6 +159,7 @@ impl Bvh {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
+    #[inline]
     unsafe fn closest_hit_packet_avx2(
         &self,
         rays: &[Ray; PACKET],
@@ -194,6 +195,7 @@ impl Bvh {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
+    #[inline]
     unsafe fn any_hit_packet_avx2(
         &self,
         rays: &[Ray; PACKET],

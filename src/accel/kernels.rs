@@ -3,6 +3,12 @@
 //! 8-lane shape tests and shear, a rect light's sample lanes, and the 8-, 4- and 1-point Sobol
 //! kernels), which give the same bits.
 //!
+//! The render path around the kernels (packet traversal and hit records, shading, light sampling,
+//! the lockstep bounces) is compiled twice as well ([`avx2_twin`]): for AVX2 and FMA, run with the
+//! AVX2 kernels, and for the baseline CPU, run with the portable ones. The binary still runs on
+//! any x86-64 CPU, and where the CPU has AVX2 the whole path gains what building for it would
+//! give (three-operand instructions, the kernels inlined into their callers).
+//!
 //! Set by the environment variable `GLINT_KERNELS` (`auto` or `portable`, read once) or by
 //! [`set_kernels`], which wins over it. BVHs pick their kernels when they are built, so set the
 //! switch before building a scene. The choice never changes an image or a checkpoint's identity;
@@ -86,6 +92,78 @@ pub fn kernels() -> Kernels {
 pub(crate) fn avx2_enabled() -> bool {
     crate::math::avx2_available() && kernels() == Kernels::Auto
 }
+
+/// Defines the method `$name` with the body given, compiled twice: for AVX2 and FMA (`$avx2`),
+/// run when `$uses_avx2` holds, and for the baseline CPU (`$baseline`) otherwise; both copies
+/// stay out of line, as one function called from several places.
+///
+/// The render path's own code (shading, light sampling, the packets' bookkeeping) is written
+/// once; compiled for the vector instruction set it runs faster (three-operand instructions,
+/// and the AVX2 kernels inlined into their callers), and it gives the same bits: the compiler
+/// never fuses a multiply and an add, and every other instruction it may pick rounds as the
+/// baseline one does. The baseline copy is what the portable kernel set runs, so the tests that
+/// hold the two kernel sets to the same image hold these copies to it too.
+///
+/// The body is repeated in each copy, not called from it, so that the closures in it are
+/// compiled with its copy's instruction set (a closure takes the target features of the
+/// function it is written in); in it, `ThisCopy` names the copy ([`CodeCopy`]).
+///
+/// `$uses_avx2` must hold only where the CPU has AVX2 and FMA ([`avx2_enabled`] decides it).
+macro_rules! avx2_twin {
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident $(<$lt:lifetime>)? (&$($self_lt:lifetime)? $self:ident
+            $(, $arg:ident: $ty:ty)* $(,)?) $(-> $ret:ty)?
+            => $avx2:ident, $baseline:ident if $uses_avx2:expr;
+        $body:block
+    ) => {
+        $(#[$attr])*
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name $(<$lt>)? (&$($self_lt)? $self $(, $arg: $ty)*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if $uses_avx2 {
+                // SAFETY: the flag holds only where the CPU has AVX2 and FMA.
+                return unsafe { $self.$avx2($($arg),*) };
+            }
+            $self.$baseline($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        #[inline(never)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $avx2 $(<$lt>)? (&$($self_lt)? $self $(, $arg: $ty)*) $(-> $ret)? {
+            #[allow(dead_code)]
+            type ThisCopy = crate::accel::kernels::Avx2Copy;
+            $body
+        }
+
+        #[inline(never)]
+        #[allow(clippy::too_many_arguments)]
+        fn $baseline $(<$lt>)? (&$($self_lt)? $self $(, $arg: $ty)*) $(-> $ret)? {
+            #[allow(dead_code)]
+            type ThisCopy = crate::accel::kernels::BaselineCopy;
+            $body
+        }
+    };
+}
+pub(crate) use avx2_twin;
+
+/// Which copy of an [`avx2_twin`] body calls a helper: its type parameter (`ThisCopy` in the
+/// body). Each copy then calls a helper of its own, with closures of its own, and so kernel
+/// instances of its own, each called from one place, which the compiler inlines; shared by both
+/// copies, they stay baseline code called from two places.
+pub(crate) trait CodeCopy {}
+
+/// The copy of a body compiled for AVX2 and FMA.
+pub(crate) enum Avx2Copy {}
+
+/// The copy of a body compiled for the baseline CPU.
+pub(crate) enum BaselineCopy {}
+
+impl CodeCopy for Avx2Copy {}
+impl CodeCopy for BaselineCopy {}
 
 /// The name of the kernels that run: `"avx2"` or `"portable"`.
 pub fn active_kernels() -> &'static str {

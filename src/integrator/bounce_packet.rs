@@ -194,6 +194,7 @@ impl LaneStack {
 }
 
 impl<'a> Integrator<'a, NoObserver> {
+    crate::accel::kernels::avx2_twin! {
     /// Sets `radiance[k]` to [`Integrator::bounces`] of the camera hit `points[k]` (on
     /// `rays[k]`, at depth 0) for every lane that has a point, lane `k` drawing from
     /// `streams[k]`: the same radiance, bit for bit, with the lanes' secondary rays traced as
@@ -205,7 +206,8 @@ impl<'a> Integrator<'a, NoObserver> {
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
         radiance: &mut [Color; PACKET],
-    ) {
+    ) => bounces_packet_avx2, bounces_packet_baseline if self.avx2;
+    {
         let settings = self.scene.settings();
         let limits = (settings.max_depth, settings.glossy_samples);
         let lanes = streams.len().min(PACKET);
@@ -282,6 +284,7 @@ impl<'a> Integrator<'a, NoObserver> {
                 parent.add(value);
             });
         }
+    }
     }
 
     /// Walks lane `stack` to its next ray: closes the points whose lobes are all traced (adding

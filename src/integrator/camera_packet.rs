@@ -91,6 +91,7 @@ impl<'a> Integrator<'a, NoObserver> {
         self.packets.lights || self.packets.bounces
     }
 
+    crate::accel::kernels::avx2_twin! {
     /// [`Integrator::camera_radiance_from`] for the camera rays `rays[..streams.len()]` with
     /// their closest hits `hits`, lane `k` drawing from `streams[k]`: the same radiance, bit for
     /// bit, with the light samples of several lanes drawn and shadow-tested together, and their
@@ -101,7 +102,9 @@ impl<'a> Integrator<'a, NoObserver> {
         hits: &[Option<Hit<'_>>; PACKET],
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
-    ) -> [Color; PACKET] {
+    ) -> [Color; PACKET]
+        => camera_radiance_packet_avx2, camera_radiance_packet_baseline if self.avx2;
+    {
         let lanes = streams.len().min(PACKET);
         counters.camera += lanes as u64;
         let mut radiance = [Color::ZERO; PACKET];
@@ -129,15 +132,15 @@ impl<'a> Integrator<'a, NoObserver> {
         }
         radiance
     }
+    }
 
+    crate::accel::kernels::avx2_twin! {
     /// The first part of [`Integrator::shade`] and its direct light, for the hits `hits` of the
     /// lanes in `lanes` on `rays`: lane `k`'s whole radiance goes to `radiance[k]` when its ray
     /// escapes or meets an area light, else its point, direct light added, to `points[k]` (left
     /// `None` otherwise). `all_samples` is [`Integrator::direct_light`]'s (camera hits); with
     /// `grouped` the lanes' light samples are drawn and shadow-tested together
     /// ([`Integrator::direct_light_lanes`]), else lane by lane.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
     pub(super) fn lit_points(
         &self,
         rays: &[Ray; PACKET],
@@ -149,7 +152,8 @@ impl<'a> Integrator<'a, NoObserver> {
         radiance: &mut [Color; PACKET],
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
-    ) {
+    ) => lit_points_avx2, lit_points_baseline if self.avx2;
+    {
         let mut lit = 0u32;
         for_each_lane(lanes, |lane| {
             match self.surface_point(&rays[lane], &hits[lane], &mut points[lane]) {
@@ -180,10 +184,11 @@ impl<'a> Integrator<'a, NoObserver> {
             });
         }
     }
+    }
 
+    crate::accel::kernels::avx2_twin! {
     /// [`Integrator::direct_light`] of the points of the lanes in `lit`, hit by `rays`: every
     /// light's samples when `all_samples` (camera hits), else one (deeper hits).
-    #[inline(never)]
     pub(super) fn direct_light_lanes(
         &self,
         rays: &[Ray; PACKET],
@@ -192,7 +197,9 @@ impl<'a> Integrator<'a, NoObserver> {
         all_samples: bool,
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
-    ) -> [Color; PACKET] {
+    ) -> [Color; PACKET]
+        => direct_light_lanes_avx2, direct_light_lanes_baseline if self.avx2;
+    {
         let scene = self.scene;
         let mut lanes = LitLanes {
             members: [0; PACKET],
@@ -299,6 +306,7 @@ impl<'a> Integrator<'a, NoObserver> {
         }
         total
     }
+    }
 
     /// Adds `share(origin, shading, stream, counters)` of every lit lane to its total: one light
     /// at each point alone, as [`Integrator::direct_light`] takes it.
@@ -321,12 +329,11 @@ impl<'a> Integrator<'a, NoObserver> {
         }
     }
 
+    crate::accel::kernels::avx2_twin! {
     /// Adds to each lit lane's total the mean of its `count` (at most [`PACKET`]/2) samples of
     /// one light (`light`: its index) or emitter group (`None`), as [`Integrator::light_share`]
     /// makes it alone: [`PACKET`]/`count` lanes at a time, their samples drawn by one run of
     /// `lanes_of` and their shadow rays traced as one packet.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
     fn grouped_samples(
         &self,
         lanes: &LitLanes,
@@ -336,7 +343,8 @@ impl<'a> Integrator<'a, NoObserver> {
         total: &mut [Color; PACKET],
         streams: &mut [SampleStream],
         counters: &mut RayCounters,
-    ) {
+    ) => grouped_samples_avx2, grouped_samples_baseline if self.avx2;
+    {
         let per = count as usize;
         for group in lanes.members[..lanes.len].chunks(PACKET / per) {
             let mut block = Block {
@@ -432,6 +440,7 @@ impl<'a> Integrator<'a, NoObserver> {
                 total[k] += sum / count as f32;
             }
         }
+    }
     }
 }
 

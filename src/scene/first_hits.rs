@@ -36,7 +36,7 @@ impl ObjectSet {
     /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`. Returns the
     /// lanes that diverged from the packet, whose records are incomplete.
     #[inline]
-    fn intersect_packet<'a>(
+    fn intersect_packet<'a, C: crate::accel::kernels::CodeCopy>(
         &'a self,
         scene: &'a [Geometry],
         rays: &[Ray; PACKET],
@@ -106,16 +106,17 @@ impl Scene {
         hits
     }
 
+    crate::accel::kernels::avx2_twin! {
     /// [`Scene::intersect_packet`] written into `hits`, every lane of it: the renderer's form,
     /// which keeps the eight hits (about a kilobyte) where the caller holds them instead of
-    /// copying them out.
-    #[inline]
+    /// copying them out. Runs its AVX2 copy where the scene does ([`crate::accel::kernels`]).
     pub fn intersect_packet_into<'s>(
         &'s self,
         rays: &[Ray; PACKET],
         lanes: u32,
         hits: &mut [Option<Hit<'s>>; PACKET],
-    ) {
+    ) => intersect_packet_avx2, intersect_packet_baseline if self.uses_avx2();
+    {
         let lanes = lanes & ((1 << PACKET) - 1);
         if self.alpha_masked {
             // cut-outs restart traversals past each masked hit: lane by lane
@@ -139,7 +140,7 @@ impl Scene {
         ];
         let diverged = self
             .top
-            .intersect_packet(&self.geometries, rays, lanes, &mut closest);
+            .intersect_packet::<ThisCopy>(&self.geometries, rays, lanes, &mut closest);
         each(diverged, |lane| {
             closest[lane] = Closest::new();
             self.top.intersect(
@@ -157,6 +158,7 @@ impl Scene {
                 None
             };
         }
+    }
     }
 }
 

@@ -87,6 +87,13 @@ impl Scene {
         self.top.motion(index)
     }
 
+    /// True when the render path runs its AVX2 copies ([`crate::accel::kernels`]): the kernel
+    /// choice made when the scene's top-level BVH was built.
+    #[inline]
+    pub fn uses_avx2(&self) -> bool {
+        self.top.bvh.uses_avx2()
+    }
+
     /// Image and sampling settings.
     pub fn settings(&self) -> &RenderSettings {
         &self.settings

@@ -86,11 +86,13 @@ impl ShadowPacket {
 }
 
 impl Scene {
+    crate::accel::kernels::avx2_twin! {
     /// Which rays of `packet` are blocked (bit `lane`), each exactly as [`Scene::occluded`]
     /// (`light` `None`) or [`Scene::occluded_towards_light`] (`Some(light)`: that light's
     /// emitting surface is no blocker) answers for it alone.
-    #[inline]
-    pub fn occluded_packet(&self, packet: &ShadowPacket, light: Option<usize>) -> u32 {
+    pub fn occluded_packet(&self, packet: &ShadowPacket, light: Option<usize>) -> u32
+        => occluded_packet_avx2, occluded_packet_baseline if self.uses_avx2();
+    {
         if packet.len <= 1 {
             if packet.len == 0 {
                 return 0;
@@ -111,7 +113,7 @@ impl Scene {
         );
         let mut blocked =
             self.top
-                .occluded_packet(&self.geometries, &mut rays, packet, packet.lanes(), skip);
+                .occluded_packet::<ThisCopy>(&self.geometries, &mut rays, packet, packet.lanes(), skip);
         if blocked != 0 && self.alpha_masked {
             let shape = match self.top.objects.get(skip as usize).map(|o| &o.kind) {
                 Some(ObjectKind::Shape(shape)) => Some(shape),
@@ -128,6 +130,7 @@ impl Scene {
         }
         blocked
     }
+    }
 }
 
 impl ObjectSet {
@@ -136,7 +139,7 @@ impl ObjectSet {
     #[inline]
     /// Shapes that stand still are tested across the lanes at once ([`PacketRays`]); everything
     /// else lane by lane with the single-ray object test.
-    pub(super) fn occluded_packet(
+    pub(super) fn occluded_packet<C: crate::accel::kernels::CodeCopy>(
         &self,
         scene: &[Geometry],
         soa: &mut PacketRays,
