@@ -30,9 +30,10 @@ from pathlib import Path
 PHASES: list[tuple[str, str]] = [
     # camera-ray packets are closest-hit work, though their names say "packet"
     ("closest hit", r"closest_hit_packet|intersect_packet|first_hits|packet_closest|_closest"),
-    # the camera hits of a packet are shaded in camera_radiance_packet; its direct_light_lanes
+    # the camera hits of a packet are shaded in camera_radiance_packet (its lockstep bounces in
+    # bounces_packet, a function of its own in each compiled copy); its direct_light_lanes
     # draws light samples and traces their shadow rays, as shadowed_samples does for one point
-    ("shading", r"camera_radiance_packet"),
+    ("shading", r"camera_radiance_packet|bounces_packet"),
     ("shadow rays", r"any_hit|occluded|occlusion|shadow|packet"),
     (
         "closest hit",
