@@ -126,6 +126,9 @@ macro_rules! avx2_twin {
                 // SAFETY: the flag holds only where the CPU has AVX2 and FMA.
                 return unsafe { $self.$avx2($($arg),*) };
             }
+            // elsewhere there is no AVX2 copy, and the flag is never set
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = $uses_avx2;
             $self.$baseline($($arg),*)
         }
 
@@ -157,6 +160,7 @@ pub(crate) use avx2_twin;
 pub(crate) trait CodeCopy {}
 
 /// The copy of a body compiled for AVX2 and FMA.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) enum Avx2Copy {}
 
 /// The copy of a body compiled for the baseline CPU.
