@@ -135,12 +135,12 @@ impl Bvh {
         self.any_hit_packet_with::<Portable>(rays, t_max, lanes, occludes)
     }
 
-    /// The closest-hit query for a packet of coherent rays ([`super::packet_closest`]):
+    /// The closest-hit query for a packet of rays ([`super::packet_closest`]):
     /// `intersect(primitive, lanes, closest)` tests the primitive for the lanes among `lanes` and
     /// lowers `closest[i]` to lane `i`'s hit where it is nearer (lane `i` is `rays[i]`, whose
-    /// `t_max` is `closest[i]` on entry). Returns the lanes that diverged from the packet, which
-    /// must be traced again alone; every other lane ends exactly as [`Bvh::closest_hit`] on its
-    /// ray alone would, having tested the same primitives in the same order.
+    /// `t_max` is `closest[i]` on entry). Every lane ends exactly as [`Bvh::closest_hit`] on its
+    /// ray alone would, having tested the same primitives in the same order; lanes that test the
+    /// same primitive at the same time are tested together.
     #[inline]
     pub fn closest_hit_packet(
         &self,
@@ -148,7 +148,7 @@ impl Bvh {
         closest: &mut [f32; PACKET],
         lanes: u32,
         intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
-    ) -> u32 {
+    ) {
         #[cfg(target_arch = "x86_64")]
         if self.use_avx2 {
             // SAFETY: as above.
@@ -166,7 +166,7 @@ impl Bvh {
         closest: &mut [f32; PACKET],
         lanes: u32,
         intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
-    ) -> u32 {
+    ) {
         self.closest_hit_packet_with::<wide::avx2::Avx2>(rays, closest, lanes, intersect)
     }
 
@@ -179,7 +179,7 @@ impl Bvh {
         closest: &mut [f32; PACKET],
         lanes: u32,
         mut intersect: impl FnMut(u32, u32, &mut [f32; PACKET]),
-    ) -> u32 {
+    ) {
         packet_closest::closest_hit::<K>(
             &self.nodes,
             rays,

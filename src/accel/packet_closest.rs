@@ -1,20 +1,18 @@
-//! Packets of up to eight coherent rays (a pixel's camera rays) through one 8-wide BVH for the
-//! closest hit, in lockstep: the packet walks the tree once, and every lane in it makes exactly
-//! the decisions its own single-ray traversal ([`super::wide::traverse`]) makes, so it meets the
-//! same leaves in the same order with the same `t_max`, and ends with the same hit, bit for bit.
+//! Packets of up to eight rays (a pixel's camera rays, or the lanes' next reflected and
+//! refracted rays) through one 8-wide BVH for the closest hit. Every lane walks the tree exactly
+//! as its own single-ray traversal ([`super::wide::traverse`]) walks it: its own node tests
+//! ([`NodeKernels::hit_children`], with its own nearest hit so far), its own stack sorted by entry
+//! distance then child reference, its own pops. So it meets the same leaves in the same order
+//! with the same `t_max`, and ends with the same hit, bit for bit.
 //!
-//! The packet follows its *leader* (its lowest lane still in it). At each node every lane runs
-//! the same slab kernel as alone ([`NodeKernels::hit_children`], with its own nearest hit so far),
-//! and a lane stays in the packet only when it enters the same children, and would order them on
-//! its stack the same way (its keys, entry distance then child reference, sort the leader's order
-//! too); at each pop it stays only when it takes or skips the entry as the leader does. A lane that
-//! decides differently *diverges*: it leaves the packet, and the caller traces it again alone from
-//! the start (it has only visited leaves its own traversal visits first, but resuming it mid-way
-//! would need its own stack). Leaves are visited for all the lanes in the packet at once, each
-//! lane with its own limit, so a leaf's shapes can be tested eight lanes at a time.
+//! What the lanes share is the leaf visits: each lane goes on to the next leaf it would visit,
+//! and the lanes that want the same leaf are visited together, the lowest lane's leaf first, so a
+//! leaf's shapes are tested eight lanes at a time. Coherent rays want the same leaves in the same
+//! order and are visited together throughout; rays that part (reflections off a sphere towards
+//! different walls) are visited in smaller groups, but none is ever traced again alone.
 //!
-//! Rays that start together and point nearly the same way (camera rays through one pixel) almost
-//! never diverge; rays that do, cost one traversal step more than alone.
+//! (The packet used to follow a leader, and a lane that decided differently left it and was
+//! traced again from the start: a quarter of a Cornell render's secondary rays did.)
 
 use super::build::MAX_DEPTH;
 use super::packet::{for_each_lane as each, PACKET};
@@ -25,20 +23,10 @@ use std::mem::MaybeUninit;
 /// At most seven siblings are pushed per level of a path of `MAX_DEPTH` nodes, plus the root's.
 const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 
-/// A pushed child: its reference, and every lane's entry distance into it.
-#[derive(Clone, Copy)]
-struct Pushed {
-    reference: u32,
-    entry: [f32; PACKET],
-}
-
 /// Closest-hit traversal of `nodes` for the lanes set in `lanes` (bit `i`: `rays[i]`, whose nearest
 /// hit so far is `closest[i]`, its `t_max` on entry). `visit_leaf(reference, lanes, closest)`
 /// tests a leaf for the given lanes and lowers `closest[i]` to each lane's nearer hit, exactly as
-/// the single-ray leaf test would with `t_max = closest[i]`.
-///
-/// Returns the lanes that diverged: each must be traced again alone (whatever `visit_leaf`
-/// recorded for it is a prefix of its own traversal). Every other lane of `lanes` ends with
+/// the single-ray leaf test would with `t_max = closest[i]`. Every lane of `lanes` ends with
 /// `closest[i]` and the leaf visits of its single-ray traversal.
 #[inline(always)]
 pub(super) fn closest_hit<K: NodeKernels>(
@@ -47,105 +35,116 @@ pub(super) fn closest_hit<K: NodeKernels>(
     closest: &mut [f32; PACKET],
     lanes: u32,
     mut visit_leaf: impl FnMut(u32, u32, &mut [f32; PACKET]),
-) -> u32 {
-    let mut active = lanes & ((1 << PACKET) - 1);
-    if nodes.is_empty() || active == 0 {
-        return 0;
+) {
+    let lanes = lanes & ((1 << PACKET) - 1);
+    if nodes.is_empty() || lanes == 0 {
+        return;
     }
     let mut traversal = [MaybeUninit::<TraversalRay>::uninit(); PACKET];
-    each(active, |lane| {
+    let mut stacks = [[MaybeUninit::<u64>::uninit(); STACK_SIZE]; PACKET];
+    let mut tops = [0usize; PACKET];
+    let mut wanted = [0u32; PACKET];
+    let mut pending = 0u32;
+    each(lanes, |lane| {
         traversal[lane] = MaybeUninit::new(TraversalRay::new(&rays[lane]));
+        // SAFETY: written just above.
+        let ray = unsafe { traversal[lane].assume_init_ref() };
+        if let Some(leaf) = next_leaf::<K>(
+            nodes,
+            ray,
+            closest[lane],
+            &mut stacks[lane],
+            &mut tops[lane],
+            Some(0),
+        ) {
+            wanted[lane] = leaf;
+            pending |= 1 << lane;
+        }
     });
-    let mut diverged = 0u32;
-    let mut stack = [MaybeUninit::<Pushed>::uninit(); STACK_SIZE];
-    let mut top = 0usize;
-    let mut reference = 0u32;
-    let mut entry = [[0.0f32; WIDTH]; PACKET];
-    'visit: loop {
-        if reference & LEAF_BIT == 0 {
-            let node = &nodes[reference as usize];
-            let leader = active.trailing_zeros() as usize;
-            let mut masks = [0u32; PACKET];
-            each(active, |lane| {
-                // SAFETY: `lane` is in `active`, a subset of `lanes`, whose rays were made.
-                let ray = unsafe { traversal[lane].assume_init_ref() };
-                masks[lane] =
-                    K::hit_children(node, ray, closest[lane], &mut entry[lane]) & node.used_mask();
-            });
-            let mask = masks[leader];
-            each(active, |lane| {
-                if masks[lane] != mask {
-                    active &= !(1 << lane);
-                    diverged |= 1 << lane;
-                }
-            });
-            if mask != 0 {
-                let first = mask.trailing_zeros() as usize;
-                if mask & (mask - 1) == 0 {
-                    reference = node.children[first];
-                    continue 'visit;
-                }
-                // The leader's stack order (farthest deepest), as its single-ray traversal sorts
-                // it; keys are unique, as the children's references are.
-                let key =
-                    |lane: usize, slot: usize| stack_entry(entry[lane][slot], node.children[slot]);
-                let mut order = [0usize; WIDTH];
-                let mut count = 0;
-                each(mask, |slot| {
-                    let item = key(leader, slot);
-                    let mut at = count;
-                    while at > 0 && key(leader, order[at - 1]) < item {
-                        order[at] = order[at - 1];
-                        at -= 1;
-                    }
-                    order[at] = slot;
-                    count += 1;
-                });
-                each(active & !(1 << leader), |lane| {
-                    if (1..count).any(|i| key(lane, order[i - 1]) < key(lane, order[i])) {
-                        active &= !(1 << lane);
-                        diverged |= 1 << lane;
-                    }
-                });
-                for &slot in &order[..count] {
-                    let mut pushed = Pushed {
-                        reference: node.children[slot],
-                        entry: [0.0; PACKET],
-                    };
-                    each(active, |lane| pushed.entry[lane] = entry[lane][slot]);
-                    stack[top] = MaybeUninit::new(pushed);
-                    top += 1;
-                }
-                top -= 1;
-                // SAFETY: written just above.
-                reference = unsafe { stack[top].assume_init_ref() }.reference;
-                continue 'visit;
+    while pending != 0 {
+        let reference = wanted[pending.trailing_zeros() as usize];
+        let mut group = 0u32;
+        each(pending, |lane| {
+            group |= ((wanted[lane] == reference) as u32) << lane;
+        });
+        visit_leaf(reference, group, closest);
+        each(group, |lane| {
+            // SAFETY: `lane` is in `lanes`, whose rays were made.
+            let ray = unsafe { traversal[lane].assume_init_ref() };
+            match next_leaf::<K>(
+                nodes,
+                ray,
+                closest[lane],
+                &mut stacks[lane],
+                &mut tops[lane],
+                None,
+            ) {
+                Some(leaf) => wanted[lane] = leaf,
+                None => pending &= !(1 << lane),
             }
-        } else {
-            visit_leaf(reference, active, closest);
-        }
-        loop {
-            if top == 0 {
-                break 'visit;
-            }
-            top -= 1;
-            // SAFETY: every slot below `top` has been written.
-            let item = unsafe { stack[top].assume_init_ref() };
-            let leader = active.trailing_zeros() as usize;
-            let take = item.entry[leader] <= closest[leader];
-            each(active, |lane| {
-                if (item.entry[lane] <= closest[lane]) != take {
-                    active &= !(1 << lane);
-                    diverged |= 1 << lane;
-                }
-            });
-            if take {
-                reference = item.reference;
-                continue 'visit;
-            }
-        }
+        });
     }
-    diverged
+}
+
+/// One lane's single-ray traversal ([`super::wide::traverse`]) from `start` (the root), or from
+/// its stack (`None`: after a leaf), to the next leaf it visits with `closest` its nearest hit so
+/// far; `None` when it has none left.
+#[inline(always)]
+fn next_leaf<K: NodeKernels>(
+    nodes: &[WideNode],
+    ray: &TraversalRay,
+    closest: f32,
+    stack: &mut [MaybeUninit<u64>; STACK_SIZE],
+    top: &mut usize,
+    start: Option<u32>,
+) -> Option<u32> {
+    let pop = |stack: &[MaybeUninit<u64>; STACK_SIZE], top: &mut usize| loop {
+        if *top == 0 {
+            return None;
+        }
+        *top -= 1;
+        // SAFETY: every slot below `top` has been written.
+        let item = unsafe { stack[*top].assume_init() };
+        if f32::from_bits((item >> 32) as u32) <= closest {
+            return Some(item as u32);
+        }
+    };
+    let mut reference = match start {
+        Some(reference) => reference,
+        None => pop(stack, top)?,
+    };
+    let mut entry = [0.0f32; WIDTH];
+    loop {
+        if reference & LEAF_BIT != 0 {
+            return Some(reference);
+        }
+        let node = &nodes[reference as usize];
+        let mask = K::hit_children(node, ray, closest, &mut entry) & node.used_mask();
+        if mask == 0 {
+            reference = pop(stack, top)?;
+            continue;
+        }
+        if mask & (mask - 1) == 0 {
+            reference = node.children[mask.trailing_zeros() as usize];
+            continue;
+        }
+        // every entered child, sorted farthest deepest, then the nearest from the top
+        let base = *top;
+        each(mask, |slot| {
+            let item = stack_entry(entry[slot], node.children[slot]);
+            let mut at = *top;
+            // SAFETY: slots base..top were written in this loop.
+            while at > base && unsafe { stack[at - 1].assume_init() } < item {
+                stack[at] = stack[at - 1];
+                at -= 1;
+            }
+            stack[at] = MaybeUninit::new(item);
+            *top += 1;
+        });
+        *top -= 1;
+        // SAFETY: written just above.
+        reference = unsafe { stack[*top].assume_init() } as u32;
+    }
 }
 
 #[cfg(test)]
@@ -192,23 +191,32 @@ mod tests {
         (near <= far && !missed && near < t_max).then_some(near)
     }
 
-    fn compare<K: NodeKernels>(bvh: &Bvh, boxes: &[Aabb], rays: &[Ray; PACKET], lanes: u32) -> u32 {
+    /// Traces `rays` as a packet and each lane alone: every lane must visit the same leaves in the
+    /// same order with the same limits, and end with the same hit. Returns how many leaf visits
+    /// the packet made and how many lane visits they served.
+    fn compare<K: NodeKernels>(
+        bvh: &Bvh,
+        boxes: &[Aabb],
+        rays: &[Ray; PACKET],
+        lanes: u32,
+    ) -> (usize, usize) {
         let visits = RefCell::new(Vec::new());
+        let mut calls = 0;
         let mut closest = [f32::INFINITY; PACKET];
-        let diverged =
-            bvh.closest_hit_packet_with::<K>(rays, &mut closest, lanes, |prim, lanes, closest| {
-                let mut bits = lanes;
-                while bits != 0 {
-                    let lane = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    visits.borrow_mut().push((lane, prim, closest[lane]));
-                    if let Some(t) = leaf_hit(boxes, prim, &rays[lane], closest[lane]) {
-                        closest[lane] = t;
-                    }
+        bvh.closest_hit_packet_with::<K>(rays, &mut closest, lanes, |prim, group, closest| {
+            calls += 1;
+            assert_eq!(group & !lanes, 0, "only traced lanes are visited");
+            let mut bits = group;
+            while bits != 0 {
+                let lane = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                visits.borrow_mut().push((lane, prim, closest[lane]));
+                if let Some(t) = leaf_hit(boxes, prim, &rays[lane], closest[lane]) {
+                    closest[lane] = t;
                 }
-            });
-        assert_eq!(diverged & !lanes, 0, "only traced lanes diverge");
-        for lane in (0..PACKET).filter(|&l| lanes & (1 << l) != 0 && diverged & (1 << l) == 0) {
+            }
+        });
+        for lane in (0..PACKET).filter(|&l| lanes & (1 << l) != 0) {
             let mut single_visits = Vec::new();
             let single =
                 bvh.closest_hit_single_with::<K>(&rays[lane], f32::INFINITY, |prim, t_max| {
@@ -233,32 +241,40 @@ mod tests {
             }
             assert_eq!(closest[lane].to_bits(), single.to_bits(), "lane {lane}");
         }
-        diverged
+        let served = visits.borrow().len();
+        (calls, served)
     }
 
     fn trials<K: NodeKernels>() {
         let mut rng = TestRng::new(21);
-        let (mut traced, mut diverged) = (0, 0);
+        // leaf visits made and lane visits served, for coherent and for spread packets
+        let (mut coherent, mut spread) = ((0, 0), (0, 0));
         for scene in 0..10 {
             let boxes = boxes(&mut rng, [1, 5, 9, 60, 400][scene % 5]);
             let bvh = Bvh::build(&boxes);
             for k in 0..150 {
-                let spread = [0.001, 0.05, 2.0][k % 3];
-                let rays = random_packet(&mut rng, spread);
+                let width = [0.001, 0.05, 2.0][k % 3];
+                let rays = random_packet(&mut rng, width);
                 let lanes = if k % 7 == 0 {
                     rng.next_u64() as u32 & 0xff
                 } else {
                     0xff
                 };
-                traced += lanes.count_ones();
-                diverged += compare::<K>(&bvh, &boxes, &rays, lanes).count_ones();
+                let (calls, served) = compare::<K>(&bvh, &boxes, &rays, lanes);
+                let sums = if k % 3 == 0 {
+                    &mut coherent
+                } else {
+                    &mut spread
+                };
+                sums.0 += calls;
+                sums.1 += served;
             }
         }
-        // coherent packets mostly stay together, spread ones often do not: both paths are tested
-        assert!(
-            diverged > 50 && diverged < traced / 2,
-            "{diverged} of {traced}"
-        );
+        // coherent lanes share their leaf visits (more than four lanes a visit); spread ones are
+        // visited in smaller groups (fewer than four), each lane still on its own traversal:
+        // both ways of grouping are tested
+        assert!(coherent.0 * 4 < coherent.1, "coherent: {coherent:?}");
+        assert!(spread.0 * 4 > spread.1, "spread: {spread:?}");
     }
 
     #[test]
@@ -288,11 +304,9 @@ mod tests {
         let mut closest = [f32::INFINITY; PACKET];
         let empty = Bvh::build(&[]);
         let visited = std::cell::Cell::new(false);
-        let diverged =
-            empty.closest_hit_packet_with::<Portable>(&rays, &mut closest, 0xff, |_, _, _| {
-                visited.set(true)
-            });
-        assert_eq!(diverged, 0);
+        empty.closest_hit_packet_with::<Portable>(&rays, &mut closest, 0xff, |_, _, _| {
+            visited.set(true)
+        });
         let one = Bvh::build(&[Aabb::new(Vec3::splat(1.0), Vec3::splat(2.0))]);
         one.closest_hit_packet_with::<Portable>(&rays, &mut closest, 0, |_, _, _| {
             visited.set(true)

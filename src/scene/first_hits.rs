@@ -1,9 +1,9 @@
-//! The closest hits of a packet of coherent rays (a pixel's camera rays): one lockstep traversal
-//! of the top level ([`crate::accel::Bvh::closest_hit_packet`]), whose still shapes (and the
-//! still unbounded planes before it) are tested eight lanes at a time ([`PacketRays`]), and
-//! everything else lane by lane with the single-ray object test. Each lane's [`Hit`] is the one
-//! [`Scene::intersect`] finds for its ray alone, bit for bit: lanes whose traversal would differ
-//! from the packet's are traced again alone.
+//! The closest hits of a packet of rays (a pixel's camera rays, or the lanes' next secondary
+//! rays): one packet traversal of the top level ([`crate::accel::Bvh::closest_hit_packet`], each
+//! lane on its own single-ray path), whose still shapes (and the still unbounded planes before
+//! it) are tested eight lanes at a time ([`PacketRays`]) for the lanes that reach them together,
+//! and everything else lane by lane with the single-ray object test. Each lane's [`Hit`] is the
+//! one [`Scene::intersect`] finds for its ray alone, bit for bit.
 
 use super::graph::{Geometry, ObjectKind, ObjectSet};
 use super::hit::{Candidate, Closest, Leaf};
@@ -33,8 +33,7 @@ impl ObjectSet {
     }
 
     /// The packet form of [`ObjectSet::intersect`] with `t_max` infinite and no outer material,
-    /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`. Returns the
-    /// lanes that diverged from the packet, whose records are incomplete.
+    /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`.
     #[inline]
     fn intersect_packet<'a, C: crate::accel::kernels::CodeCopy>(
         &'a self,
@@ -42,7 +41,7 @@ impl ObjectSet {
         rays: &[Ray; PACKET],
         lanes: u32,
         closest: &mut [Closest<'a>; PACKET],
-    ) -> u32 {
+    ) {
         let mut nearest = [f32::INFINITY; PACKET];
         // the shape kernels are given each lane's limit when called, not the packet's
         const UNLIMITED: [f32; PACKET] = [f32::INFINITY; PACKET];
@@ -92,7 +91,7 @@ impl ObjectSet {
         self.bvh
             .closest_hit_packet(rays, &mut nearest, lanes, |prim, lanes, nearest| {
                 test(self.bounded[prim as usize], lanes, nearest)
-            })
+            });
     }
 }
 
@@ -138,19 +137,8 @@ impl Scene {
             Closest::new(),
             Closest::new(),
         ];
-        let diverged = self
-            .top
+        self.top
             .intersect_packet::<ThisCopy>(&self.geometries, rays, lanes, &mut closest);
-        each(diverged, |lane| {
-            closest[lane] = Closest::new();
-            self.top.intersect(
-                &self.geometries,
-                &rays[lane],
-                f32::INFINITY,
-                None,
-                &mut closest[lane],
-            );
-        });
         for (lane, hit) in hits.iter_mut().enumerate() {
             *hit = if lanes & (1 << lane) != 0 {
                 closest[lane].to_hit(self, &rays[lane])
@@ -169,7 +157,7 @@ mod tests {
 
     /// Every example scene (quads, spheres, planes, meshes, instances, motion, glTF, alpha
     /// cut-outs): each lane of a camera-ray packet gets the hit its ray alone gets, bit for bit,
-    /// from coherent packets (one pixel's rays) and from spread ones (which diverge).
+    /// from coherent packets (one pixel's rays) and from spread ones (whose lanes part).
     #[test]
     fn packet_hits_are_the_single_ray_hits_on_every_example() {
         let mut scenes = 0;
