@@ -33,7 +33,9 @@ impl ObjectSet {
     }
 
     /// The packet form of [`ObjectSet::intersect`] with `t_max` infinite and no outer material,
-    /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`.
+    /// for the lanes of `lanes`: records each lane's closest hit in `closest[lane]`. `C` is the
+    /// compiled copy that calls it ([`crate::accel::kernels::CodeCopy`]), so that each copy has a
+    /// leaf test and traversal of its own to inline.
     #[inline]
     fn intersect_packet<'a, C: crate::accel::kernels::CodeCopy>(
         &'a self,

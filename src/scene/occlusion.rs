@@ -136,9 +136,12 @@ impl Scene {
 impl ObjectSet {
     /// The packet form of [`ObjectSet::occluded`]: the lanes of `lanes` that some object other
     /// than `skip` blocks.
-    #[inline]
+    ///
     /// Shapes that stand still are tested across the lanes at once ([`PacketRays`]); everything
-    /// else lane by lane with the single-ray object test.
+    /// else lane by lane with the single-ray object test. `C` is the compiled copy that calls it
+    /// ([`crate::accel::kernels::CodeCopy`]), so that each copy has a leaf test and traversal of
+    /// its own to inline.
+    #[inline]
     pub(super) fn occluded_packet<C: crate::accel::kernels::CodeCopy>(
         &self,
         scene: &[Geometry],
