@@ -77,17 +77,6 @@ fn run(dir: &Path, kernels: &str, output: &str, extra: &[&str]) -> Output {
         .unwrap()
 }
 
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// Interrupts a render with `first` kernels, resumes it with `second`, and returns the image.
 fn interrupted_then_resumed(dir: &Path, first: &str, second: &str) -> Vec<u8> {
     let output = format!("{first}-{second}.png");
@@ -101,7 +90,7 @@ fn interrupted_then_resumed(dir: &Path, first: &str, second: &str) -> Vec<u8> {
 
 #[test]
 fn checkpoints_move_between_the_portable_and_the_avx2_kernels_to_identical_bytes() {
-    if !has_avx2() {
+    if !common::has_avx2() {
         println!("skipped: no AVX2");
         return;
     }

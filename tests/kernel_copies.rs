@@ -9,17 +9,6 @@ use glint::accel::{active_kernels, set_kernels, Kernels};
 use glint::render::RenderOptions;
 use std::path::PathBuf;
 
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// The example scene at `path`, made small: 24×18 pixels and 16 samples, so that both the short
 /// first passes (1 and 7 samples) and a full pass of 8 run.
 fn small_scene(path: &PathBuf) -> glint::Scene {
@@ -36,7 +25,7 @@ fn small_scene(path: &PathBuf) -> glint::Scene {
 
 #[test]
 fn every_example_renders_the_same_film_with_the_avx2_and_the_baseline_copies() {
-    if !has_avx2() {
+    if !common::has_avx2() {
         println!("skipped: this CPU has no AVX2, so only the baseline copy can run");
         return;
     }

@@ -19,6 +19,19 @@ use glint::math::{Ray, Vec3};
 use glint::sampler::Sampler;
 use glint::scene::Scene;
 
+/// True when the CPU has AVX2 and FMA, so that the AVX2 kernels and the render path's AVX2 copy
+/// can run (and be compared with the portable ones).
+pub fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Parses scene text (panicking with the loader's message on error).
 pub fn scene(toml: &str) -> Scene {
     glint::scene_file::parse_scene(toml, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
