@@ -39,8 +39,10 @@ impl Loader<'_> {
             Ok(value) => return Ok(value),
             Err(error) => error.message().trim_end().to_string(),
         };
-        let culprit = if error.starts_with("unknown variant") {
-            Some("type".to_string())
+        let culprit = if let Some(variant) = backquoted_after(&error, "unknown variant ") {
+            // the key that holds the unknown name: a table's `type`, a setting such as
+            // `[render] sampler`, or an inline table's `type` (`kd = { type = "…" }`)
+            holding(table, &variant).or_else(|| table.contains_key("type").then(|| "type".into()))
         } else if let Some(name) = backquoted_after(&error, "unknown field ") {
             Some(name)
         } else if error.starts_with("missing field") {
@@ -111,6 +113,19 @@ fn table_end(source: &str, start: usize) -> usize {
         offset += line.len();
     }
     source.len()
+}
+
+/// The dotted path of the key in `table` (or in an inline table inside it) whose value is the
+/// string `name`, `type` first.
+fn holding(table: &toml::Table, name: &str) -> Option<String> {
+    if table.get("type").and_then(toml::Value::as_str) == Some(name) {
+        return Some("type".into());
+    }
+    table.iter().find_map(|(key, value)| match value {
+        toml::Value::String(text) if text == name => Some(key.clone()),
+        toml::Value::Table(inner) => holding(inner, name).map(|path| format!("{key}.{path}")),
+        _ => None,
+    })
 }
 
 /// The text between backquotes right after `prefix` in `message` (serde's "unknown field `x`").
