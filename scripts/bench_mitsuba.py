@@ -6,7 +6,9 @@ repetition, this runs:
 
   glint       `glint render SCENE -o OUT.exr --spp N --width W --height H --stats S.json --quiet`
               timed twice: the `wall_seconds` of its stats JSON and the wall time of the whole
-              process (start-up, parsing, BVH build, render, EXR write);
+              process (start-up, parsing, BVH build, render, EXR write); with `--integrator
+              whitted` it adds `--fresnel choose` (`--glint-fresnel`), since Mitsuba's paths
+              follow one branch at glass where glint's default traces both;
   scalar_rgb  Mitsuba's CPU scalar variant, the `mi.render` call only;
   llvm_ad_rgb Mitsuba's JIT-compiled vectorised CPU variant, the `mi.render` call only.
 
@@ -108,8 +110,10 @@ class GlintRunner:
         threads: int | None,
         env: dict,
         name: str = "glint",
+        fresnel: str = "scene",
     ):
         self.name = name
+        self.fresnel = fresnel
         self.binary = binary
         self.scene = scene
         self.out_dir = out_dir
@@ -135,6 +139,8 @@ class GlintRunner:
             ]  # fmt: skip
             if self.threads:
                 command += ["--threads", str(self.threads)]
+            if self.fresnel != "scene":
+                command += ["--fresnel", self.fresnel]
             cpu_before = _cpu_seconds(resource.RUSAGE_CHILDREN)
             start = time.perf_counter()
             completed = subprocess.run(
@@ -361,6 +367,21 @@ def main(argv: list[str] | None = None) -> int:
         "--integrator", choices=mitsuba_scene.INTEGRATORS, default="direct",
         help="Mitsuba integrator: direct (one bounce) or path (max_depth = glint's + 2)",
     )  # fmt: skip
+    parser.add_argument(
+        "--glint-fresnel", choices=("scene", "split", "choose"), default=None,
+        help="glint's --fresnel: scene (the scene file's), split or choose (default: choose with"
+        " --integrator whitted, whose Mitsuba paths follow one branch at glass, else scene)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--glint-baseline-fresnel", choices=("scene", "split", "choose"), default=None,
+        help="the same for --glint-baseline (default: as --glint-fresnel); with the same binary"
+        " for both, times split against choose in one rotation",
+    )  # fmt: skip
+    parser.add_argument(
+        "--deeper-emitter-samples", type=int, default=None,
+        help="whitted: Mitsuba light samples at the end of a mirror or glass chain (default:"
+        " one per light, as glint takes)",
+    )  # fmt: skip
     parser.add_argument("--sampler", default="independent", help="Mitsuba sampler plugin")
     parser.add_argument(
         "--emitter-samples", type=int, default=None,
@@ -408,7 +429,13 @@ def main(argv: list[str] | None = None) -> int:
         "integrator": args.integrator,
         "sampler": args.sampler,
         "emitter_samples": args.emitter_samples,
+        "deeper_emitter_samples": args.deeper_emitter_samples,
     }
+    # equal work: Mitsuba's whitted paths take one branch at a dielectric, as glint's "choose"
+    if args.glint_fresnel is None:
+        args.glint_fresnel = "choose" if args.integrator == "whitted" else "scene"
+    if args.glint_baseline_fresnel is None:
+        args.glint_baseline_fresnel = args.glint_fresnel
     runners: list[Any] = []
     if glint_binary:
         runners.append(
@@ -418,6 +445,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.out_dir,
                 args.threads,
                 child_env,
+                fresnel=args.glint_fresnel,
             )
         )
         if args.glint_baseline:
@@ -429,6 +457,7 @@ def main(argv: list[str] | None = None) -> int:
                     args.threads,
                     child_env,
                     name="glint_baseline",
+                    fresnel=args.glint_baseline_fresnel,
                 )
             )
     for variant in args.variants:
@@ -453,6 +482,9 @@ def main(argv: list[str] | None = None) -> int:
             "integrator": args.integrator,
             "sampler": args.sampler,
             "emitter_samples_override": args.emitter_samples,
+            "deeper_emitter_samples_override": args.deeper_emitter_samples,
+            "glint_fresnel": args.glint_fresnel,
+            "glint_baseline_fresnel": args.glint_baseline_fresnel,
             "seed": args.seed,
             "jit_cache": args.jit_cache,
             "glint": glint_binary,

@@ -628,13 +628,16 @@ def register_whitted_integrator() -> None:
     From each camera ray it follows one BSDF sample through every non-diffuse surface (mirror,
     glass - Fresnel chooses reflection or refraction - and rough metal), adding emission that
     the chain hits, for up to max_depth reflection/refraction rays like glint's `max_depth`.
-    At the first diffuse surface it takes `emitter_samples` light samples (shadow rays, no MIS,
-    like glint's `samples`) and stops: no diffuse interreflection, as in glint with ambient 0.
+    At the first diffuse surface it takes light samples (shadow rays, no MIS) and stops: no
+    diffuse interreflection, as in glint with ambient 0. Like glint, it takes `emitter_samples`
+    (the light's `samples`) where the camera ray itself lands on the diffuse surface, and
+    `deeper_emitter_samples` (glint: one) at the end of a mirror or glass chain.
 
     This is the closest equal-work match to glint, but is Python code compiled by Dr.Jit:
     it runs fast in the llvm_ad_rgb variant; in scalar_rgb it would call Python for every
-    sample, so it is refused there. It follows one branch at glass where glint follows both
-    (reflection and refraction weighted by Schlick's R), so it traces fewer rays per sample.
+    sample, so it is refused there. It follows one branch at glass, as glint does with
+    `fresnel = "choose"`; glint's default (`"split"`) traces both, reflection and refraction
+    weighted by Schlick's R, which in the Cornell box is five times the secondary rays.
     """
     # @dr.syntax recompiles `sample` against the module's globals, not this function's
     # locals, so the two modules must be module-level names.
@@ -657,6 +660,7 @@ def register_whitted_integrator() -> None:
             super().__init__(props)
             self.max_depth = props.get("max_depth", 8)
             self.emitter_samples = props.get("emitter_samples", 1)
+            self.deeper_emitter_samples = props.get("deeper_emitter_samples", 1)
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -676,13 +680,18 @@ def register_whitted_integrator() -> None:
                 bsdf = si.bsdf(ray)
                 diffuse = mi.has_flag(bsdf.flags(), mi.BSDFFlags.Diffuse)
                 shade = active & diffuse
-                weight = 1.0 / self.emitter_samples
-                for _ in range(self.emitter_samples):
+                # glint's rule: every sample of the light at a camera hit, fewer at deeper hits
+                first = depth == 0
+                count = dr.select(first, self.emitter_samples, self.deeper_emitter_samples)
+                weight = 1.0 / mi.Float(count)
+                most = max(self.emitter_samples, self.deeper_emitter_samples)
+                for index in range(most):
+                    take = shade & (index < count)
                     light, light_value = scene.sample_emitter_direction(
-                        si, sampler.next_2d(shade), True, shade
+                        si, sampler.next_2d(take), True, take
                     )
-                    bsdf_value = bsdf.eval(bsdf_context, si, si.to_local(light.d), shade)
-                    radiance += dr.select(shade, throughput * bsdf_value * light_value * weight, 0)
+                    bsdf_value = bsdf.eval(bsdf_context, si, si.to_local(light.d), take)
+                    radiance += dr.select(take, throughput * bsdf_value * light_value * weight, 0)
                 follow = active & ~diffuse & (depth < self.max_depth)
                 bsdf_sample, bsdf_weight = bsdf.sample(
                     bsdf_context, si, sampler.next_1d(follow), sampler.next_2d(follow), follow
@@ -697,7 +706,9 @@ def register_whitted_integrator() -> None:
     _WHITTED_REGISTERED.add(variant)
 
 
-def integrator_dict(name: str, glint_max_depth: int, emitter_samples: int) -> dict[str, Any]:
+def integrator_dict(
+    name: str, glint_max_depth: int, emitter_samples: int, deeper_emitter_samples: int = 1
+) -> dict[str, Any]:
     """Mitsuba integrator for the comparison.
 
     direct: one shading point per camera ray, `emitter_samples` light samples plus one BSDF
@@ -707,7 +718,8 @@ def integrator_dict(name: str, glint_max_depth: int, emitter_samples: int) -> di
         reflection/refraction rays plus the final hit and its light connection gives Mitsuba
         max_depth = glint max_depth + 2. Russian roulette is disabled up to that depth.
         It also adds diffuse interreflection, which glint (ambient = 0) does not compute.
-    whitted: glint's own kind of paths, see `register_whitted_integrator` (JIT variants only).
+    whitted: glint's own kind of paths, see `register_whitted_integrator` (JIT variants only);
+        `deeper_emitter_samples` light samples at the end of a specular chain (glint: one).
     """
     if name == "direct":
         return {"type": "direct", "emitter_samples": emitter_samples, "bsdf_samples": 1}
@@ -720,6 +732,7 @@ def integrator_dict(name: str, glint_max_depth: int, emitter_samples: int) -> di
             "type": "glint_whitted",
             "max_depth": glint_max_depth,
             "emitter_samples": emitter_samples,
+            "deeper_emitter_samples": deeper_emitter_samples,
         }
     raise SceneConversionError(f"unknown integrator {name!r}; choose one of {INTEGRATORS}")
 
@@ -736,6 +749,7 @@ def convert_scene(
     max_depth: int | None = None,
     emitter_scale: float = math.pi,
     emitter_samples: int | None = None,
+    deeper_emitter_samples: int | None = None,
 ) -> Conversion:
     """Build the Mitsuba scene dict for a parsed glint scene; overrides mirror glint's flags.
 
@@ -795,7 +809,12 @@ def convert_scene(
             f"emitter_samples = {emitter_samples} overrides the scene's {light_samples} light "
             "samples per shading point: not equal work with glint"
         )
-    scene_dict["integrator"] = integrator_dict(integrator, max_depth, emitter_samples)
+    # glint samples each light once at a hit past a mirror or glass chain
+    if deeper_emitter_samples is None:
+        deeper_emitter_samples = max(len(scene.get("lights", [])), 1)
+    scene_dict["integrator"] = integrator_dict(
+        integrator, max_depth, emitter_samples, deeper_emitter_samples
+    )
     if integrator == "direct":
         warnings.append(
             "integrator direct: mirror and glass show only emitters seen through one BSDF "
@@ -846,6 +865,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-depth", type=int, help="glint's max_depth (path integrator)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--emitter-samples", type=int, help="override the light samples")
+    parser.add_argument(
+        "--deeper-emitter-samples", type=int,
+        help="whitted: light samples at the end of a specular chain (default: one per light)",
+    )  # fmt: skip
     parser.add_argument("--print-dict", action="store_true", help="print the dict, do not render")
     args = parser.parse_args(argv)
 
@@ -864,6 +887,7 @@ def main(argv: list[str] | None = None) -> int:
             spp=args.spp,
             max_depth=args.max_depth,
             emitter_samples=args.emitter_samples,
+            deeper_emitter_samples=args.deeper_emitter_samples,
         )
     except (SceneConversionError, KeyError, OSError, tomllib.TOMLDecodeError) as error:
         print(f"error: {args.scene}: {error}", file=sys.stderr)

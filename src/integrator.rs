@@ -39,7 +39,7 @@ use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, Ray, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
 use crate::sampler::SampleStream;
-use crate::scene::{Hit, Scene};
+use crate::scene::{FresnelMode, Hit, Scene};
 use crate::shading::Shading;
 
 mod bounce_packet;
@@ -416,9 +416,10 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                     )
                 }
                 Dielectric::Split { refracted: t, r } => {
-                    if glossy && !may_split {
-                        // past the first glossy event, follow one branch with probability R: the
-                        // same expectation without doubling the rays at every bounce
+                    if (glossy && !may_split) || settings.fresnel == FresnelMode::Choose {
+                        // past the first glossy event (or everywhere, when the scene asks), follow
+                        // one branch with probability R: the same expectation without doubling the
+                        // rays at every bounce
                         let u = stream.next_1d();
                         self.observer
                             .transmission(material.kt, Fresnel::Choice { r, u });

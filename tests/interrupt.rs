@@ -368,6 +368,11 @@ fn damaged_and_foreign_checkpoints_are_refused_and_nothing_is_written() {
             vec!["--max-depth", "3"],
             "max_depth: checkpoint 6, this render 3",
         ),
+        // a setting that the identity lists only when it is not the default
+        (
+            vec!["--fresnel", "choose"],
+            "fresnel: checkpoint split, this render choose",
+        ),
     ] {
         let mut args = vec!["--resume", "image.png.ckpt"];
         args.extend(flags);

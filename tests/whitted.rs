@@ -167,6 +167,81 @@ material = "glass"
     assert_close(got, Color::splat(0.04 + 0.96 * 0.96), 1e-4);
 }
 
+/// `fresnel = "choose"` at the sphere above: each sample follows one branch, the reflected one
+/// with probability R, weighted by `kt` alone, so every sample is 0 or 1 and their mean is the
+/// split value R + (1 − R)²; and each traces one secondary ray per dielectric event, where the
+/// split traces two (and each branch of the refracted ray again two at the back).
+#[test]
+fn glass_sphere_with_fresnel_choose_follows_one_branch_with_the_split_mean() {
+    use glint::integrator::{Integrator, RayCounters};
+    use glint::math::Ray;
+    use glint::sampler::Sampler;
+    let text = |fresnel: &str| {
+        format!(
+            r#"
+[render]
+background = [1, 1, 1]
+max_depth = 2
+fresnel = "{fresnel}"
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+[materials.glass]
+kt = [1, 1, 1]
+ior = 1.5
+[[objects]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "glass"
+"#
+        )
+    };
+    let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.0, 0.0, -1.0));
+    let samples = 4096;
+    let trace = |fresnel: &str| {
+        let s = scene(&text(fresnel));
+        let sampler = Sampler::new(s.settings().sampler, 0, samples);
+        let integrator = Integrator::new(&s);
+        let mut counters = RayCounters::default();
+        let values: Vec<Color> = (0..samples)
+            .map(|index| {
+                let mut stream = sampler.pixel_sample(0, 0, index);
+                integrator.camera_radiance(&ray, &mut stream, &mut counters)
+            })
+            .collect();
+        (values, counters)
+    };
+    let (split, split_rays) = trace("split");
+    let (chosen, chosen_rays) = trace("choose");
+    let expected = 0.04 + 0.96 * 0.96;
+    assert!(split
+        .iter()
+        .all(|&c| (c - Color::splat(expected)).abs().max_element() < 1e-4));
+    let mut hits = 0;
+    for c in &chosen {
+        assert!(
+            *c == Color::ONE || *c == Color::ZERO,
+            "one branch, weight 1: {c:?}"
+        );
+        hits += (*c == Color::ONE) as u32;
+    }
+    // the Sobol points stratify the choices; even independent ones would be within 0.006 (1σ)
+    let mean = hits as f32 / samples as f32;
+    assert!((mean - expected).abs() < 0.01, "{mean} against {expected}");
+    // split: front reflection and refraction, then both again at the back: 4 rays a sample
+    assert_eq!(
+        split_rays.reflection + split_rays.refraction,
+        4 * samples as u64
+    );
+    // choose: one ray at the front, and one more at the back for the share 1 − R that went in
+    let per_sample = (chosen_rays.reflection + chosen_rays.refraction) as f32 / samples as f32;
+    assert!(
+        (per_sample - (2.0 - 0.04)).abs() < 0.01,
+        "{per_sample} rays a sample"
+    );
+}
+
 #[test]
 fn total_internal_reflection_sends_everything_back() {
     // A ray inside a glass box hits the top face at 60° from the normal (past the critical angle

@@ -103,7 +103,9 @@ impl RenderIdentity {
         let value = |list: &[(String, String)], name: &str| {
             list.iter()
                 .find(|(n, _)| n == name)
-                .map_or("none".to_string(), |(_, v)| v.clone())
+                .map_or(identity::unlisted_setting(name).to_string(), |(_, v)| {
+                    v.clone()
+                })
         };
         let mut names: Vec<&str> = self.settings.iter().map(|(n, _)| n.as_str()).collect();
         for (name, _) in &other.settings {

@@ -24,6 +24,7 @@ use crate::color::Color;
 use crate::math::{Ray, Vec3};
 use crate::optics::{glossy_direction, reflect};
 use crate::sampler::SampleStream;
+use crate::scene::FresnelMode;
 
 /// Lobes that can leave one point: the mirror's, and a dielectric's two.
 const MOST_LOBES: usize = 3;
@@ -71,8 +72,8 @@ struct OpenPoint {
 
 impl OpenPoint {
     /// Writes to `slot` the lobes leaving `point`, hit by `ray` at `depth` (`may_split` as for
-    /// [`Integrator::bounces`]), in [`Integrator::bounces`]'s order; false (and `slot` left
-    /// alone) when no ray leaves. The record is written into the slot at once: one returned and
+    /// [`Integrator::bounces`]; `choose`: the scene's `fresnel` is [`FresnelMode::Choose`]), in
+    /// [`Integrator::bounces`]'s order; false (and `slot` left alone) when no ray leaves. The record is written into the slot at once: one returned and
     /// then moved was copied whole right after being stored in pieces.
     #[inline(always)]
     fn open(
@@ -80,7 +81,7 @@ impl OpenPoint {
         point: &ShadePoint,
         ray: &Ray,
         (depth, may_split): (u32, bool),
-        (max_depth, glossy_samples): (u32, u32),
+        (max_depth, glossy_samples, choose): (u32, u32, bool),
     ) -> bool {
         let material = &point.material;
         if depth >= max_depth || (material.km == Color::ZERO && material.kt == Color::ZERO) {
@@ -105,7 +106,7 @@ impl OpenPoint {
                     r: reflectance,
                 } => {
                     (refracted_dir, r) = (refracted, reflectance);
-                    if bounce.exponent.is_finite() && !may_split {
+                    if (bounce.exponent.is_finite() && !may_split) || choose {
                         lobes[len] = Lobe::Choice;
                         len += 1;
                     } else {
@@ -182,7 +183,13 @@ impl LaneStack {
     /// Opens the lobes of `point` (see [`OpenPoint::open`]) above the others; false when no ray
     /// leaves it or the stack is full.
     #[inline(always)]
-    fn push(&mut self, point: &ShadePoint, ray: &Ray, at: (u32, bool), limits: (u32, u32)) -> bool {
+    fn push(
+        &mut self,
+        point: &ShadePoint,
+        ray: &Ray,
+        at: (u32, bool),
+        limits: (u32, u32, bool),
+    ) -> bool {
         if self.len == STACK_DEPTH
             || !OpenPoint::open(&mut self.points[self.len], point, ray, at, limits)
         {
@@ -209,7 +216,11 @@ impl<'a> Integrator<'a, NoObserver> {
     ) => bounces_packet_avx2, bounces_packet_baseline if self.avx2;
     {
         let settings = self.scene.settings();
-        let limits = (settings.max_depth, settings.glossy_samples);
+        let limits = (
+            settings.max_depth,
+            settings.glossy_samples,
+            settings.fresnel == FresnelMode::Choose,
+        );
         let lanes = streams.len().min(PACKET);
         let mut stacks: [LaneStack; PACKET] = [LaneStack {
             points: [None; STACK_DEPTH],

@@ -480,7 +480,8 @@ mod tests {
     /// Every example scene, and Cornell variants: 2 and 3 shadow rays per hit (odd groups, a
     /// partial last group); several glossy rays per camera hit (a lobe traced lane by lane);
     /// glossy glass that is also a mirror (three lobes, drawn between subtrees, and Fresnel
-    /// choices past the first glossy event); `max_depth` 0, 1 and 12 (deeper than the lanes'
+    /// choices past the first glossy event); one Fresnel branch everywhere (`fresnel = "choose"`);
+    /// `max_depth` 0, 1 and 12 (deeper than the lanes'
     /// stacks of open points); and 16 shadow rays (light samples lane by lane, bounces in packets). Each lane's
     /// radiance from the packet is, bit for bit, its radiance alone, it leaves its stream at the
     /// same dimension, and the packet counts the same rays; for full and partial packets,
@@ -515,6 +516,12 @@ mod tests {
                 "glossy mirror glass",
                 "ior = 1.5\n",
                 "ior = 1.5\nkm = [0.2, 0.3, 0.4]\ngloss = 0.3\n",
+            ),
+            // one Fresnel branch at every dielectric event, drawn by each lane
+            (
+                "fresnel choose",
+                "[render]\n",
+                "[render]\nfresnel = \"choose\"\n",
             ),
         ] {
             assert!(text.contains(from), "Cornell's line {from:?}");
@@ -574,7 +581,7 @@ mod tests {
             }
         }
         assert!(
-            scenes.len() >= 19 && grouped_scenes >= 4 && bouncing_scenes >= 10 && lanes_checked > 4000,
+            scenes.len() >= 20 && grouped_scenes >= 4 && bouncing_scenes >= 10 && lanes_checked > 4000,
             "{} scenes, {grouped_scenes} grouped, {bouncing_scenes} bouncing, {lanes_checked} lanes",
             scenes.len()
         );

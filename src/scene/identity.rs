@@ -15,7 +15,7 @@
 //! against mistakes, not against an adversary).
 
 use super::graph::{Geometry, Object, ObjectKind};
-use super::settings::RenderSettings;
+use super::settings::{FresnelMode, RenderSettings};
 use super::Scene;
 use crate::camera::CameraDescription;
 use crate::filter::FilterKind;
@@ -204,7 +204,7 @@ impl SettingValue {
 /// checkpoint's explanation of a mismatch are made from.
 pub fn setting_fields(s: &RenderSettings) -> Vec<(&'static str, SettingValue)> {
     use SettingValue::*;
-    vec![
+    let mut fields = vec![
         ("width", Integer(s.width.into())),
         ("height", Integer(s.height.into())),
         ("spp", Integer(s.spp.into())),
@@ -216,7 +216,22 @@ pub fn setting_fields(s: &RenderSettings) -> Vec<(&'static str, SettingValue)> {
         ("glossy_samples", Integer(s.glossy_samples.into())),
         ("background", Color(s.background)),
         ("ambient", Color(s.ambient)),
-    ]
+    ];
+    // listed only when not the default, so that the identities of scenes (and the checkpoints
+    // and farm parts made of them) from before the setting existed stay what they were
+    if s.fresnel != FresnelMode::Split {
+        fields.push(("fresnel", Name("choose")));
+    }
+    fields
+}
+
+/// The value a setting that [`setting_fields`] leaves out when it is the default stands for, as
+/// text (`"none"` for the rest: a setting missing altogether).
+pub fn unlisted_setting(name: &str) -> &'static str {
+    match name {
+        "fresnel" => "split",
+        _ => "none",
+    }
 }
 
 /// The hash of a list of named settings (as [`setting_fields`] makes, plus whatever a caller adds).

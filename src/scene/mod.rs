@@ -27,7 +27,7 @@ pub use graph::{Geometry, GeometryDraft, GeometryId, Mesh, Object, ObjectKind, O
 pub use hit::Hit;
 pub use identity::{ContentHash, IDENTITY_VERSION};
 pub use occlusion::ShadowPacket;
-pub use settings::RenderSettings;
+pub use settings::{FresnelMode, RenderSettings};
 pub use stats::{SceneCounts, ACCEL_BYTES_PER_TRIANGLE};
 
 use crate::camera::{Camera, CameraDescription};

@@ -3,6 +3,23 @@
 use crate::color::Color;
 use crate::filter::FilterKind;
 use crate::sampler::SamplerKind;
+use serde::{Deserialize, Serialize};
+
+/// What a dielectric (`kt`) does with the reflected and refracted rays that Schlick's
+/// reflectance `R` divides it between (the scene file's `[render] fresnel`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FresnelMode {
+    /// Whitted's way: trace both rays and add them weighted by `R` and `1 − R`. Noise-free at
+    /// glass, but the rays double at every dielectric bounce: a ray that stays inside a glass
+    /// sphere makes a binary tree up to `max_depth`.
+    #[default]
+    Split,
+    /// Trace one of them, the reflected ray with probability `R`, weighted by `kt` alone: the
+    /// same mean image with one ray per bounce, as path tracers (pbrt, Mitsuba, Cycles) do,
+    /// with the noise of that choice. (Past a path's first glossy event glint always chooses.)
+    Choose,
+}
 
 /// Image and sampling settings (the scene file's `[render]` table).
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +46,8 @@ pub struct RenderSettings {
     pub sampler: SamplerKind,
     /// Seed of every random decision.
     pub seed: u64,
+    /// Whether a dielectric traces both its reflected and refracted rays, or one of them.
+    pub fresnel: FresnelMode,
 }
 
 impl Default for RenderSettings {
@@ -45,6 +64,7 @@ impl Default for RenderSettings {
             filter_radius: None,
             sampler: SamplerKind::default(),
             seed: 0,
+            fresnel: FresnelMode::Split,
         }
     }
 }

@@ -37,6 +37,7 @@ impl Loader<'_> {
         s.filter_radius = r.filter_radius;
         s.sampler = r.sampler.unwrap_or_default();
         s.seed = r.seed.unwrap_or(0);
+        s.fresnel = r.fresnel.unwrap_or_default();
         Ok(s)
     }
 

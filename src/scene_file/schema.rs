@@ -9,6 +9,7 @@ use toml::Spanned;
 
 use crate::filter::FilterKind;
 use crate::sampler::SamplerKind;
+use crate::scene::FresnelMode;
 
 /// Three numbers: a point, a vector or a colour.
 pub type Triple = [f32; 3];
@@ -74,6 +75,7 @@ pub struct RenderTable {
     pub filter_radius: Option<f32>,
     pub sampler: Option<SamplerKind>,
     pub seed: Option<u64>,
+    pub fresnel: Option<FresnelMode>,
 }
 
 /// `[camera]`.

@@ -24,8 +24,8 @@ pub fn run(path: &Path, verbose: bool) -> Result<(), Failure> {
     let c = scene.camera_description();
     println!("{}: ok", path.display());
     println!(
-        "render:    {}x{}, {} spp, max depth {}, sampler {:?}, filter {:?}, seed {}",
-        s.width, s.height, s.spp, s.max_depth, s.sampler, s.filter, s.seed
+        "render:    {}x{}, {} spp, max depth {}, sampler {:?}, filter {:?}, seed {}, fresnel {:?}",
+        s.width, s.height, s.spp, s.max_depth, s.sampler, s.filter, s.seed, s.fresnel
     );
     println!(
         "camera:    at {:?} looking at {:?}, fov {}°, aperture {}, shutter {:?}",

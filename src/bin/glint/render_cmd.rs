@@ -17,7 +17,7 @@ use glint::image_io::{
 };
 use glint::render::{render, CheckpointFn, Outcome, Progress, RenderOptions, RenderState};
 use glint::sampler::SamplerKind;
-use glint::scene::Scene;
+use glint::scene::{FresnelMode, Scene};
 use glint::scene_file::{parse_scene_builder_at, Limits};
 
 use memory_budget::check_memory;
@@ -52,6 +52,11 @@ pub struct RenderArgs {
     /// Sample generator: sobol (default), stratified or independent (overrides [render] sampler).
     #[arg(long, value_parser = parse_lowercase::<SamplerKind>)]
     pub sampler: Option<SamplerKind>,
+    /// What glass does with its reflected and refracted rays: split (default; both, weighted
+    /// by Schlick's R) or choose (one, the reflected with probability R: the same mean image,
+    /// fewer rays, more noise) (overrides [render] fresnel).
+    #[arg(long, value_parser = parse_lowercase::<FresnelMode>)]
+    pub fresnel: Option<FresnelMode>,
     /// Reconstruction filter: box (default), tent, gaussian or mitchell (overrides [render]
     /// filter; the radius becomes the filter's default unless [render] filter_radius is set).
     #[arg(long, value_parser = parse_lowercase::<FilterKind>)]
@@ -212,6 +217,9 @@ fn load_timed(args: &RenderArgs, timings: &mut Timings) -> Result<Scene, Failure
     }
     if let Some(filter) = args.filter {
         s.filter = filter;
+    }
+    if let Some(fresnel) = args.fresnel {
+        s.fresnel = fresnel;
     }
     let (width, height) = (s.width, s.height);
     check_memory(args, width, height, builder.memory_estimate())?;
