@@ -128,21 +128,31 @@ class DaskProcesses:
             stderr=subprocess.STDOUT,
         )
         self.procs.append(self.scheduler)
-        for i in range(workers):
-            cache = root / f"cache-{i}"
-            self.caches.append(cache)
-            env = dict(os.environ, GLINT_FARM_CACHE=str(cache))
-            wlog = open(root / f"worker-{i}.log", "wb")  # noqa: SIM115
-            proc = subprocess.Popen(
-                [dask, "worker", self.address, "--host", "127.0.0.1", "--nthreads", "1"]
-                + ["--name", f"w{i}", "--no-dashboard"]
-                + ([] if nanny else ["--no-nanny"]),
-                stdout=wlog,
-                stderr=subprocess.STDOUT,
-                env=env,
-            )
-            self.procs.append(proc)
-            self.workers.append(proc)
+        self.nanny = nanny
+        # every worker's Dask directory (and so its part folders) under root, not in /tmp
+        self.scratch = root / "scratch"
+        for _ in range(workers):
+            self.start_worker()
+
+    def start_worker(self) -> subprocess.Popen:
+        """Start one more 1-thread worker (`w0`, `w1`, ...) with a glint cache of its own."""
+        i = len(self.workers)
+        cache = self.root / f"cache-{i}"
+        self.caches.append(cache)
+        env = dict(os.environ, GLINT_FARM_CACHE=str(cache))
+        wlog = open(self.root / f"worker-{i}.log", "wb")  # noqa: SIM115
+        dask = str(Path(sys.executable).with_name("dask"))
+        proc = subprocess.Popen(
+            [dask, "worker", self.address, "--host", "127.0.0.1", "--nthreads", "1"]
+            + ["--name", f"w{i}", "--no-dashboard", "--local-directory", str(self.scratch)]
+            + ([] if self.nanny else ["--no-nanny"]),
+            stdout=wlog,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
+        self.procs.append(proc)
+        self.workers.append(proc)
+        return proc
 
     def client(self):
         """A Client connected once all workers have joined."""

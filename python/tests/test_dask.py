@@ -148,6 +148,13 @@ def test_worker_killed_mid_part_is_rerun_and_bytes_identical(dask_processes, gli
     # the killed worker's glint died with it (PR_SET_PDEATHSIG) instead of running on
     gone = psutil.wait_procs(victims, timeout=10)[0]
     assert len(gone) == len(victims)
+    # its cut-short part left its folder, inside the dead worker's Dask directory (the live
+    # worker removed its own part folders) ...
+    left = list(cluster.scratch.glob("**/glint-part-*"))
+    assert len(left) == 1, left
+    # ... which the next worker started on the host purges with that directory
+    cluster.start_worker()
+    wait_until(lambda: not left[0].exists() or None, 60, "the dead worker's folder purged")
 
 
 def test_bad_scene_fails_at_once_with_glints_message_and_no_task(local_client, tmp_path):

@@ -47,6 +47,22 @@ def worker_threads() -> int | None:
         return None
 
 
+def scratch_dir() -> str | None:
+    """Where a part's working folder goes: inside this Dask worker's own directory, or the system's
+    temporary folder outside Dask (None).
+
+    Dask removes a worker's directory when the worker stops, and the next worker started on the
+    host purges the directory of one that was killed, so a part cut short by a dead worker leaves
+    nothing behind for long.
+    """
+    try:
+        from distributed import get_worker
+
+        return get_worker().local_directory
+    except (ImportError, ValueError, AttributeError):
+        return None
+
+
 def glint_version() -> str:
     """The version of the glint this worker runs (`GLINT_BIN` or PATH), cached per process."""
     glint = find_glint()
@@ -104,7 +120,7 @@ def run_part(
         }
     cache = bundle.cache_dir()
     paths = {digest: bundle.store(digest, data, cache) for digest, data in blobs.items()}
-    task_dir = Path(tempfile.mkdtemp(prefix="glint-part-"))
+    task_dir = Path(tempfile.mkdtemp(prefix="glint-part-", dir=scratch_dir()))
     try:
         bundle.lay_out(manifest, paths, task_dir)
         cwd = task_dir / workdir if workdir not in ("", ".") else task_dir
