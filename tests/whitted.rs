@@ -141,44 +141,11 @@ material = "shiny"
     assert!(radiance_between(&s, eye, p).x < 0.9 * peak.x);
 }
 
-#[test]
-fn glass_sphere_at_normal_incidence_splits_by_fresnel_at_both_surfaces() {
-    let s = scene(
+/// A unit glass sphere (`kt` 1, ior 1.5) before a white background, seen from z = 5, with
+/// `max_depth` 2 and the given `fresnel` mode.
+fn glass_sphere(fresnel: &str) -> String {
+    format!(
         r#"
-[render]
-background = [1, 1, 1]
-max_depth = 2
-[camera]
-position = [0, 0, 5]
-look_at = [0, 0, 0]
-[materials.glass]
-kt = [1, 1, 1]
-ior = 1.5
-[[objects]]
-type = "sphere"
-center = [0, 0, 0]
-radius = 1
-material = "glass"
-"#,
-    );
-    // front: R·B + (1−R)·L_back; back (depth 1): its reflection reaches depth 2 and stops (0),
-    // its refraction sees B. With R = 0.04: B·(R + (1 − R)²) = 0.9616.
-    let got = radiance_between(&s, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO);
-    assert_close(got, Color::splat(0.04 + 0.96 * 0.96), 1e-4);
-}
-
-/// `fresnel = "choose"` at the sphere above: each sample follows one branch, the reflected one
-/// with probability R, weighted by `kt` alone, so every sample is 0 or 1 and their mean is the
-/// split value R + (1 − R)²; and each traces one secondary ray per dielectric event, where the
-/// split traces two (and each branch of the refracted ray again two at the back).
-#[test]
-fn glass_sphere_with_fresnel_choose_follows_one_branch_with_the_split_mean() {
-    use glint::integrator::{Integrator, RayCounters};
-    use glint::math::Ray;
-    use glint::sampler::Sampler;
-    let text = |fresnel: &str| {
-        format!(
-            r#"
 [render]
 background = [1, 1, 1]
 max_depth = 2
@@ -195,12 +162,34 @@ center = [0, 0, 0]
 radius = 1
 material = "glass"
 "#
-        )
-    };
+    )
+}
+
+#[test]
+fn glass_sphere_at_normal_incidence_splits_by_fresnel_at_both_surfaces() {
+    let s = scene(&glass_sphere("split"));
+    // front: R·B + (1−R)·L_back; back (depth 1): its reflection reaches depth 2 and stops (0),
+    // its refraction sees B. With R = 0.04: B·(R + (1 − R)²) = 0.9616.
+    let got = radiance_between(&s, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO);
+    assert_close(got, Color::splat(0.04 + 0.96 * 0.96), 1e-4);
+    // split is the default
+    let default = scene(&glass_sphere("split").replace("fresnel = \"split\"\n", ""));
+    assert_eq!(radiance_between(&default, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO), got);
+}
+
+/// `fresnel = "choose"` at the sphere above: each sample follows one branch, the reflected one
+/// with probability R, weighted by `kt` alone, so every sample is 0 or 1 and their mean is the
+/// split value R + (1 − R)²; and each traces one secondary ray per dielectric event, where the
+/// split traces two (and each branch of the refracted ray again two at the back).
+#[test]
+fn glass_sphere_with_fresnel_choose_follows_one_branch_with_the_split_mean() {
+    use glint::integrator::{Integrator, RayCounters};
+    use glint::math::Ray;
+    use glint::sampler::Sampler;
     let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.0, 0.0, -1.0));
     let samples = 4096;
     let trace = |fresnel: &str| {
-        let s = scene(&text(fresnel));
+        let s = scene(&glass_sphere(fresnel));
         let sampler = Sampler::new(s.settings().sampler, 0, samples);
         let integrator = Integrator::new(&s);
         let mut counters = RayCounters::default();
