@@ -174,7 +174,10 @@ fn glass_sphere_at_normal_incidence_splits_by_fresnel_at_both_surfaces() {
     assert_close(got, Color::splat(0.04 + 0.96 * 0.96), 1e-4);
     // split is the default
     let default = scene(&glass_sphere("split").replace("fresnel = \"split\"\n", ""));
-    assert_eq!(radiance_between(&default, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO), got);
+    assert_eq!(
+        radiance_between(&default, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO),
+        got
+    );
 }
 
 /// `fresnel = "choose"` at the sphere above: each sample follows one branch, the reflected one
