@@ -51,6 +51,8 @@ sys.path.insert(0, str(SCRIPT_DIR))
 import mitsuba_scene  # found through the sys.path entry above
 
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb")
+# glint's --fresnel as the bench passes it; "scene" passes nothing (the scene file's own mode)
+FRESNEL_MODES = ("scene", "split", "choose")
 
 
 def cpu_model() -> str:
@@ -368,12 +370,12 @@ def main(argv: list[str] | None = None) -> int:
         help="Mitsuba integrator: direct (one bounce) or path (max_depth = glint's + 2)",
     )  # fmt: skip
     parser.add_argument(
-        "--glint-fresnel", choices=("scene", "split", "choose"), default=None,
+        "--glint-fresnel", choices=FRESNEL_MODES, default=None,
         help="glint's --fresnel: scene (the scene file's), split or choose (default: choose with"
         " --integrator whitted, whose Mitsuba paths follow one branch at glass, else scene)",
     )  # fmt: skip
     parser.add_argument(
-        "--glint-baseline-fresnel", choices=("scene", "split", "choose"), default=None,
+        "--glint-baseline-fresnel", choices=FRESNEL_MODES, default=None,
         help="the same for --glint-baseline (default: as --glint-fresnel); with the same binary"
         " for both, times split against choose in one rotation",
     )  # fmt: skip

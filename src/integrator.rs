@@ -25,6 +25,7 @@
 //! `glossy_samples` rays are averaged, later glossy events send one, and a glossy dielectric past
 //! the first glossy event follows the reflected branch with probability `R` and the refracted one
 //! otherwise (the same expectation as the weighted sum, without doubling the rays at every bounce).
+//! With `fresnel = "choose"` every dielectric event follows one branch so.
 //! Area lights send their `samples` shadow rays from camera-ray hits and one from deeper hits.
 //!
 //! The integrator is generic over a [`RayObserver`] that hears of every ray, hit, shading term and
@@ -39,7 +40,7 @@ use crate::material::schlick_reflectance;
 use crate::math::{offset_ray_origin, Ray, Vec3};
 use crate::optics::{gloss_exponent, glossy_direction, reflect, refract};
 use crate::sampler::SampleStream;
-use crate::scene::{FresnelMode, Hit, Scene};
+use crate::scene::{FresnelMode, Hit, RenderSettings, Scene};
 use crate::shading::Shading;
 
 mod bounce_packet;
@@ -70,6 +71,9 @@ struct Bounce {
     count: u32,
     /// Whether the next glossy event may still send several rays.
     may_split: bool,
+    /// Whether a dielectric here follows one Fresnel branch (past the path's first glossy event,
+    /// or everywhere under `fresnel = "choose"`) rather than both.
+    chooses_branch: bool,
 }
 
 impl RayKind {
@@ -85,14 +89,15 @@ impl RayKind {
 
 impl Bounce {
     /// What the rays leaving `point` (hit by `ray` at recursion `depth`) share; `may_split` is
-    /// true until the path's first glossy event, which sends `glossy_samples` rays per lobe.
+    /// true until the path's first glossy event, which sends `settings.glossy_samples` rays per
+    /// lobe.
     #[inline(always)]
     fn leaving(
         point: &ShadePoint,
         ray: &Ray,
         depth: u32,
         may_split: bool,
-        glossy_samples: u32,
+        settings: &RenderSettings,
     ) -> Bounce {
         let exponent = gloss_exponent(point.material.gloss);
         let glossy = exponent.is_finite();
@@ -104,11 +109,12 @@ impl Bounce {
             depth,
             exponent,
             count: if may_split && glossy {
-                glossy_samples.max(1)
+                settings.glossy_samples.max(1)
             } else {
                 1
             },
             may_split: may_split && !glossy,
+            chooses_branch: (glossy && !may_split) || settings.fresnel == FresnelMode::Choose,
         }
     }
 
@@ -383,8 +389,7 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
             point.ng,
             point.entering,
         );
-        let bounce = Bounce::leaving(point, ray, depth, may_split, settings.glossy_samples);
-        let glossy = bounce.exponent.is_finite();
+        let bounce = Bounce::leaving(point, ray, depth, may_split, settings);
         let reflected_dir = reflect(d, n);
 
         if material.km != Color::ZERO {
@@ -416,10 +421,9 @@ impl<'a, O: RayObserver> Integrator<'a, O> {
                     )
                 }
                 Dielectric::Split { refracted: t, r } => {
-                    if (glossy && !may_split) || settings.fresnel == FresnelMode::Choose {
-                        // past the first glossy event (or everywhere, when the scene asks), follow
-                        // one branch with probability R: the same expectation without doubling the
-                        // rays at every bounce
+                    if bounce.chooses_branch {
+                        // follow one branch with probability R: the same expectation without
+                        // doubling the rays at every bounce
                         let u = stream.next_1d();
                         self.observer
                             .transmission(material.kt, Fresnel::Choice { r, u });

@@ -119,10 +119,10 @@ class DaskProcesses:
         self.procs: list[subprocess.Popen] = []
         self.workers: list[subprocess.Popen] = []
         self.caches: list[Path] = []
-        dask = str(Path(sys.executable).with_name("dask"))
+        self.dask = str(Path(sys.executable).with_name("dask"))
         log = open(root / "scheduler.log", "wb")  # noqa: SIM115 (closed with the process)
         self.scheduler = subprocess.Popen(
-            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(self.port)]
+            [self.dask, "scheduler", "--host", "127.0.0.1", "--port", str(self.port)]
             + ["--no-dashboard", "--no-show"],
             stdout=log,
             stderr=subprocess.STDOUT,
@@ -141,9 +141,8 @@ class DaskProcesses:
         self.caches.append(cache)
         env = dict(os.environ, GLINT_FARM_CACHE=str(cache))
         wlog = open(self.root / f"worker-{i}.log", "wb")  # noqa: SIM115
-        dask = str(Path(sys.executable).with_name("dask"))
         proc = subprocess.Popen(
-            [dask, "worker", self.address, "--host", "127.0.0.1", "--nthreads", "1"]
+            [self.dask, "worker", self.address, "--host", "127.0.0.1", "--nthreads", "1"]
             + ["--name", f"w{i}", "--no-dashboard", "--local-directory", str(self.scratch)]
             + ([] if self.nanny else ["--no-nanny"]),
             stdout=wlog,

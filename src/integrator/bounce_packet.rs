@@ -24,7 +24,7 @@ use crate::color::Color;
 use crate::math::{Ray, Vec3};
 use crate::optics::{glossy_direction, reflect};
 use crate::sampler::SampleStream;
-use crate::scene::FresnelMode;
+use crate::scene::RenderSettings;
 
 /// Lobes that can leave one point: the mirror's, and a dielectric's two.
 const MOST_LOBES: usize = 3;
@@ -72,8 +72,8 @@ struct OpenPoint {
 
 impl OpenPoint {
     /// Writes to `slot` the lobes leaving `point`, hit by `ray` at `depth` (`may_split` as for
-    /// [`Integrator::bounces`]; `choose`: the scene's `fresnel` is [`FresnelMode::Choose`]), in
-    /// [`Integrator::bounces`]'s order; false (and `slot` left alone) when no ray leaves. The record is written into the slot at once: one returned and
+    /// [`Integrator::bounces`]), in [`Integrator::bounces`]'s order; false (and `slot` left
+    /// alone) when no ray leaves. The record is written into the slot at once: one returned and
     /// then moved was copied whole right after being stored in pieces.
     #[inline(always)]
     fn open(
@@ -81,14 +81,15 @@ impl OpenPoint {
         point: &ShadePoint,
         ray: &Ray,
         (depth, may_split): (u32, bool),
-        (max_depth, glossy_samples, choose): (u32, u32, bool),
+        settings: &RenderSettings,
     ) -> bool {
         let material = &point.material;
-        if depth >= max_depth || (material.km == Color::ZERO && material.kt == Color::ZERO) {
+        if depth >= settings.max_depth || (material.km == Color::ZERO && material.kt == Color::ZERO)
+        {
             return false;
         }
         let (d, n) = (ray.direction, point.n);
-        let bounce = Bounce::leaving(point, ray, depth, may_split, glossy_samples);
+        let bounce = Bounce::leaving(point, ray, depth, may_split, settings);
         let mut lobes = [Lobe::Mirror; MOST_LOBES];
         let (mut refracted_dir, mut r) = (Vec3::ZERO, 0.0);
         let mut len = 0;
@@ -106,7 +107,7 @@ impl OpenPoint {
                     r: reflectance,
                 } => {
                     (refracted_dir, r) = (refracted, reflectance);
-                    if (bounce.exponent.is_finite() && !may_split) || choose {
+                    if bounce.chooses_branch {
                         lobes[len] = Lobe::Choice;
                         len += 1;
                     } else {
@@ -188,10 +189,10 @@ impl LaneStack {
         point: &ShadePoint,
         ray: &Ray,
         at: (u32, bool),
-        limits: (u32, u32, bool),
+        settings: &RenderSettings,
     ) -> bool {
         if self.len == STACK_DEPTH
-            || !OpenPoint::open(&mut self.points[self.len], point, ray, at, limits)
+            || !OpenPoint::open(&mut self.points[self.len], point, ray, at, settings)
         {
             return false;
         }
@@ -216,11 +217,6 @@ impl<'a> Integrator<'a, NoObserver> {
     ) => bounces_packet_avx2, bounces_packet_baseline if self.avx2;
     {
         let settings = self.scene.settings();
-        let limits = (
-            settings.max_depth,
-            settings.glossy_samples,
-            settings.fresnel == FresnelMode::Choose,
-        );
         let lanes = streams.len().min(PACKET);
         let mut stacks: [LaneStack; PACKET] = [LaneStack {
             points: [None; STACK_DEPTH],
@@ -229,7 +225,7 @@ impl<'a> Integrator<'a, NoObserver> {
         let mut open_lanes = 0u32;
         for lane in 0..lanes {
             let Some(point) = &points[lane] else { continue };
-            if stacks[lane].push(point, &rays[lane], (0, true), limits) {
+            if stacks[lane].push(point, &rays[lane], (0, true), settings) {
                 open_lanes |= 1 << lane;
             } else {
                 // no ray leaves: Integrator::bounces returns the point's radiance
@@ -279,7 +275,7 @@ impl<'a> Integrator<'a, NoObserver> {
                     parent.add(value);
                     return;
                 };
-                if stack.push(point, &next[lane], (depth, may_split), limits) {
+                if stack.push(point, &next[lane], (depth, may_split), settings) {
                     return;
                 }
                 let value = self.bounces(

@@ -216,22 +216,28 @@ pub fn setting_fields(s: &RenderSettings) -> Vec<(&'static str, SettingValue)> {
         ("glossy_samples", Integer(s.glossy_samples.into())),
         ("background", Color(s.background)),
         ("ambient", Color(s.ambient)),
+        ("fresnel", Name(fresnel_name(s.fresnel))),
     ];
-    // listed only when not the default, so that the identities of scenes (and the checkpoints
-    // and farm parts made of them) from before the setting existed stay what they were
-    if s.fresnel != FresnelMode::Split {
-        fields.push(("fresnel", Name("choose")));
-    }
+    fields.retain(|(name, value)| {
+        !ADDED_LATER
+            .iter()
+            .any(|(added, default)| added == name && *value == Name(default))
+    });
     fields
 }
 
-/// The value a setting that [`setting_fields`] leaves out when it is the default stands for, as
-/// text (`"none"` for the rest: a setting missing altogether).
+/// Settings added after the list above was first hashed, each with its default: such a setting
+/// is listed only when it differs from its default, so that the identities of scenes (and of the
+/// checkpoints and farm parts made of them) from before it existed stay what they were.
+const ADDED_LATER: [(&str, &str); 1] = [("fresnel", "split")];
+
+/// The value that a setting [`setting_fields`] leaves out stands for, as text: the default of a
+/// setting added later, `"none"` for a setting missing altogether.
 pub fn unlisted_setting(name: &str) -> &'static str {
-    match name {
-        "fresnel" => "split",
-        _ => "none",
-    }
+    ADDED_LATER
+        .iter()
+        .find(|(added, _)| *added == name)
+        .map_or("none", |(_, default)| default)
 }
 
 /// The hash of a list of named settings (as [`setting_fields`] makes, plus whatever a caller adds).
@@ -268,6 +274,13 @@ fn sampler_name(s: SamplerKind) -> &'static str {
         SamplerKind::Independent => "independent",
         SamplerKind::Stratified => "stratified",
         SamplerKind::Sobol => "sobol",
+    }
+}
+
+fn fresnel_name(f: FresnelMode) -> &'static str {
+    match f {
+        FresnelMode::Split => "split",
+        FresnelMode::Choose => "choose",
     }
 }
 
@@ -599,6 +612,21 @@ fn geometry(h: &mut ContentHasher, g: &Geometry) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A setting added later is listed only away from its default, which is what its absence
+    /// stands for: a scene from before it has the same identity as before.
+    #[test]
+    fn a_later_setting_at_its_default_is_not_listed() {
+        let mut settings = RenderSettings::default();
+        let names = |s: &RenderSettings| -> Vec<&str> {
+            setting_fields(s).iter().map(|(name, _)| *name).collect()
+        };
+        assert!(!names(&settings).contains(&"fresnel"));
+        assert_eq!(unlisted_setting("fresnel"), fresnel_name(settings.fresnel));
+        settings.fresnel = FresnelMode::Choose;
+        assert!(setting_fields(&settings).contains(&("fresnel", SettingValue::Name("choose"))));
+        assert_eq!(unlisted_setting("spp"), "none");
+    }
 
     #[test]
     fn fnv1a_128_matches_its_published_test_vectors() {
