@@ -25,6 +25,7 @@ use rayon::prelude::*;
 
 mod huge;
 mod packet;
+mod stream;
 
 use huge::HugeArray;
 
@@ -454,27 +455,42 @@ impl MeshAccel {
             t_max,
             |reference| self.prefetch_leaf::<K>(reference),
             |reference, t_max| {
-                let shear = shear.get_or_insert_with(|| RayShear::new(ray));
-                let mut closest = None;
-                for pack in &self.packs[leaf_range(reference)] {
-                    let limit = closest.unwrap_or(t_max);
-                    if let Some((lane, hit)) = K::intersect_pack::<ANY_HIT>(pack, shear, limit) {
-                        best = TriangleHit {
-                            t: hit.t,
-                            triangle: pack.triangles[lane],
-                            u: hit.u,
-                            v: hit.v,
-                        };
-                        if ANY_HIT {
-                            return Some(hit.t);
-                        }
-                        closest = Some(hit.t);
-                    }
-                }
-                closest
+                self.test_leaf::<K, ANY_HIT>(reference, t_max, ray, &mut shear, &mut best)
             },
         )?;
         Some(best)
+    }
+
+    /// Tests the packs of leaf `reference` for `ray` within `t_max`, making its shear on first
+    /// use; records the nearest hit in `best` and returns its distance (with `ANY_HIT`, the
+    /// first hit found).
+    #[inline(always)]
+    fn test_leaf<K: PackKernels, const ANY_HIT: bool>(
+        &self,
+        reference: u32,
+        t_max: f32,
+        ray: &Ray,
+        shear: &mut Option<RayShear>,
+        best: &mut TriangleHit,
+    ) -> Option<f32> {
+        let shear = shear.get_or_insert_with(|| RayShear::new(ray));
+        let mut closest = None;
+        for pack in &self.packs[leaf_range(reference)] {
+            let limit = closest.unwrap_or(t_max);
+            if let Some((lane, hit)) = K::intersect_pack::<ANY_HIT>(pack, shear, limit) {
+                *best = TriangleHit {
+                    t: hit.t,
+                    triangle: pack.triangles[lane],
+                    u: hit.u,
+                    v: hit.v,
+                };
+                if ANY_HIT {
+                    return Some(hit.t);
+                }
+                closest = Some(hit.t);
+            }
+        }
+        closest
     }
 
     /// Any-hit traversal: the closest-hit traversal (the same near-first order, which finds front

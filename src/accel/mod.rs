@@ -10,6 +10,7 @@
 mod aabb;
 mod build;
 mod bvh;
+mod interleave;
 pub mod kernels;
 mod mesh_accel;
 pub mod packet;
