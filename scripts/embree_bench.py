@@ -167,6 +167,11 @@ def compare(args):
                 "closest_hit_cpu_mrays_per_second", "any_hit_cpu_mrays_per_second"):
         g, e = median("glint", key), median("embree", key)
         summary[key] = {"glint": g, "embree": e, "ratio": (g / e) if g and e else None}
+    # glint's stream figures (interleaved walks of a chunk's rays) against Embree's single rays
+    for key in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second",
+                "closest_hit_cpu_mrays_per_second", "any_hit_cpu_mrays_per_second"):
+        g, e = median("glint", "stream_" + key), median("embree", key)
+        summary["stream_" + key] = {"glint": g, "embree": e, "ratio": (g / e) if g and e else None}
     summary["agreement"] = rows[-1]["embree"].get("agreement")
     summary["triangles"] = rows[-1]["glint"]["triangles"]
     print(json.dumps(summary, indent=1))
@@ -175,16 +180,20 @@ def compare(args):
 def table(paths):
     """Prints a markdown table of `compare` summaries."""
     print("| mesh | rays | threads | closest-hit Mrays/s glint / Embree (ratio) | any-hit glint / Embree (ratio) "
-          "| closest-hit per CPU-second ratio | build s glint / Embree (ratio) | same triangle |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| closest-hit per CPU-second ratio | stream closest-hit / any-hit ratio "
+          "| build s glint / Embree (ratio) | same triangle |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for path in paths:
         d = json.load(open(path))
         mesh = os.path.basename(path).split("-")[0]
         c, a, b, cc = (d[k] for k in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second", "build_seconds",
                                       "closest_hit_cpu_mrays_per_second"))
+        sc, sa = (d.get(k, {}).get("ratio") for k in ("stream_closest_hit_mrays_per_second",
+                                                      "stream_any_hit_mrays_per_second"))
+        stream = f"{sc:.2f} / {sa:.2f}" if sc and sa else "—"
         print(f"| {mesh} ({d['triangles']:,} tris) | {d['kind']} | {d['threads']} "
               f"| {c['glint']:.2f} / {c['embree']:.2f} ({c['ratio']:.2f}) | {a['glint']:.2f} / {a['embree']:.2f} ({a['ratio']:.2f}) "
-              f"| {cc['ratio']:.2f} | {b['glint']:.3f} / {b['embree']:.3f} ({b['ratio']:.2f}) "
+              f"| {cc['ratio']:.2f} | {stream} | {b['glint']:.3f} / {b['embree']:.3f} ({b['ratio']:.2f}) "
               f"| {100 * d['agreement']['same_triangle_fraction']:.4f} % |")
 
 

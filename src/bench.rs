@@ -10,7 +10,10 @@
 //! ([`MeshAccel::intersect`]) and any-hit ([`MeshAccel::occluded`]) over the whole ray set, each the
 //! median of [`TRACE_REPETITIONS`] passes, all inside a rayon pool of the requested size that splits
 //! the rays into chunks of [`CHUNK`] consecutive rays. Every ray has `t_max = ∞`. Ray generation and
-//! writing files are not timed.
+//! writing files are not timed. The same passes are timed again with each chunk traced as one
+//! stream ([`MeshAccel::intersect_stream`], [`MeshAccel::occluded_stream`]: interleaved walks of
+//! several rays), reported as the `stream_*` figures; both ways give every ray the same hit (the
+//! benchmark checks it).
 
 use crate::accel::{Aabb, MeshAccel, TriangleHit};
 use crate::geometry::TriangleMesh;
@@ -94,6 +97,16 @@ pub struct BenchReport {
     pub closest_hit_cpu_mrays_per_second: Option<f64>,
     /// Any-hit throughput measured the same way.
     pub any_hit_cpu_mrays_per_second: Option<f64>,
+    /// Closest-hit throughput with each chunk of rays traced as one stream
+    /// ([`MeshAccel::intersect_stream`]), millions of rays per second (median pass).
+    pub stream_closest_hit_mrays_per_second: f64,
+    /// Any-hit throughput with each chunk traced as one stream ([`MeshAccel::occluded_stream`]).
+    pub stream_any_hit_mrays_per_second: f64,
+    /// [`BenchReport::stream_closest_hit_mrays_per_second`] per CPU-second, as
+    /// [`BenchReport::closest_hit_cpu_mrays_per_second`].
+    pub stream_closest_hit_cpu_mrays_per_second: Option<f64>,
+    /// [`BenchReport::stream_any_hit_mrays_per_second`] per CPU-second.
+    pub stream_any_hit_cpu_mrays_per_second: Option<f64>,
 }
 
 /// CPU time consumed so far by all threads of this process, from `/proc/self/task/*/schedstat`
@@ -223,6 +236,20 @@ pub fn trace_closest(accel: &MeshAccel, rays: &[Ray], hits: &mut [Option<Triangl
         });
 }
 
+/// [`trace_closest`] with each chunk traced as one stream ([`MeshAccel::intersect_stream`]).
+pub fn trace_closest_stream(accel: &MeshAccel, rays: &[Ray], hits: &mut [Option<TriangleHit>]) {
+    rays.par_chunks(CHUNK)
+        .zip(hits.par_chunks_mut(CHUNK))
+        .for_each(|(rays, hits)| accel.intersect_stream(rays, f32::INFINITY, hits));
+}
+
+/// [`trace_occluded`] with each chunk traced as one stream ([`MeshAccel::occluded_stream`]).
+pub fn trace_occluded_stream(accel: &MeshAccel, rays: &[Ray], occluded: &mut [bool]) {
+    rays.par_chunks(CHUNK)
+        .zip(occluded.par_chunks_mut(CHUNK))
+        .for_each(|(rays, out)| accel.occluded_stream(rays, f32::INFINITY, out));
+}
+
 /// Occlusion of `rays` against `accel`, in parallel chunks on the current rayon pool.
 pub fn trace_occluded(accel: &MeshAccel, rays: &[Ray], occluded: &mut [bool]) {
     rays.par_chunks(CHUNK)
@@ -277,6 +304,18 @@ pub fn run_detailed(mesh: &TriangleMesh, options: &BenchOptions) -> BenchOutcome
         };
         let (closest_seconds, closest_cpu) = time(&mut || trace_closest(&accel, &rays, &mut hits));
         let (any_seconds, any_cpu) = time(&mut || trace_occluded(&accel, &rays, &mut occluded));
+        let mut stream_hits = vec![None; rays.len()];
+        let mut stream_occluded = vec![false; rays.len()];
+        let (stream_closest_seconds, stream_closest_cpu) =
+            time(&mut || trace_closest_stream(&accel, &rays, &mut stream_hits));
+        let (stream_any_seconds, stream_any_cpu) =
+            time(&mut || trace_occluded_stream(&accel, &rays, &mut stream_occluded));
+        // The streams are a faster way to the same answers, not an approximation: say so loudly
+        // if they ever are not.
+        assert!(
+            stream_hits == hits && stream_occluded == occluded,
+            "the stream traversal disagrees with single rays"
+        );
         let threads = rayon::current_num_threads();
         let hit_count = hits.iter().filter(|h| h.is_some()).count();
         debug_assert_eq!(hit_count, occluded.iter().filter(|&&o| o).count());
@@ -295,6 +334,11 @@ pub fn run_detailed(mesh: &TriangleMesh, options: &BenchOptions) -> BenchOutcome
             kernels: accel.kernels(),
             closest_hit_cpu_mrays_per_second: closest_cpu.map(|c| mrays(c) * threads as f64),
             any_hit_cpu_mrays_per_second: any_cpu.map(|c| mrays(c) * threads as f64),
+            stream_closest_hit_mrays_per_second: mrays(stream_closest_seconds),
+            stream_any_hit_mrays_per_second: mrays(stream_any_seconds),
+            stream_closest_hit_cpu_mrays_per_second: stream_closest_cpu
+                .map(|c| mrays(c) * threads as f64),
+            stream_any_hit_cpu_mrays_per_second: stream_any_cpu.map(|c| mrays(c) * threads as f64),
         };
         BenchOutcome { report, rays, hits }
     })
@@ -526,6 +570,8 @@ mod tests {
             report.build_seconds > 0.0
                 && report.closest_hit_mrays_per_second > 0.0
                 && report.any_hit_mrays_per_second > 0.0
+                && report.stream_closest_hit_mrays_per_second > 0.0
+                && report.stream_any_hit_mrays_per_second > 0.0
         );
         // The grid seen from above fills the centre of the frame: some rays hit, the corners miss.
         assert!(
@@ -541,6 +587,8 @@ mod tests {
             "rays",
             "closest_hit_mrays_per_second",
             "any_hit_mrays_per_second",
+            "stream_closest_hit_mrays_per_second",
+            "stream_any_hit_mrays_per_second",
         ] {
             assert!(json.get(key).is_some(), "{key}");
         }

@@ -22,7 +22,16 @@ use std::mem::MaybeUninit;
 /// siblings before descending into the eighth.
 const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 
-/// One ray's traversal, paused between visits.
+/// A walk's stack of entered children still to visit (see [`super::wide::stack_entry`]). It
+/// lives apart from its [`Walk`] and is never initialised as a whole, so that setting up eight
+/// walks costs nothing for its 3.5 KB.
+pub(super) type WalkStack = [MaybeUninit<u64>; STACK_SIZE];
+
+/// A stack to hand to [`Walk::step`]; only what a walk pushes is ever written.
+pub(super) const EMPTY_STACK: WalkStack = [MaybeUninit::uninit(); STACK_SIZE];
+
+/// One ray's traversal, paused between visits (its stack is a [`WalkStack`] of the caller's).
+#[derive(Clone, Copy)]
 pub(super) struct Walk {
     ray: TraversalRay,
     /// The nearest hit so far (the ray's `t_max` until one is found).
@@ -31,7 +40,6 @@ pub(super) struct Walk {
     /// The node or leaf the next step visits.
     reference: u32,
     top: usize,
-    stack: [MaybeUninit<u64>; STACK_SIZE],
 }
 
 /// What a step left a walk to do.
@@ -44,26 +52,16 @@ pub(super) enum Step {
 }
 
 impl Walk {
-    /// A walk of an empty stack, to be started with [`Walk::start`].
-    pub(super) fn idle() -> Walk {
+    /// The traversal of `ray` within `t_max`, at the root of a non-empty tree, with an empty stack.
+    #[inline(always)]
+    pub(super) fn start(ray: &Ray, t_max: f32) -> Walk {
         Walk {
-            ray: TraversalRay::new(&Ray::new(crate::math::Vec3::ZERO, crate::math::Vec3::X)),
-            closest: 0.0,
+            ray: TraversalRay::new(ray),
+            closest: t_max,
             found: false,
             reference: 0,
             top: 0,
-            stack: [MaybeUninit::uninit(); STACK_SIZE],
         }
-    }
-
-    /// Begins the traversal of `ray` within `t_max` at the root of a non-empty tree.
-    #[inline(always)]
-    pub(super) fn start(&mut self, ray: &Ray, t_max: f32) {
-        self.ray = TraversalRay::new(ray);
-        self.closest = t_max;
-        self.found = false;
-        self.reference = 0;
-        self.top = 0;
     }
 
     /// The distance of the nearest hit found, or `None`.
@@ -74,11 +72,13 @@ impl Walk {
 
     /// Visits the next node or leaf, as one turn of the loop of [`super::wide::traverse`] does,
     /// then finds the visit after it and prefetches its memory (`prefetch_leaf` for a leaf).
+    /// `stack` is this walk's own, the same at every step.
     /// `visit_leaf(reference, t_max)` tests a leaf's items and returns the distance of the
     /// nearest hit closer than `t_max`. With `ANY_HIT` the walk ends at the first hit.
     #[inline(always)]
     pub(super) fn step<K: NodeKernels, const ANY_HIT: bool>(
         &mut self,
+        stack: &mut WalkStack,
         nodes: &[WideNode],
         prefetch_leaf: impl Fn(u32),
         visit_leaf: impl FnOnce(u32, f32) -> Option<f32>,
@@ -104,16 +104,16 @@ impl Walk {
                         let item = stack_entry(entry[lane], node.children[lane]);
                         let mut slot = self.top;
                         // SAFETY: slots base..top were written in this loop.
-                        while slot > base && unsafe { self.stack[slot - 1].assume_init() } < item {
-                            self.stack[slot] = self.stack[slot - 1];
+                        while slot > base && unsafe { stack[slot - 1].assume_init() } < item {
+                            stack[slot] = stack[slot - 1];
                             slot -= 1;
                         }
-                        self.stack[slot] = MaybeUninit::new(item);
+                        stack[slot] = MaybeUninit::new(item);
                         self.top += 1;
                     }
                     self.top -= 1;
                     // SAFETY: written just above.
-                    unsafe { self.stack[self.top].assume_init() as u32 }
+                    unsafe { stack[self.top].assume_init() as u32 }
                 };
                 self.reference = next;
                 Self::prefetch::<K>(nodes, next, &prefetch_leaf);
@@ -129,7 +129,7 @@ impl Walk {
         while self.top > 0 {
             self.top -= 1;
             // SAFETY: every slot below `top` has been written.
-            let item = unsafe { self.stack[self.top].assume_init() };
+            let item = unsafe { stack[self.top].assume_init() };
             if f32::from_bits((item >> 32) as u32) <= self.closest {
                 self.reference = item as u32;
                 Self::prefetch::<K>(nodes, self.reference, &prefetch_leaf);

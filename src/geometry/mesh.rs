@@ -76,6 +76,36 @@ impl TriangleMesh {
 }
 
 impl TriangleMesh {
+    /// Asks for the memory [`TriangleMesh::surface`] will read for hits on `triangles`: their
+    /// vertex indices first, all at once, then the positions, normals and texture coordinates
+    /// those name. Hits on a large mesh by incoherent rays would otherwise wait for each of these
+    /// misses in turn. Only a hint: nothing changes but when the memory arrives.
+    #[inline]
+    pub fn prefetch_surfaces(&self, triangles: impl Iterator<Item = u32> + Clone) {
+        for t in triangles.clone() {
+            if let Some(corners) = self.triangles.get(t as usize) {
+                prefetch(corners);
+            }
+        }
+        for t in triangles {
+            let Some(corners) = self.triangles.get(t as usize) else {
+                continue;
+            };
+            for &i in corners {
+                let i = i as usize;
+                if let Some(p) = self.positions.get(i) {
+                    prefetch(p);
+                }
+                if let Some(n) = self.normals.as_ref().and_then(|n| n.get(i)) {
+                    prefetch(n);
+                }
+                if let Some(uv) = self.uvs.as_ref().and_then(|uv| uv.get(i)) {
+                    prefetch(uv);
+                }
+            }
+        }
+    }
+
     /// The interpolated vertex colour at a hit, when the mesh has colours.
     #[inline]
     pub fn color_at(&self, hit: &TriangleHit) -> Option<[f32; 4]> {
@@ -104,6 +134,19 @@ impl TriangleMesh {
         self.colors.as_ref().map_or(0, |c| c.len() * 16)
             + self.tangents.as_ref().map_or(0, |t| t.len() * 16)
     }
+}
+
+/// Hints that `item` will be read soon (a no-op off x86-64).
+#[inline(always)]
+fn prefetch<T>(item: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `prefetcht0` is SSE, part of every x86-64 CPU, and a hint that never faults.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch::<_MM_HINT_T0>(item as *const T as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = item;
 }
 
 /// A unit vector perpendicular to `n`, chosen deterministically (for tangents that the texture

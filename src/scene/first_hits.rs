@@ -10,6 +10,7 @@ use super::hit::{Candidate, Closest, Leaf};
 use super::{Hit, Scene, DEFAULT_MATERIAL};
 use crate::accel::packet::for_each_lane as each;
 use crate::accel::{PacketRays, PACKET};
+use crate::color::Color;
 use crate::geometry::{Shape, ShapeHit};
 use crate::math::{Ray, Vec2};
 
@@ -30,6 +31,56 @@ impl ObjectSet {
             nearest[lane] =
                 self.intersect_object(scene, index, &rays[lane], nearest[lane], &mut closest[lane]);
         });
+    }
+
+    /// Still object `index`, when it places a mesh (as it is or under a transform), tested for
+    /// the lanes of `lanes` as one stream of interleaved mesh traversals
+    /// ([`crate::accel::MeshAccel::intersect_lanes`]): each lane's hit is recorded as the
+    /// single-ray object test records it. Returns false, testing nothing, for other objects.
+    #[inline]
+    fn intersect_mesh_lanes<'a>(
+        &'a self,
+        scene: &'a [Geometry],
+        index: u32,
+        rays: &[Ray; PACKET],
+        lanes: u32,
+        nearest: &mut [f32; PACKET],
+        closest: &mut [Closest<'a>; PACKET],
+    ) -> bool {
+        let object = &self.objects[index as usize];
+        let (geometry, transform) = match &object.kind {
+            ObjectKind::Mesh(g) => (g, None),
+            ObjectKind::Instance {
+                geometry,
+                transform,
+            } => (geometry, Some(transform)),
+            ObjectKind::Shape(_) => return false,
+        };
+        let Geometry::Mesh(mesh, own) = &scene[geometry.0 as usize] else {
+            return false;
+        };
+        let local: [Ray; PACKET] = match transform {
+            Some(t) => std::array::from_fn(|lane| t.ray_to_object(&rays[lane])),
+            None => *rays,
+        };
+        let hits = mesh.accel.intersect_lanes(&local, nearest, lanes);
+        mesh.data
+            .prefetch_surfaces(hits.iter().filter_map(|h| h.map(|h| h.triangle)));
+        let material = object.material.or(*own).unwrap_or(DEFAULT_MATERIAL);
+        each(lanes, |lane| {
+            if let Some(h) = hits[lane] {
+                closest[lane].set_leaf(Candidate {
+                    t: h.t,
+                    leaf: Leaf::Mesh(mesh, h),
+                    local_ray: local[lane],
+                    material,
+                    emission: Color::ZERO,
+                });
+                closest[lane].enclosed_by(index, transform.is_some());
+                nearest[lane] = h.t;
+            }
+        });
+        true
     }
 
     /// The packet form of [`ObjectSet::intersect`] with `t_max` infinite and no outer material,
@@ -64,6 +115,14 @@ impl ObjectSet {
                 }
                 (ObjectKind::Shape(Shape::Plane(p)), false) => {
                     soa.plane_closest(p, lanes, nearest, &mut hits)
+                }
+                // several lanes at one still mesh: interleaved, so that their misses overlap
+                (_, false)
+                    if lanes.count_ones() >= 2
+                        && self
+                            .intersect_mesh_lanes(scene, index, rays, lanes, nearest, closest) =>
+                {
+                    return;
                 }
                 _ => {
                     self.intersect_lanes(scene, index, rays, lanes, nearest, closest);

@@ -3,9 +3,10 @@
 //! slot taking the next ray as soon as its own is done. Each ray gets exactly the answer of
 //! [`MeshAccel::intersect`] or [`MeshAccel::occluded`] alone.
 
-use super::super::interleave::{Step, Walk};
+use super::super::interleave::{Step, Walk, EMPTY_STACK};
 use super::super::packet::PACKET;
 use super::*;
+use std::mem::MaybeUninit;
 
 /// Walks stepped in turn: enough for the prefetches of one to arrive while the others work.
 pub const STREAM_WALKS: usize = 8;
@@ -104,34 +105,28 @@ impl MeshAccel {
             (0..count).for_each(|index| finish(index, None));
             return;
         }
-        let unfound = TriangleHit {
-            t: 0.0,
-            triangle: u32::MAX,
-            u: 0.0,
-            v: 0.0,
+        // A slot is written when it takes a ray, and read only while it has one.
+        let mut slots = [const { MaybeUninit::<Slot>::uninit() }; STREAM_WALKS];
+        let mut stacks = [EMPTY_STACK; STREAM_WALKS];
+        let start = |slot: &mut MaybeUninit<Slot>, index: usize| {
+            let (ray, t_max) = job(index);
+            slot.write(Slot {
+                walk: Walk::start(&ray, t_max),
+                ray,
+                index,
+                shear: None,
+                best: TriangleHit {
+                    t: t_max,
+                    triangle: u32::MAX,
+                    u: 0.0,
+                    v: 0.0,
+                },
+            });
         };
-        let mut slots: [Slot; STREAM_WALKS] = std::array::from_fn(|_| Slot {
-            walk: Walk::idle(),
-            ray: Ray::new(Vec3::ZERO, Vec3::X),
-            index: 0,
-            shear: None,
-            best: unfound,
-        });
         let mut next = 0;
         let mut active = 0u32;
-        let start = |slot: &mut Slot, index: usize| {
-            let (ray, t_max) = job(index);
-            slot.ray = ray;
-            slot.index = index;
-            slot.shear = None;
-            slot.best = unfound;
-            slot.walk.start(&slot.ray, t_max);
-        };
-        for (k, slot) in slots.iter_mut().enumerate() {
-            if next == count {
-                break;
-            }
-            start(slot, next);
+        for (k, slot) in slots.iter_mut().enumerate().take(count) {
+            start(slot, k);
             next += 1;
             active |= 1 << k;
         }
@@ -140,7 +135,8 @@ impl MeshAccel {
             while bits != 0 {
                 let k = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let slot = &mut slots[k];
+                // SAFETY: slots with their bit in `active` hold a ray.
+                let slot = unsafe { slots[k].assume_init_mut() };
                 let Slot {
                     walk,
                     ray,
@@ -149,6 +145,7 @@ impl MeshAccel {
                     ..
                 } = slot;
                 let step = walk.step::<K, ANY_HIT>(
+                    &mut stacks[k],
                     &self.nodes,
                     |reference| self.prefetch_leaf::<K>(reference),
                     |reference, t_max| {
@@ -158,7 +155,7 @@ impl MeshAccel {
                 if step == Step::Done {
                     finish(slot.index, slot.walk.nearest().map(|_| slot.best));
                     if next < count {
-                        start(slot, next);
+                        start(&mut slots[k], next);
                         next += 1;
                     } else {
                         active &= !(1 << k);
