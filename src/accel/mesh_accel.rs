@@ -27,6 +27,10 @@ mod huge;
 mod packet;
 mod stream;
 
+#[cfg(test)]
+pub(crate) use stream::FORCE_STREAMS;
+pub use stream::{STREAM_MIN_BYTES, STREAM_WALKS};
+
 use huge::HugeArray;
 
 /// Triangles per pack.

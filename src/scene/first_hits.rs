@@ -33,7 +33,8 @@ impl ObjectSet {
         });
     }
 
-    /// Still object `index`, when it places a mesh (as it is or under a transform), tested for
+    /// Still object `index`, when it places a mesh (as it is or under a transform) that prefers
+    /// streams ([`crate::accel::MeshAccel::prefers_streams`]), tested for
     /// the lanes of `lanes` as one stream of interleaved mesh traversals
     /// ([`crate::accel::MeshAccel::intersect_lanes`]): each lane's hit is recorded as the
     /// single-ray object test records it. Returns false, testing nothing, for other objects.
@@ -59,6 +60,9 @@ impl ObjectSet {
         let Geometry::Mesh(mesh, own) = &scene[geometry.0 as usize] else {
             return false;
         };
+        if !mesh.accel.prefers_streams() {
+            return false;
+        }
         let local: [Ray; PACKET] = match transform {
             Some(t) => std::array::from_fn(|lane| t.ray_to_object(&rays[lane])),
             None => *rays,
@@ -219,8 +223,18 @@ mod tests {
     /// Every example scene (quads, spheres, planes, meshes, instances, motion, glTF, alpha
     /// cut-outs): each lane of a camera-ray packet gets the hit its ray alone gets, bit for bit,
     /// from coherent packets (one pixel's rays) and from spread ones (whose lanes part).
+    /// [`packet_hits_are_the_single_ray_hits`] with the meshes' packets traced as the mesh size
+    /// decides, and forced either way (the examples' meshes are all small).
     #[test]
     fn packet_hits_are_the_single_ray_hits_on_every_example() {
+        for forced in [None, Some(false), Some(true)] {
+            crate::accel::FORCE_STREAMS.with(|f| f.set(forced));
+            packet_hits_are_the_single_ray_hits();
+        }
+        crate::accel::FORCE_STREAMS.with(|f| f.set(None));
+    }
+
+    fn packet_hits_are_the_single_ray_hits() {
         let mut scenes = 0;
         let mut hits = 0;
         for (path, scene) in crate::test_support::example_scenes() {

@@ -3,7 +3,9 @@
 //!
 //! The walk through the nodes is shared; a leaf's triangle packs are tested per lane with the same
 //! pack kernel (AVX2 or portable) as a single ray, whose watertight constants are made once per
-//! lane, at its first leaf.
+//! lane, at its first leaf. A mesh too big for the nearest caches ([`MeshAccel::prefers_streams`])
+//! takes interleaved single-ray walks instead ([`super::stream`]), which wait out their misses
+//! together.
 
 use super::super::packet::{self, PACKET};
 use super::*;
@@ -39,6 +41,9 @@ impl MeshAccel {
         t_max: &[f32; PACKET],
         lanes: u32,
     ) -> u32 {
+        if self.prefers_streams() {
+            return self.occluded_lanes_kernel::<K>(rays, t_max, lanes);
+        }
         let mut shears: [Option<RayShear>; PACKET] = [None; PACKET];
         packet::any_hit::<K>(&self.nodes, rays, t_max, lanes, |reference, lanes| {
             let packs = &self.packs[leaf_range(reference)];
@@ -117,13 +122,24 @@ mod tests {
         ]
     }
 
+    /// Runs `trial` with the shared walk and with the interleaved walks.
+    fn both_paths(mut trial: impl FnMut()) {
+        for forced in [false, true] {
+            super::super::stream::FORCE_STREAMS.with(|f| f.set(Some(forced)));
+            trial();
+        }
+        super::super::stream::FORCE_STREAMS.with(|f| f.set(None));
+    }
+
     #[test]
     fn mesh_packets_answer_like_single_rays_portable() {
-        let mut rng = TestRng::new(8);
-        for accel in meshes() {
-            let (blocked, free) = compare::<Portable>(&accel, &mut rng);
-            assert!(blocked > 5 && free > 50, "{blocked} {free}");
-        }
+        both_paths(|| {
+            let mut rng = TestRng::new(8);
+            for accel in meshes() {
+                let (blocked, free) = compare::<Portable>(&accel, &mut rng);
+                assert!(blocked > 5 && free > 50, "{blocked} {free}");
+            }
+        });
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -133,7 +149,7 @@ mod tests {
             return;
         }
         // SAFETY: AVX2 and FMA were just detected.
-        unsafe { avx2_trials() }
+        both_paths(|| unsafe { avx2_trials() })
     }
 
     #[cfg(target_arch = "x86_64")]

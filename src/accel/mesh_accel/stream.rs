@@ -11,6 +11,18 @@ use std::mem::MaybeUninit;
 /// Walks stepped in turn: enough for the prefetches of one to arrive while the others work.
 pub const STREAM_WALKS: usize = 8;
 
+/// Packets of rays through a mesh whose structure is at least this big take the interleaved
+/// walks ([`MeshAccel::prefers_streams`]). Smaller meshes sit in the core's own caches, where there
+/// are few misses to wait out and the walks' bookkeeping would cost more than it saves (3% more
+/// instructions for a bunny render of 3,674 triangles).
+pub const STREAM_MIN_BYTES: usize = 1 << 20;
+
+#[cfg(test)]
+thread_local! {
+    /// Tests force [`MeshAccel::prefers_streams`] either way, to cover both paths with small meshes.
+    pub(crate) static FORCE_STREAMS: std::cell::Cell<Option<bool>> = const { std::cell::Cell::new(None) };
+}
+
 /// One slot of the interleaved traversal: a walk and its ray's leaf state.
 struct Slot {
     walk: Walk,
@@ -22,6 +34,19 @@ struct Slot {
 }
 
 impl MeshAccel {
+    /// Whether packets of rays should go through this mesh as interleaved walks
+    /// ([`MeshAccel::intersect_lanes`], and in [`MeshAccel::occluded_packet`]): when its structure
+    /// outgrows the caches nearest the core ([`STREAM_MIN_BYTES`]). Either way gives the same
+    /// answers.
+    #[inline]
+    pub fn prefers_streams(&self) -> bool {
+        #[cfg(test)]
+        if let Some(forced) = FORCE_STREAMS.with(|f| f.get()) {
+            return forced;
+        }
+        self.memory_bytes() >= STREAM_MIN_BYTES
+    }
+
     /// The closest hit of each of `rays` with `0 < t < t_max` into `hits` (of the same length),
     /// each as [`MeshAccel::intersect`] finds it; faster than one query at a time when the rays
     /// are many and incoherent.
@@ -62,6 +87,30 @@ impl MeshAccel {
         let finish = |index: usize, hit: Option<TriangleHit>| hits[order[index]] = hit;
         self.stream::<false>(count, job, finish);
         hits
+    }
+
+    /// [`MeshAccel::occluded_packet`] as interleaved walks, each lane answered by its own
+    /// single-ray any-hit traversal.
+    #[inline(always)]
+    pub(super) fn occluded_lanes_kernel<K: PackKernels>(
+        &self,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u32,
+    ) -> u32 {
+        let mut order = [0usize; PACKET];
+        let mut count = 0;
+        crate::accel::for_each_lane(lanes & ((1 << PACKET) - 1), |lane| {
+            order[count] = lane;
+            count += 1;
+        });
+        let mut blocked = 0;
+        let job = |index: usize| (rays[order[index]], t_max[order[index]]);
+        let finish = |index: usize, hit: Option<TriangleHit>| {
+            blocked |= (hit.is_some() as u32) << order[index];
+        };
+        self.stream_kernel::<K, true>(count, job, finish);
+        blocked
     }
 
     /// The interleaved traversal of rays `0..count` (`job(index)`: the ray and its `t_max`),
