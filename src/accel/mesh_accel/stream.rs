@@ -23,6 +23,18 @@ thread_local! {
     pub(crate) static FORCE_STREAMS: std::cell::Cell<Option<bool>> = const { std::cell::Cell::new(None) };
 }
 
+/// The lanes set in `lanes`, lowest first, and how many there are.
+#[inline(always)]
+fn lane_order(lanes: u32) -> ([usize; PACKET], usize) {
+    let mut order = [0usize; PACKET];
+    let mut count = 0;
+    crate::accel::for_each_lane(lanes & ((1 << PACKET) - 1), |lane| {
+        order[count] = lane;
+        count += 1;
+    });
+    (order, count)
+}
+
 /// One slot of the interleaved traversal: a walk and its ray's leaf state.
 struct Slot {
     walk: Walk,
@@ -76,12 +88,7 @@ impl MeshAccel {
         t_max: &[f32; PACKET],
         lanes: u32,
     ) -> [Option<TriangleHit>; PACKET] {
-        let mut order = [0usize; PACKET];
-        let mut count = 0;
-        crate::accel::for_each_lane(lanes & ((1 << PACKET) - 1), |lane| {
-            order[count] = lane;
-            count += 1;
-        });
+        let (order, count) = lane_order(lanes);
         let mut hits = [None; PACKET];
         let job = |index: usize| (rays[order[index]], t_max[order[index]]);
         let finish = |index: usize, hit: Option<TriangleHit>| hits[order[index]] = hit;
@@ -98,12 +105,7 @@ impl MeshAccel {
         t_max: &[f32; PACKET],
         lanes: u32,
     ) -> u32 {
-        let mut order = [0usize; PACKET];
-        let mut count = 0;
-        crate::accel::for_each_lane(lanes & ((1 << PACKET) - 1), |lane| {
-            order[count] = lane;
-            count += 1;
-        });
+        let (order, count) = lane_order(lanes);
         let mut blocked = 0;
         let job = |index: usize| (rays[order[index]], t_max[order[index]]);
         let finish = |index: usize, hit: Option<TriangleHit>| {
