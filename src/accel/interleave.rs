@@ -3,15 +3,16 @@
 //!
 //! Incoherent rays through a large mesh are bound by memory latency, not by arithmetic: each node
 //! or triangle pack a ray visits next is known only once the previous visit is done, and is rarely
-//! in cache. [`wide::traverse`] prefetches the children it pushes, but the child it descends into
-//! at once is loaded at once, so one ray waits for one miss per level of the tree. A [`Walk`] is
-//! that traversal cut into steps: a step visits one node or leaf, picks the next reference exactly
-//! as [`wide::traverse`] does, and asks for its memory before returning. Stepping several walks
-//! round-robin gives each prefetch the time of the other walks' steps to arrive.
+//! in cache. [`super::wide::traverse`] prefetches the children it pushes, but the child it
+//! descends into at once is loaded at once, so one ray waits for one miss per level of the tree.
+//! A [`Walk`] is that traversal cut into steps: a step visits one node or leaf, picks the next
+//! reference exactly as [`super::wide::traverse`] does, and asks for its memory before returning.
+//! Stepping several walks round-robin gives each prefetch the time of the other walks' steps to
+//! arrive.
 //!
 //! Each walk keeps its own stack, nearest hit and `t_max`, and visits the same nodes and leaves in
-//! the same order as [`wide::traverse`] of its ray alone, so its answer is the same, bit for bit;
-//! only the order in which different rays' visits interleave changes.
+//! the same order as [`super::wide::traverse`] of its ray alone, so its answer is the same, bit
+//! for bit; only the order in which different rays' visits interleave changes.
 
 use super::build::MAX_DEPTH;
 use super::wide::{stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
