@@ -16,6 +16,23 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
+/// Hints that the `bytes` at `address` will be read soon, one `prefetcht0` per cache line (SSE,
+/// so on every x86-64 CPU; a no-op elsewhere). The address need not be valid: a prefetch never
+/// faults, and changes nothing but when the memory arrives.
+#[inline(always)]
+pub(crate) fn prefetch_lines(address: *const u8, bytes: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for offset in (0..bytes).step_by(64) {
+        // SAFETY: prefetching is a hint that never faults, whatever the address.
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(offset) as *const i8);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (address, bytes);
+}
+
 /// The environment variable that selects the kernels.
 pub const KERNELS_VARIABLE: &str = "GLINT_KERNELS";
 

@@ -58,6 +58,19 @@ pub struct TriangleHit {
     pub v: f32,
 }
 
+impl TriangleHit {
+    /// The record a traversal starts from, before any hit: read only once a hit has replaced it.
+    #[inline(always)]
+    fn unfound(t_max: f32) -> TriangleHit {
+        TriangleHit {
+            t: t_max,
+            triangle: u32::MAX,
+            u: 0.0,
+            v: 0.0,
+        }
+    }
+}
+
 /// Four triangles, structure of arrays: `vertices[k][axis][lane]` is coordinate `axis` of vertex `k`
 /// of the triangle in `lane`. A pack that is not full repeats its last triangle (a repeated hit at
 /// the same distance changes nothing).
@@ -445,12 +458,7 @@ impl MeshAccel {
         ray: &Ray,
         t_max: f32,
     ) -> Option<TriangleHit> {
-        let mut best = TriangleHit {
-            t: t_max,
-            triangle: u32::MAX,
-            u: 0.0,
-            v: 0.0,
-        };
+        let mut best = TriangleHit::unfound(t_max);
         // The shear is made at the first leaf: many rays never reach one.
         let mut shear: Option<RayShear> = None;
         wide::traverse::<K, ANY_HIT>(

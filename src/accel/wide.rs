@@ -276,10 +276,7 @@ pub(super) mod avx2 {
 
         #[inline(always)]
         fn prefetch(address: *const u8, bytes: usize) {
-            for offset in (0..bytes).step_by(64) {
-                // SAFETY: prefetching is a hint that never faults, whatever the address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(offset) as *const i8) };
-            }
+            crate::accel::kernels::prefetch_lines(address, bytes);
         }
     }
 

@@ -136,17 +136,10 @@ impl TriangleMesh {
     }
 }
 
-/// Hints that `item` will be read soon (a no-op off x86-64).
+/// Hints that `item` will be read soon ([`crate::accel::kernels::prefetch_lines`]).
 #[inline(always)]
 fn prefetch<T>(item: &T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: `prefetcht0` is SSE, part of every x86-64 CPU, and a hint that never faults.
-    unsafe {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        _mm_prefetch::<_MM_HINT_T0>(item as *const T as *const i8);
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = item;
+    crate::accel::kernels::prefetch_lines(item as *const T as *const u8, 1);
 }
 
 /// A unit vector perpendicular to `n`, chosen deterministically (for tangents that the texture

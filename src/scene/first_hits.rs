@@ -63,10 +63,10 @@ impl ObjectSet {
         if !mesh.accel.prefers_streams() {
             return false;
         }
-        let local: [Ray; PACKET] = match transform {
-            Some(t) => std::array::from_fn(|lane| t.ray_to_object(&rays[lane])),
-            None => *rays,
-        };
+        let mut local = *rays;
+        if let Some(t) = transform {
+            each(lanes, |lane| local[lane] = t.ray_to_object(&rays[lane]));
+        }
         let hits = mesh.accel.intersect_lanes(&local, nearest, lanes);
         mesh.data
             .prefetch_surfaces(hits.iter().filter_map(|h| h.map(|h| h.triangle)));
@@ -120,16 +120,14 @@ impl ObjectSet {
                 (ObjectKind::Shape(Shape::Plane(p)), false) => {
                     soa.plane_closest(p, lanes, nearest, &mut hits)
                 }
-                // several lanes at one still mesh: interleaved, so that their misses overlap
-                (_, false)
-                    if lanes.count_ones() >= 2
-                        && self
-                            .intersect_mesh_lanes(scene, index, rays, lanes, nearest, closest) =>
-                {
-                    return;
-                }
                 _ => {
-                    self.intersect_lanes(scene, index, rays, lanes, nearest, closest);
+                    // several lanes at one still mesh: interleaved, so that their misses overlap
+                    let streamed = !self.moving
+                        && lanes.count_ones() >= 2
+                        && self.intersect_mesh_lanes(scene, index, rays, lanes, nearest, closest);
+                    if !streamed {
+                        self.intersect_lanes(scene, index, rays, lanes, nearest, closest);
+                    }
                     return;
                 }
             };

@@ -10,6 +10,7 @@ use std::mem::MaybeUninit;
 
 /// Walks stepped in turn: enough for the prefetches of one to arrive while the others work.
 pub const STREAM_WALKS: usize = 8;
+const _: () = assert!(STREAM_WALKS < 32, "the active slots are the bits of a u32");
 
 /// Packets of rays through a mesh whose structure is at least this big take the interleaved
 /// walks ([`MeshAccel::prefers_streams`]). Smaller meshes sit in the core's own caches, where there
@@ -166,21 +167,15 @@ impl MeshAccel {
                 ray,
                 index,
                 shear: None,
-                best: TriangleHit {
-                    t: t_max,
-                    triangle: u32::MAX,
-                    u: 0.0,
-                    v: 0.0,
-                },
+                best: TriangleHit::unfound(t_max),
             });
         };
-        let mut next = 0;
-        let mut active = 0u32;
-        for (k, slot) in slots.iter_mut().enumerate().take(count) {
+        // The first rays fill the slots in order; `active` has a bit per slot holding a ray.
+        let mut next = count.min(STREAM_WALKS);
+        for (k, slot) in slots.iter_mut().enumerate().take(next) {
             start(slot, k);
-            next += 1;
-            active |= 1 << k;
         }
+        let mut active = (1u32 << next) - 1;
         while active != 0 {
             let mut bits = active;
             while bits != 0 {
