@@ -22,15 +22,27 @@ use std::sync::atomic::{AtomicU8, Ordering};
 #[inline(always)]
 pub(crate) fn prefetch_lines(address: *const u8, bytes: usize) {
     #[cfg(target_arch = "x86_64")]
-    for offset in (0..bytes).step_by(64) {
+    for line in line_offsets(address as usize, bytes) {
         // SAFETY: prefetching is a hint that never faults, whatever the address.
         unsafe {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(offset) as *const i8);
+            _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(line) as *const i8);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (address, bytes);
+}
+
+/// Offsets from `address` that fall in each 64-byte cache line of the `bytes` there, one per
+/// line, from the line of the first byte to that of the last: a run that does not start on a line
+/// boundary can span one line more than `bytes / 64` rounded up.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[inline(always)]
+fn line_offsets(address: usize, bytes: usize) -> impl Iterator<Item = usize> {
+    let skew = address & 63;
+    (0..skew + bytes)
+        .step_by(64)
+        .map(move |offset| offset.wrapping_sub(skew))
 }
 
 /// The environment variable that selects the kernels.
@@ -192,5 +204,29 @@ pub fn active_kernels() -> &'static str {
         "avx2"
     } else {
         "portable"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::line_offsets;
+
+    /// The lines each offset falls in, for a run at `address`.
+    fn lines(address: usize, bytes: usize) -> Vec<usize> {
+        line_offsets(address, bytes)
+            .map(|offset| address.wrapping_add(offset) / 64)
+            .collect()
+    }
+
+    #[test]
+    fn prefetches_cover_every_line_of_a_run_once() {
+        // A node: 256 bytes on a line boundary is four lines.
+        assert_eq!(lines(4096, 256), [64, 65, 66, 67]);
+        // Two triangle packs (320 bytes) starting half way into a line touch six lines, not five.
+        assert_eq!(lines(4096 + 32, 320), [64, 65, 66, 67, 68, 69]);
+        // One pack (160 bytes) at the same place: three lines, the last holding bytes 128..192.
+        assert_eq!(lines(4096 + 32, 160), [64, 65, 66]);
+        // One byte is one line, wherever it is.
+        assert_eq!(lines(4096 + 63, 1), [64]);
     }
 }
