@@ -45,10 +45,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-SCRIPT_DIR = Path(__file__).resolve().parent
-sys.path.insert(0, str(SCRIPT_DIR))
+# a bare sys.path call, so that the import below still counts as at the top of the file (E402)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mitsuba_scene  # found through the sys.path entry above
+
+SCRIPT_DIR = Path(__file__).resolve().parent
 
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb")
 # glint's --fresnel as the bench passes it; "scene" passes nothing (the scene file's own mode)
@@ -406,10 +408,7 @@ def main(argv: list[str] | None = None) -> int:
 
     glint_binary = None
     if not args.skip_glint:
-        if args.build:
-            glint_binary = cargo_build_release()
-        else:
-            glint_binary = args.glint or default_glint_binary()
+        glint_binary = cargo_build_release() if args.build else args.glint or default_glint_binary()
         if not glint_binary or not (os.path.exists(glint_binary) or shutil.which(glint_binary)):
             parser.error("glint binary not found: pass --glint PATH or --skip-glint")
 

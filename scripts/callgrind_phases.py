@@ -115,7 +115,10 @@ def read_profile(path: Path) -> tuple[dict[str, int], dict[str, dict[str, int]]]
 
 # Functions that both closest-hit and shadow queries call: their cost goes to the phase of the
 # caller, in proportion to what each caller spent in them.
-SHARED = r"geometry::[a-z_]+::[A-Za-z]+::intersect|Shape::intersect|watertight|intersect_sheared|TriangleHit|Mesh.*::intersect"
+SHARED = (
+    r"geometry::[a-z_]+::[A-Za-z]+::intersect|Shape::intersect|watertight|intersect_sheared"
+    r"|TriangleHit|Mesh.*::intersect"
+)
 
 
 def phase_of(function: str) -> str:

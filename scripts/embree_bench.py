@@ -5,18 +5,19 @@ Two modes:
 
   embree_bench.py embree MESH.raw RAYS.bin [--hits HITS.bin] [--threads N] [--repeat R]
       Builds an Embree scene from a mesh written by `glint::bench::write_mesh` (or
-      `scripts/npm_mesh_to_raw.py`), traces the rays of `glint bench --dump-rays` with rtcIntersect1
-      (closest hit) and rtcOccluded1 (any hit), prints one JSON object, and, given the closest hits of
-      `glint bench --dump-hits`, the agreement between the two tracers.
+      `scripts/npm_mesh_to_raw.py`), traces the rays of `glint bench --dump-rays` with
+      rtcIntersect1 (closest hit) and rtcOccluded1 (any hit), prints one JSON object, and, given
+      the closest hits of `glint bench --dump-hits`, the agreement between the two tracers.
 
   embree_bench.py table SUMMARY.json...
-      Prints a markdown table of the summaries that `compare` printed (see scripts/bvh_vs_embree.sh).
+      Prints a markdown table of the summaries that `compare` printed (see
+      scripts/bvh_vs_embree.sh).
 
   embree_bench.py compare --raw MESH.raw --glint "CMD ..." [--kind K] [--rounds N] [--threads T]
       Interleaves glint and Embree: each round runs the glint command (which must accept
       `--kind K --threads T --dump-rays F --dump-hits F` and print a BenchReport JSON line, e.g.
-      `glint bench MESH` or `cargo bench --bench trace -- MESH.raw`) and then Embree on the same rays,
-      alternating for N rounds; prints per-round figures, medians and glint/Embree ratios.
+      `glint bench MESH` or `cargo bench --bench trace -- MESH.raw`) and then Embree on the same
+      rays, alternating for N rounds; prints per-round figures, medians and glint/Embree ratios.
 
 What is timed for Embree, and how (kept comparable with glint's `bench` module):
   * build: the first `EmbreeScene.run` call commits the scene (rtcCommitScene, Embree's default
@@ -25,17 +26,19 @@ What is timed for Embree, and how (kept comparable with glint's `bench` module):
     honours, so the build is single-threaded; `compare` does that itself.
   * tracing: `EmbreeScene.run(origins, directions, query=...)` over numpy arrays: one C loop that
     fills an RTCRayHit per ray and calls rtcIntersect1 (or rtcOccluded1) with tnear = 0 and
-    tfar = 1e37, writing one int32 per ray. No Python code runs per ray. Each figure is the median of
-    `--repeat` passes over all rays. With `--threads N > 1` the rays are cut into N contiguous slices
-    traced by N Python threads at once. embreex releases the GIL while it traces (checked: a pure
-    Python thread keeps counting while `run` traces on another), so the threads run in parallel; the
-    process CPU time reported alongside shows how much CPU they actually got.
+    tfar = 1e37, writing one int32 per ray. No Python code runs per ray. Each figure is the median
+    of `--repeat` passes over all rays. With `--threads N > 1` the rays are cut into N contiguous
+    slices traced by N Python threads at once. embreex releases the GIL while it traces (checked: a
+    pure Python thread keeps counting while `run` traces on another), so the threads run in
+    parallel; the process CPU time reported alongside shows how much CPU they actually got.
   * Both wall-clock and CPU-time throughputs are reported (`*_cpu_*` = rays per CPU-second of the
-    process, times the thread count): on a shared machine the CPU-time figures are the steadier ones.
-  * The embreex loop itself costs ~40 ns per ray (measured with rays that miss everything; reported as
-    `overhead_mrays_per_second`), included in Embree's figures just as glint's figures include its
-    per-ray loop.
+    process, times the thread count): on a shared machine the CPU-time figures are the steadier
+    ones.
+  * The embreex loop itself costs ~40 ns per ray (measured with rays that miss everything;
+    reported as `overhead_mrays_per_second`), included in Embree's figures just as glint's figures
+    include its per-ray loop.
 """
+
 import argparse
 import json
 import os
@@ -47,16 +50,18 @@ import tempfile
 import threading
 import time
 
-import numpy as np
 import embreex.mesh_construction as mesh_construction
 import embreex.rtcore_scene as rtcore_scene
+import numpy as np
 
 
 def load_mesh(path):
     raw = np.fromfile(path, dtype="<u4")
     vertices, triangles = int(raw[0]), int(raw[1])
     positions = raw[2 : 2 + 3 * vertices].view("<f4").reshape(-1, 3).astype(np.float32)
-    indices = raw[2 + 3 * vertices : 2 + 3 * vertices + 3 * triangles].reshape(-1, 3).astype(np.int32)
+    indices = (
+        raw[2 + 3 * vertices : 2 + 3 * vertices + 3 * triangles].reshape(-1, 3).astype(np.int32)
+    )
     return positions, indices
 
 
@@ -82,10 +87,15 @@ def trace(scene, origins, directions, query, threads):
         wall, cpu, _ = timed(lambda: scene.run(origins, directions, query=query))
         return wall, cpu
     bounds = np.linspace(0, len(origins), threads + 1).astype(int)
-    slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+    slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
     def all_threads():
-        workers = [threading.Thread(target=scene.run, args=(origins[s], directions[s]), kwargs={"query": query}) for s in slices]
+        workers = [
+            threading.Thread(
+                target=scene.run, args=(origins[s], directions[s]), kwargs={"query": query}
+            )
+            for s in slices
+        ]
         for w in workers:
             w.start()
         for w in workers:
@@ -119,7 +129,9 @@ def embree(mesh_path, rays_path, hits_path=None, threads=1, repeat=3):
         report[f"{key}_mrays_per_second"] = n / wall * 1e-6
         report[f"{key}_cpu_mrays_per_second"] = n / cpu * threads * 1e-6
     # The per-ray cost of embreex's loop alone: rays that miss the scene's box at once.
-    far = np.tile(positions.max(axis=0) + 10.0 * (positions.max(axis=0) - positions.min(axis=0) + 1.0), (n, 1)).astype(np.float32)
+    far = np.tile(
+        positions.max(axis=0) + 10.0 * (positions.max(axis=0) - positions.min(axis=0) + 1.0), (n, 1)
+    ).astype(np.float32)
     away = np.tile(np.array([[1.0, 0.0, 0.0]], dtype=np.float32), (n, 1))
     wall, _, _ = timed(lambda: scene.run(far, away))
     report["overhead_mrays_per_second"] = n / wall * 1e-6
@@ -147,14 +159,38 @@ def compare(args):
         rays, hits = os.path.join(tmp, "rays.bin"), os.path.join(tmp, "hits.bin")
         pin = ["taskset", "-c", "0"] if args.threads == 1 else []
         for round_index in range(args.rounds):
-            command = pin + shlex.split(args.glint) + [
-                "--kind", args.kind, "--threads", str(args.threads), "--dump-rays", rays, "--dump-hits", hits,
-            ]
+            command = (
+                pin
+                + shlex.split(args.glint)
+                + [
+                    "--kind",
+                    args.kind,
+                    "--threads",
+                    str(args.threads),
+                    "--dump-rays",
+                    rays,
+                    "--dump-hits",
+                    hits,
+                ]
+            )
             output = subprocess.run(command, check=True, capture_output=True, text=True).stdout
             glint = json.loads(output.strip().splitlines()[-1])
-            embree_command = pin + [sys.executable, __file__, "embree", args.raw, rays, "--hits", hits,
-                                    "--threads", str(args.threads), "--repeat", str(args.repeat)]
-            em = json.loads(subprocess.run(embree_command, check=True, capture_output=True, text=True).stdout)
+            embree_command = pin + [
+                sys.executable,
+                __file__,
+                "embree",
+                args.raw,
+                rays,
+                "--hits",
+                hits,
+                "--threads",
+                str(args.threads),
+                "--repeat",
+                str(args.repeat),
+            ]
+            em = json.loads(
+                subprocess.run(embree_command, check=True, capture_output=True, text=True).stdout
+            )
             rows.append({"glint": glint, "embree": em})
             print(json.dumps({"round": round_index, "glint": glint, "embree": em}), file=sys.stderr)
 
@@ -163,13 +199,22 @@ def compare(args):
         return statistics.median(values) if values else None
 
     summary = {"kind": args.kind, "threads": args.threads, "rounds": args.rounds}
-    for key in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second", "build_seconds",
-                "closest_hit_cpu_mrays_per_second", "any_hit_cpu_mrays_per_second"):
+    for key in (
+        "closest_hit_mrays_per_second",
+        "any_hit_mrays_per_second",
+        "build_seconds",
+        "closest_hit_cpu_mrays_per_second",
+        "any_hit_cpu_mrays_per_second",
+    ):
         g, e = median("glint", key), median("embree", key)
         summary[key] = {"glint": g, "embree": e, "ratio": (g / e) if g and e else None}
     # glint's stream figures (interleaved walks of a chunk's rays) against Embree's single rays
-    for key in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second",
-                "closest_hit_cpu_mrays_per_second", "any_hit_cpu_mrays_per_second"):
+    for key in (
+        "closest_hit_mrays_per_second",
+        "any_hit_mrays_per_second",
+        "closest_hit_cpu_mrays_per_second",
+        "any_hit_cpu_mrays_per_second",
+    ):
         g, e = median("glint", "stream_" + key), median("embree", key)
         summary["stream_" + key] = {"glint": g, "embree": e, "ratio": (g / e) if g and e else None}
     summary["agreement"] = rows[-1]["embree"].get("agreement")
@@ -179,26 +224,45 @@ def compare(args):
 
 def table(paths):
     """Prints a markdown table of `compare` summaries."""
-    print("| mesh | rays | threads | closest-hit Mrays/s glint / Embree (ratio) | any-hit glint / Embree (ratio) "
-          "| closest-hit per CPU-second ratio | stream closest-hit / any-hit ratio "
-          "| build s glint / Embree (ratio) | same triangle |")
+    print(
+        "| mesh | rays | threads | closest-hit Mrays/s glint / Embree (ratio) "
+        "| any-hit glint / Embree (ratio) "
+        "| closest-hit per CPU-second ratio | stream closest-hit / any-hit ratio "
+        "| build s glint / Embree (ratio) | same triangle |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for path in paths:
-        d = json.load(open(path))
+        with open(path) as f:
+            d = json.load(f)
         mesh = os.path.basename(path).split("-")[0]
-        c, a, b, cc = (d[k] for k in ("closest_hit_mrays_per_second", "any_hit_mrays_per_second", "build_seconds",
-                                      "closest_hit_cpu_mrays_per_second"))
-        sc, sa = (d.get(k, {}).get("ratio") for k in ("stream_closest_hit_mrays_per_second",
-                                                      "stream_any_hit_mrays_per_second"))
+        c, a, b, cc = (
+            d[k]
+            for k in (
+                "closest_hit_mrays_per_second",
+                "any_hit_mrays_per_second",
+                "build_seconds",
+                "closest_hit_cpu_mrays_per_second",
+            )
+        )
+        sc, sa = (
+            d.get(k, {}).get("ratio")
+            for k in ("stream_closest_hit_mrays_per_second", "stream_any_hit_mrays_per_second")
+        )
         stream = f"{sc:.2f} / {sa:.2f}" if sc and sa else "—"
-        print(f"| {mesh} ({d['triangles']:,} tris) | {d['kind']} | {d['threads']} "
-              f"| {c['glint']:.2f} / {c['embree']:.2f} ({c['ratio']:.2f}) | {a['glint']:.2f} / {a['embree']:.2f} ({a['ratio']:.2f}) "
-              f"| {cc['ratio']:.2f} | {stream} | {b['glint']:.3f} / {b['embree']:.3f} ({b['ratio']:.2f}) "
-              f"| {100 * d['agreement']['same_triangle_fraction']:.4f} % |")
+        print(
+            f"| {mesh} ({d['triangles']:,} tris) | {d['kind']} | {d['threads']} "
+            f"| {c['glint']:.2f} / {c['embree']:.2f} ({c['ratio']:.2f}) "
+            f"| {a['glint']:.2f} / {a['embree']:.2f} ({a['ratio']:.2f}) "
+            f"| {cc['ratio']:.2f} | {stream} "
+            f"| {b['glint']:.3f} / {b['embree']:.3f} ({b['ratio']:.2f}) "
+            f"| {100 * d['agreement']['same_triangle_fraction']:.4f} % |"
+        )
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="mode", required=True)
     e = sub.add_parser("embree")
     e.add_argument("mesh")

@@ -454,7 +454,7 @@ def light_shapes(
 def _mesh_file_has_normals(path: Path) -> bool:
     """Whether an OBJ or (ASCII header of a) PLY file carries per-vertex normals."""
     if path.suffix.lower() == ".obj":
-        with open(path, "r", errors="replace") as handle:
+        with open(path, errors="replace") as handle:
             return any(line.startswith("vn ") for line in handle)
     with open(path, "rb") as handle:
         for raw in handle:
@@ -585,8 +585,8 @@ def sensor_dict(
         raise SceneConversionError(f"render.filter: unknown filter {filter_name!r}")
     if filter_name != "box":
         warnings.append(
-            f"render.filter = {filter_name!r}: Mitsuba's {FILTERS[filter_name]} filter uses its own "
-            "default width, which may differ from glint's"
+            f"render.filter = {filter_name!r}: Mitsuba's {FILTERS[filter_name]} filter uses its "
+            "own default width, which may differ from glint's"
         )
     sensor: dict[str, Any] = {
         "type": "perspective",
