@@ -12,7 +12,7 @@
 //! Within a group a primitive is chosen by a CDF over area (`emit_sampling = "area"`) or over
 //! area × luminance of `ke` (`"power"`, the default: a constant `ke`'s luminance; a textured
 //! one's estimated at four points of each triangle, with a floor so that no primitive gets
-//! probability zero, see [`textured_power`]), then a point on
+//! probability zero, see `textured_power`), then a point on
 //! it uniformly by area (triangles by the square-root parametrisation, disks by the concentric
 //! map, spheres uniformly over the whole sphere). The pdf per unit area `p_i/A_i` is turned into
 //! a solid-angle estimate: the sample's irradiance per unit cosine is

@@ -4,7 +4,7 @@
 //! [`integrator`] shades what it hits in the [`scene`] (found through [`accel`] among the
 //! [`geometry`]), using [`material`]s, [`optics`] and [`light`]s; the [`film`] accumulates the
 //! results and [`image_io`] writes them. [`scene_file`] turns a TOML description into a scene;
-//! [`render`] drives it all over every core.
+//! [`render()`] drives it all over every core.
 //!
 //! An embedder needs only the items re-exported here: [`load_scene`] / [`parse_scene`] (or a
 //! [`SceneBuilder`]), [`render()`] with [`RenderOptions`], [`write_image`], and the error types

@@ -200,7 +200,7 @@ impl SampleStream {
     /// power-of-two number of samples; for stratified, a jittered grid of `count` cells shuffled
     /// afresh per sample; for independent, independent points. (Sobol indices are 32-bit:
     /// `samples·count` should stay below 2³².) Always inlined, so that the render path's AVX2
-    /// copies ([`crate::accel::kernels`]) take it in.
+    /// copies ([`mod@crate::accel::kernels`]) take it in.
     #[inline(always)]
     pub fn next_2d_set(&mut self, count: u32) -> SampleSet2d {
         let key = self.take_dimension();

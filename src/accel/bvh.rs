@@ -135,7 +135,7 @@ impl Bvh {
         self.any_hit_packet_with::<Portable>(rays, t_max, lanes, occludes)
     }
 
-    /// The closest-hit query for a packet of rays ([`super::packet_closest`]):
+    /// The closest-hit query for a packet of rays (`accel::packet_closest`):
     /// `intersect(primitive, lanes, closest)` tests the primitive for the lanes among `lanes` and
     /// lowers `closest[i]` to lane `i`'s hit where it is nearer (lane `i` is `rays[i]`, whose
     /// `t_max` is `closest[i]` on entry). Every lane ends exactly as [`Bvh::closest_hit`] on its

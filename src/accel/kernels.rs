@@ -4,7 +4,7 @@
 //! kernels), which give the same bits.
 //!
 //! The render path around the kernels (packet traversal and hit records, shading, light sampling,
-//! the lockstep bounces) is compiled twice as well ([`avx2_twin`]): for AVX2 and FMA, run with the
+//! the lockstep bounces) is compiled twice as well (`avx2_twin!`): for AVX2 and FMA, run with the
 //! AVX2 kernels, and for the baseline CPU, run with the portable ones. The binary still runs on
 //! any x86-64 CPU, and where the CPU has AVX2 the whole path gains what building for it would
 //! give (three-operand instructions, the kernels inlined into their callers).

@@ -4,9 +4,9 @@
 //! The rays of a packet are a shading point's light samples, so they start together and mostly
 //! enter the same nodes; the packet walks the tree once, carrying the set of rays (lanes) that
 //! enter each subtree, and leaves see that set at once. Each lane meets each node through the
-//! same slab kernel as a single ray ([`NodeKernels::hit_children`], AVX2 or portable, same bits),
+//! same slab kernel as a single ray (`NodeKernels::hit_children`, AVX2 or portable, same bits),
 //! and the children a lane enters are exactly those its single-ray traversal
-//! ([`super::wide::traverse`] with `ANY_HIT`) would visit: there, `t_max` never shrinks before
+//! (`wide::traverse` with `ANY_HIT`) would visit: there, `t_max` never shrinks before
 //! the first hit, so a child is visited when the slab test passes and either its entry distance
 //! is within `t_max` (the check made when a pushed child is popped) or it is the nearest entered
 //! child (taken at once, without that check). A ray is blocked by a leaf it visits, in any

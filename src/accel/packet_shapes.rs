@@ -9,7 +9,7 @@
 //! kernels repeat those tests operation for operation on eight lanes (same order, no fused
 //! multiply-add, ordered comparisons negated where the scalar code returns early, so NaNs go the
 //! same way), and an edge function that rounds to zero is redone in `f64` for that lane, as the
-//! watertight test does. The per-ray constants of the watertight test ([`RayShear`]) are made once
+//! watertight test does. The per-ray constants of the watertight test (`RayShear`) are made once
 //! per packet, when its first quad or triangle is met, instead of once per shape test.
 
 use super::packet::{for_each_lane as each, PACKET};

@@ -167,7 +167,7 @@ impl Shape {
 /// operations on the products, so `γ(7)·Σ|bᵢ·pᵢ|` per component. The barycentrics' own errors move
 /// the point within the triangle's plane, not off it, and need no bound for offsetting. Used by
 /// single triangles, quads (two triangles) and meshes. Always inlined, so that the render
-/// path's AVX2 copies ([`crate::accel::kernels`]) take it in.
+/// path's AVX2 copies ([`mod@crate::accel::kernels`]) take it in.
 #[inline(always)]
 pub fn barycentric_point_error(p: [Vec3; 3], b: [f32; 3]) -> Vec3 {
     ((p[0] * b[0]).abs() + (p[1] * b[1]).abs() + (p[2] * b[2]).abs()) * gamma(7)

@@ -62,8 +62,8 @@ impl Quad {
     }
 
     /// Surface details; the point is rebuilt from the barycentrics of the half that was hit.
-    /// Always inlined, so that the render path's AVX2 copies ([`crate::accel::kernels`]) take it
-    /// in.
+    /// Always inlined, so that the render path's AVX2 copies ([`mod@crate::accel::kernels`])
+    /// take it in.
     #[inline(always)]
     pub fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let (s, t) = (hit.uv.x, hit.uv.y);

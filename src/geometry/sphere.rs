@@ -52,8 +52,8 @@ impl Sphere {
 
     /// Surface details at a hit; the texture coordinates (an `atan2` and an `acos`, a noticeable
     /// share of a render's time) are computed only with `with_uv`, and are zero otherwise.
-    /// Always inlined, so that the render path's AVX2 copies ([`crate::accel::kernels`]) take it
-    /// in.
+    /// Always inlined, so that the render path's AVX2 copies ([`mod@crate::accel::kernels`])
+    /// take it in.
     #[inline(always)]
     pub fn surface_with(&self, ray: &Ray, hit: &ShapeHit, with_uv: bool) -> SurfaceHit {
         let raw = ray.at(hit.t);

@@ -5,7 +5,7 @@ use super::LoadedMesh;
 use crate::geometry::TriangleMesh;
 
 /// Which materials an OBJ file's faces use, as its `mtllib` and `usemtl` statements say; the
-/// libraries themselves are read by [`mtl`] when a scene wants the materials.
+/// libraries themselves are read by [`super::mtl`] when a scene wants the materials.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct MaterialUse {
     /// `mtllib` file names as written (relative to the OBJ file's folder), with their line.

@@ -171,7 +171,7 @@ impl Scene {
     crate::accel::kernels::avx2_twin! {
     /// [`Scene::intersect_packet`] written into `hits`, every lane of it: the renderer's form,
     /// which keeps the eight hits (about a kilobyte) where the caller holds them instead of
-    /// copying them out. Runs its AVX2 copy where the scene does ([`crate::accel::kernels`]).
+    /// copying them out. Runs its AVX2 copy where the scene does ([`mod@crate::accel::kernels`]).
     pub fn intersect_packet_into<'s>(
         &'s self,
         rays: &[Ray; PACKET],

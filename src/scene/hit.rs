@@ -243,7 +243,7 @@ impl<'a> Hit<'a> {
 
     /// [`Hit::surface`], computing texture coordinates only if `with_uv` (see
     /// [`Shape::surface_with`]). Always inlined, so that the render path's AVX2 copies
-    /// ([`crate::accel::kernels`]) take it in.
+    /// ([`mod@crate::accel::kernels`]) take it in.
     #[inline(always)]
     pub fn surface_with(&self, with_uv: bool) -> SurfaceHit {
         if self.frame.len == 0 {

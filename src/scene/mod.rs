@@ -87,7 +87,7 @@ impl Scene {
         self.top.motion(index)
     }
 
-    /// True when the render path runs its AVX2 copies ([`crate::accel::kernels`]): the kernel
+    /// True when the render path runs its AVX2 copies ([`mod@crate::accel::kernels`]): the kernel
     /// choice made when the scene's top-level BVH was built.
     #[inline]
     pub fn uses_avx2(&self) -> bool {

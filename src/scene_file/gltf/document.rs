@@ -354,7 +354,7 @@ pub fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
 }
 
 /// The file a non-`data:` URI names, relative to `base` (the .gltf's folder): percent-decoded,
-/// URLs refused. Shared with [`crate::scene_file::references`], so that the files a farm ships
+/// URLs refused. Shared with `scene_file::references`, so that the files a farm ships
 /// are exactly the ones the importer reads.
 pub fn uri_file(base: &Path, uri: &str) -> Result<std::path::PathBuf, String> {
     if uri.contains("://") {

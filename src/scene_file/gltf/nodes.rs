@@ -5,8 +5,8 @@
 //!
 //! glTF nodes form a tree (a node has at most one parent), so a nested glint group per node
 //! would share nothing and only deepen every ray's traversal; the hierarchy is therefore
-//! composed into world transforms here and the instances sit side by side in one group, the
-//! geometry returned as [`super::Imported::root`].
+//! composed into world transforms here, and the instances, side by side, are returned as
+//! [`super::Imported::instances`].
 
 use std::collections::{BTreeMap, HashMap};
 
