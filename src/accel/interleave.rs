@@ -15,7 +15,9 @@
 //! for bit; only the order in which different rays' visits interleave changes.
 
 use super::build::MAX_DEPTH;
-use super::wide::{stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
+use super::wide::{
+    prefetch_child, stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH,
+};
 use crate::math::Ray;
 use std::mem::MaybeUninit;
 
@@ -117,7 +119,7 @@ impl Walk {
                     unsafe { stack[self.top].assume_init() as u32 }
                 };
                 self.reference = next;
-                Self::prefetch::<K>(nodes, next, &prefetch_leaf);
+                prefetch_child::<K>(nodes, next, &prefetch_leaf);
                 return Step::Continue;
             }
         } else if let Some(t) = visit_leaf(reference, self.closest) {
@@ -133,20 +135,10 @@ impl Walk {
             let item = unsafe { stack[self.top].assume_init() };
             if f32::from_bits((item >> 32) as u32) <= self.closest {
                 self.reference = item as u32;
-                Self::prefetch::<K>(nodes, self.reference, &prefetch_leaf);
+                prefetch_child::<K>(nodes, self.reference, &prefetch_leaf);
                 return Step::Continue;
             }
         }
         Step::Done
-    }
-
-    #[inline(always)]
-    fn prefetch<K: NodeKernels>(nodes: &[WideNode], reference: u32, prefetch_leaf: &impl Fn(u32)) {
-        if reference & LEAF_BIT == 0 {
-            let address = nodes.as_ptr().wrapping_add(reference as usize) as *const u8;
-            K::prefetch(address, std::mem::size_of::<WideNode>());
-        } else {
-            prefetch_leaf(reference);
-        }
     }
 }

@@ -16,33 +16,42 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// Hints that the `bytes` at `address` will be read soon, one `prefetcht0` per cache line (SSE,
-/// so on every x86-64 CPU; a no-op elsewhere). The address need not be valid: a prefetch never
-/// faults, and changes nothing but when the memory arrives.
+/// Hints that the `count` items from `first` on will be read soon: one `prefetcht0` per cache
+/// line they touch (SSE, so on every x86-64 CPU; a no-op elsewhere). The pointer need not be
+/// valid: a prefetch never faults, and changes nothing but when the memory arrives.
 #[inline(always)]
-pub(crate) fn prefetch_lines(address: *const u8, bytes: usize) {
+pub(crate) fn prefetch_items<T>(first: *const T, count: usize) {
+    // Items aligned to whole lines start on one, so the compiler knows how many lines there are
+    // (four straight prefetches for a node) instead of counting them per call.
+    let skew = if std::mem::align_of::<T>() >= 64 {
+        0
+    } else {
+        first as usize & 63
+    };
+    let lines = lines_touched(skew, count * std::mem::size_of::<T>());
+    let first_line = (first as *const u8).wrapping_sub(skew);
     #[cfg(target_arch = "x86_64")]
-    for line in line_offsets(address as usize, bytes) {
+    for line in 0..lines {
         // SAFETY: prefetching is a hint that never faults, whatever the address.
         unsafe {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(line) as *const i8);
+            _mm_prefetch::<_MM_HINT_T0>(first_line.wrapping_add(64 * line) as *const i8);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (address, bytes);
+    let _ = (first_line, lines);
 }
 
-/// Offsets from `address` that fall in each 64-byte cache line of the `bytes` there, one per
-/// line, from the line of the first byte to that of the last: a run that does not start on a line
-/// boundary can span one line more than `bytes / 64` rounded up.
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+/// How many 64-byte cache lines `bytes` bytes touch when they start `skew` bytes into a line: a
+/// run that does not start on a line boundary can span one line more than `bytes / 64` rounded
+/// up.
 #[inline(always)]
-fn line_offsets(address: usize, bytes: usize) -> impl Iterator<Item = usize> {
-    let skew = address & 63;
-    (0..skew + bytes)
-        .step_by(64)
-        .map(move |offset| offset.wrapping_sub(skew))
+fn lines_touched(skew: usize, bytes: usize) -> usize {
+    if bytes == 0 {
+        0
+    } else {
+        (skew + bytes).div_ceil(64)
+    }
 }
 
 /// The environment variable that selects the kernels.
@@ -209,24 +218,18 @@ pub fn active_kernels() -> &'static str {
 
 #[cfg(test)]
 mod tests {
-    use super::line_offsets;
-
-    /// The lines each offset falls in, for a run at `address`.
-    fn lines(address: usize, bytes: usize) -> Vec<usize> {
-        line_offsets(address, bytes)
-            .map(|offset| address.wrapping_add(offset) / 64)
-            .collect()
-    }
+    use super::lines_touched;
 
     #[test]
     fn prefetches_cover_every_line_of_a_run_once() {
         // A node: 256 bytes on a line boundary is four lines.
-        assert_eq!(lines(4096, 256), [64, 65, 66, 67]);
+        assert_eq!(lines_touched(0, 256), 4);
         // Two triangle packs (320 bytes) starting half way into a line touch six lines, not five.
-        assert_eq!(lines(4096 + 32, 320), [64, 65, 66, 67, 68, 69]);
+        assert_eq!(lines_touched(32, 320), 6);
         // One pack (160 bytes) at the same place: three lines, the last holding bytes 128..192.
-        assert_eq!(lines(4096 + 32, 160), [64, 65, 66]);
-        // One byte is one line, wherever it is.
-        assert_eq!(lines(4096 + 63, 1), [64]);
+        assert_eq!(lines_touched(32, 160), 3);
+        // One byte is one line, wherever it is; nothing is no line.
+        assert_eq!(lines_touched(63, 1), 1);
+        assert_eq!(lines_touched(32, 0), 0);
     }
 }

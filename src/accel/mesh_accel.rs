@@ -441,8 +441,7 @@ impl MeshAccel {
     #[inline(always)]
     fn prefetch_leaf<K: NodeKernels>(&self, reference: u32) {
         let range = leaf_range(reference);
-        let pack = self.packs.as_ptr().wrapping_add(range.start) as *const u8;
-        K::prefetch(pack, range.len() * std::mem::size_of::<TrianglePack>());
+        K::prefetch(self.packs.as_ptr().wrapping_add(range.start), range.len());
     }
 
     #[inline(always)]

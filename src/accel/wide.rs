@@ -228,10 +228,10 @@ pub(super) trait NodeKernels {
     ) -> u32 {
         Self::hit_children_within(node, ray, t_max, entry).0
     }
-    /// Hints that the `bytes` at `address` will be read soon (a no-op where there is no such hint).
-    /// The address need not be valid: a prefetch never faults.
+    /// Hints that the `count` items from `first` on will be read soon (a no-op where there is no
+    /// such hint). The pointer need not be valid: a prefetch never faults.
     #[inline(always)]
-    fn prefetch(_address: *const u8, _bytes: usize) {}
+    fn prefetch<T>(_first: *const T, _count: usize) {}
 }
 
 /// The array formulation, for any target.
@@ -275,8 +275,8 @@ pub(super) mod avx2 {
         }
 
         #[inline(always)]
-        fn prefetch(address: *const u8, bytes: usize) {
-            crate::accel::kernels::prefetch_lines(address, bytes);
+        fn prefetch<T>(first: *const T, count: usize) {
+            crate::accel::kernels::prefetch_items(first, count);
         }
     }
 
@@ -343,6 +343,20 @@ pub(super) fn nearest_slot(node: &WideNode, mask: u32, entry: &[f32; WIDTH]) -> 
     best_slot
 }
 
+/// Asks for the memory of `reference`: its node, or its leaf's items through `prefetch_leaf`.
+#[inline(always)]
+pub(super) fn prefetch_child<K: NodeKernels>(
+    nodes: &[WideNode],
+    reference: u32,
+    prefetch_leaf: &impl Fn(u32),
+) {
+    if reference & LEAF_BIT == 0 {
+        K::prefetch(nodes.as_ptr().wrapping_add(reference as usize), 1);
+    } else {
+        prefetch_leaf(reference);
+    }
+}
+
 /// Near-child-first traversal of `nodes` from the root.
 ///
 /// `visit_leaf(reference, t_max)` tests the items of a leaf and returns the distance of the
@@ -387,12 +401,7 @@ pub(super) fn traverse<K: NodeKernels, const ANY_HIT: bool>(
                     remaining &= remaining - 1;
                     let child = node.children[lane];
                     let item = stack_entry(entry[lane], child);
-                    if child & LEAF_BIT == 0 {
-                        let address = nodes.as_ptr().wrapping_add(child as usize) as *const u8;
-                        K::prefetch(address, std::mem::size_of::<WideNode>());
-                    } else {
-                        prefetch_leaf(child);
-                    }
+                    prefetch_child::<K>(nodes, child, &prefetch_leaf);
                     let mut slot = top;
                     // SAFETY: slots base..top were written in this loop.
                     while slot > base && unsafe { stack[slot - 1].assume_init() } < item {

@@ -136,10 +136,10 @@ impl TriangleMesh {
     }
 }
 
-/// Hints that `item` will be read soon ([`crate::accel::kernels::prefetch_lines`]).
+/// Hints that `item` will be read soon ([`crate::accel::kernels::prefetch_items`]).
 #[inline(always)]
 fn prefetch<T>(item: &T) {
-    crate::accel::kernels::prefetch_lines(item as *const T as *const u8, 1);
+    crate::accel::kernels::prefetch_items(item, 1);
 }
 
 /// A unit vector perpendicular to `n`, chosen deterministically (for tangents that the texture
