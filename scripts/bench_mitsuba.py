@@ -45,10 +45,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-# a bare sys.path call, so that the import below still counts as at the top of the file (E402)
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import mitsuba_scene  # found through the sys.path entry above
+import mitsuba_scene  # beside this script, whose folder Python puts first on sys.path
 
 SCRIPT_DIR = Path(__file__).resolve().parent
 
