@@ -88,6 +88,11 @@ pub struct BenchReport {
     pub hit_fraction: f64,
     /// Bytes of the acceleration structure (nodes and triangle packs).
     pub bvh_bytes: usize,
+    /// Node tests per ray the surface-area heuristic expects of the tree
+    /// ([`MeshAccel::expected_tests`]): a measure of build quality that does not drift.
+    pub expected_node_tests: f64,
+    /// Triangle-pack tests per ray it expects.
+    pub expected_pack_tests: f64,
     /// Seed of the ray set.
     pub seed: u64,
     /// Which traversal kernels ran: `"avx2"` or `"portable"`.
@@ -320,6 +325,7 @@ pub fn run_detailed(mesh: &TriangleMesh, options: &BenchOptions) -> BenchOutcome
         let hit_count = hits.iter().filter(|h| h.is_some()).count();
         debug_assert_eq!(hit_count, occluded.iter().filter(|&&o| o).count());
         let mrays = |seconds: f64| rays.len() as f64 / seconds.max(1e-12) * 1e-6;
+        let expected = accel.expected_tests();
         let report = BenchReport {
             triangles: mesh.triangles.len(),
             build_seconds: median(build_times),
@@ -330,6 +336,8 @@ pub fn run_detailed(mesh: &TriangleMesh, options: &BenchOptions) -> BenchOutcome
             kind: options.kind,
             hit_fraction: hit_count as f64 / rays.len().max(1) as f64,
             bvh_bytes: accel.memory_bytes(),
+            expected_node_tests: expected.node_tests,
+            expected_pack_tests: expected.pack_tests,
             seed: options.seed,
             kernels: accel.kernels(),
             closest_hit_cpu_mrays_per_second: closest_cpu.map(|c| mrays(c) * threads as f64),
@@ -589,9 +597,13 @@ mod tests {
             "any_hit_mrays_per_second",
             "stream_closest_hit_mrays_per_second",
             "stream_any_hit_mrays_per_second",
+            "expected_node_tests",
+            "expected_pack_tests",
         ] {
             assert!(json.get(key).is_some(), "{key}");
         }
+        // 2,048 triangles need nodes below the root (one node names at most 8 leaves of 8)
+        assert!(report.expected_node_tests > 1.0 && report.expected_pack_tests > 0.0);
         assert_eq!(json["kind"], "coherent");
     }
 }

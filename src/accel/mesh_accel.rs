@@ -81,6 +81,15 @@ struct TrianglePack {
     triangles: [u32; PACK],
 }
 
+/// What [`MeshAccel::expected_tests`] reports: the surface-area heuristic's expected tests per ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExpectedTests {
+    /// Wide-node tests (eight boxes each), the root's included.
+    pub node_tests: f64,
+    /// Triangle-pack tests (four triangles each).
+    pub pack_tests: f64,
+}
+
 /// The acceleration structure of one triangle mesh: an 8-wide SAH BVH with the triangles copied into
 /// packs in leaf order. It does not borrow the mesh; hits name triangles by their index in it.
 #[derive(Clone, Debug)]
@@ -379,6 +388,34 @@ impl MeshAccel {
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<WideNode>()
             + self.packs.len() * std::mem::size_of::<TrianglePack>()
+    }
+
+    /// The tree's quality as the surface-area heuristic measures it: how many node tests and
+    /// triangle-pack tests a ray costs on average, for rays whose lines are spread uniformly over
+    /// those that meet the root box (such a line meets a box inside it with the probability of
+    /// their surface areas' ratio). No ray stops early here, so real rays, which end at their
+    /// first hit or `t_max`, do fewer. Deterministic, unlike timings: a way to compare builds.
+    pub fn expected_tests(&self) -> ExpectedTests {
+        let root = self.bounds.surface_area() as f64;
+        let mut expected = ExpectedTests {
+            node_tests: if self.nodes.is_empty() { 0.0 } else { 1.0 },
+            pack_tests: 0.0,
+        };
+        if !root.is_finite() || root <= 0.0 {
+            return expected;
+        }
+        for node in self.nodes.iter() {
+            for slot in (0..wide::WIDTH).filter(|&slot| node.is_used(slot)) {
+                let share = node.child_bounds(slot).surface_area() as f64 / root;
+                let child = node.children[slot];
+                if child & wide::LEAF_BIT == 0 {
+                    expected.node_tests += share;
+                } else {
+                    expected.pack_tests += share * leaf_range(child).len() as f64;
+                }
+            }
+        }
+        expected
     }
 
     /// Number of triangles of the mesh this was built from (including any left out as non-finite).

@@ -28,7 +28,9 @@ pub use bvh::{Bvh, LEAF_SIZE};
 pub use kernels::{active_kernels, kernels, set_kernels, Kernels, KERNELS_VARIABLE};
 #[cfg(test)]
 pub(crate) use mesh_accel::FORCE_STREAMS;
-pub use mesh_accel::{MeshAccel, TriangleHit, MESH_BUILD_OPTIONS, STREAM_MIN_BYTES, STREAM_WALKS};
+pub use mesh_accel::{
+    ExpectedTests, MeshAccel, TriangleHit, MESH_BUILD_OPTIONS, STREAM_MIN_BYTES, STREAM_WALKS,
+};
 pub(crate) use packet::for_each_lane;
 pub use packet::PACKET;
 pub use packet_shapes::PacketRays;

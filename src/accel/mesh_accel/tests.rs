@@ -461,3 +461,52 @@ fn parallel_packing_matches_the_serial_packing_byte_for_byte() {
         }
     }
 }
+
+/// Two unit right triangles ten apart on x, in the z = 0 plane.
+fn two_far_triangles() -> TriangleMesh {
+    TriangleMesh {
+        positions: vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(11.0, 0.0, 0.0),
+            Vec3::new(10.0, 1.0, 0.0),
+        ],
+        triangles: vec![[0, 1, 2], [3, 4, 5]],
+        ..Default::default()
+    }
+}
+
+#[test]
+fn expected_tests_are_the_surface_area_ratios() {
+    let mesh = two_far_triangles();
+    // One leaf holding both (a node costing a hundred triangle tests is never worth it): the
+    // root is tested, and its one pack, with the root's own box.
+    let together = BuildOptions {
+        max_leaf_size: 8,
+        traversal_cost: 100.0,
+        ..PRESETS[1]
+    };
+    let one_leaf = MeshAccel::build_with(&mesh, &together).expected_tests();
+    assert_eq!(one_leaf.node_tests, 1.0);
+    assert_eq!(one_leaf.pack_tests, 1.0);
+    // One leaf each: a flat 1×1 box has area 2, the root box (11×1×0) area 22, so a ray meets
+    // each leaf with probability 2/22.
+    let apart = MeshAccel::build_with(&mesh, &PRESETS[1]).expected_tests();
+    assert_eq!(apart.node_tests, 1.0);
+    assert!((apart.pack_tests - 4.0 / 22.0).abs() < 1e-12, "{apart:?}");
+    // No mesh, no tests.
+    let empty = MeshAccel::build(&TriangleMesh::default()).expected_tests();
+    assert_eq!((empty.node_tests, empty.pack_tests), (0.0, 0.0));
+}
+
+#[test]
+fn expected_tests_grow_with_the_tree() {
+    let mut rng = TestRng::new(5);
+    let small = MeshAccel::build(&triangle_soup(&mut rng, 50, 0.1)).expected_tests();
+    let large = MeshAccel::build(&triangle_soup(&mut rng, 20_000, 0.02)).expected_tests();
+    // a deeper tree costs more node tests, every level at least the root's one
+    assert!(small.node_tests >= 1.0 && large.node_tests > small.node_tests + 1.0);
+    assert!(large.pack_tests > 0.0);
+}
