@@ -16,7 +16,8 @@
 
 use super::build::MAX_DEPTH;
 use super::wide::{
-    prefetch_child, stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH,
+    prefetch_child, stack_entry, EntryDistances, NodeKernels, TraversalRay, WideNode, LEAF_BIT,
+    WIDTH,
 };
 use crate::math::Ray;
 use std::mem::MaybeUninit;
@@ -89,7 +90,7 @@ impl Walk {
         let reference = self.reference;
         if reference & LEAF_BIT == 0 {
             let node = &nodes[reference as usize];
-            let mut entry = [0.0f32; WIDTH];
+            let mut entry = EntryDistances::default();
             let mask =
                 K::hit_children(node, &self.ray, self.closest, &mut entry) & node.used_mask();
             if mask != 0 {

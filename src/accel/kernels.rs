@@ -42,6 +42,31 @@ pub(crate) fn prefetch_items<T>(first: *const T, count: usize) {
     let _ = (first_line, lines);
 }
 
+/// A value that a vector kernel stores in one piece and its caller reads back in parts (an 8-lane
+/// result read lane by lane), aligned to 32 bytes so that the store never straddles a cache line.
+/// A load cannot take its value from an earlier store that was split across two lines: it waits
+/// until the store reaches the cache. Left at the alignment of its lanes (4 bytes), such an array
+/// lands wherever the caller's stack frame puts it, and a change far away (a new field in a
+/// caller) made one in four placements slow: mesh traversal ran 25-30% slower on coherent rays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct VectorSpill<T>(pub(crate) T);
+
+impl<T> std::ops::Deref for VectorSpill<T> {
+    type Target = T;
+    #[inline(always)]
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T> std::ops::DerefMut for VectorSpill<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut T {
+        &mut self.0
+    }
+}
+
 /// How many 64-byte cache lines `bytes` bytes touch when they start `skew` bytes into a line: a
 /// run that does not start on a line boundary can span one line more than `bytes / 64` rounded
 /// up.
@@ -218,7 +243,22 @@ pub fn active_kernels() -> &'static str {
 
 #[cfg(test)]
 mod tests {
-    use super::lines_touched;
+    use super::{lines_touched, VectorSpill};
+
+    #[test]
+    fn a_vector_spill_never_straddles_a_cache_line() {
+        // an 8-lane store into it stays within one 64-byte line wherever the value lands
+        assert_eq!(std::mem::align_of::<VectorSpill<[f32; 8]>>(), 32);
+        let spills = [VectorSpill([0.0f32; 8]); 3];
+        let lonely = VectorSpill([[1.0f32; 8]; 3]);
+        for address in spills
+            .iter()
+            .map(|s| s.as_ptr() as usize)
+            .chain(lonely.iter().map(|lanes| lanes.as_ptr() as usize))
+        {
+            assert!(address % 64 + 32 <= 64, "{address:#x}");
+        }
+    }
 
     #[test]
     fn prefetches_cover_every_line_of_a_run_once() {

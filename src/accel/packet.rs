@@ -14,7 +14,9 @@
 //! soon as they are blocked.
 
 use super::build::MAX_DEPTH;
-use super::wide::{nearest_slot, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
+use super::wide::{
+    nearest_slot, EntryDistances, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH,
+};
 use crate::math::Ray;
 use std::mem::MaybeUninit;
 
@@ -39,7 +41,7 @@ const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH + 1;
 /// only): `mask`, those entered, and `within`, those entered within `t_max`; or else the nearest
 /// one entered (ties broken by the child reference, as the sorted stack breaks them).
 #[inline(always)]
-fn visited_children(node: &WideNode, mask: u32, within: u32, entry: &[f32; WIDTH]) -> u32 {
+fn visited_children(node: &WideNode, mask: u32, within: u32, entry: &EntryDistances) -> u32 {
     if within != 0 || mask == 0 {
         return within;
     }
@@ -79,7 +81,7 @@ pub(super) fn any_hit<K: NodeKernels>(
     let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
     let mut top = 0usize;
     let mut item = (lanes as u64) << 32;
-    let mut entry = [0.0f32; WIDTH];
+    let mut entry = EntryDistances::default();
     loop {
         let reference = item as u32;
         let active = (item >> 32) as u32 & live;

@@ -16,7 +16,9 @@
 
 use super::build::MAX_DEPTH;
 use super::packet::{for_each_lane as each, PACKET};
-use super::wide::{stack_entry, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH};
+use super::wide::{
+    stack_entry, EntryDistances, NodeKernels, TraversalRay, WideNode, LEAF_BIT, WIDTH,
+};
 use crate::math::Ray;
 use std::mem::MaybeUninit;
 
@@ -113,7 +115,7 @@ fn next_leaf<K: NodeKernels>(
         Some(reference) => reference,
         None => pop(stack, top)?,
     };
-    let mut entry = [0.0f32; WIDTH];
+    let mut entry = EntryDistances::default();
     loop {
         if reference & LEAF_BIT != 0 {
             return Some(reference);

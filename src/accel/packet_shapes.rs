@@ -311,6 +311,7 @@ distance_shape!(Plane, plane_hits);
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
+    use crate::accel::kernels::VectorSpill;
     use std::arch::x86_64::*;
 
     const SIGN: i32 = i32::MIN;
@@ -411,7 +412,7 @@ mod avx2 {
         let (hit, t) = shape.hits_avx2(rays, t_max);
         let hit = hit & lanes;
         if hit != 0 {
-            let mut ts = [0.0f32; PACKET];
+            let mut ts = VectorSpill([0.0f32; PACKET]);
             _mm256_storeu_ps(ts.as_mut_ptr(), t);
             each(hit, |lane| {
                 hits[lane] = ShapeHit {
@@ -613,9 +614,9 @@ mod avx2 {
         /// The hit's `(t, u, v)` planes, as [`super::super::watertight::intersect_sheared`]
         /// divides them out.
         #[inline(always)]
-        unsafe fn finish(&self) -> [[f32; PACKET]; 3] {
+        unsafe fn finish(&self) -> VectorSpill<[[f32; PACKET]; 3]> {
             let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), self.det);
-            let mut out = [[0.0f32; PACKET]; 3];
+            let mut out = VectorSpill([[0.0f32; PACKET]; 3]);
             _mm256_storeu_ps(out[0].as_mut_ptr(), _mm256_div_ps(self.t_scaled, self.det));
             _mm256_storeu_ps(out[1].as_mut_ptr(), _mm256_mul_ps(self.v, inv_det));
             _mm256_storeu_ps(out[2].as_mut_ptr(), _mm256_mul_ps(self.w, inv_det));
@@ -636,7 +637,8 @@ mod avx2 {
         let (c, c1, c12) = (vertex(shear, c), vertex(shear, c1), vertex(shear, c12));
         let first = sheared(shear, [c, c1, c12], t_max, lanes);
         if first.lanes != 0 {
-            let [t, u, v] = first.finish();
+            let out = first.finish();
+            let [t, u, v] = &out.0;
             // point = c + (u + v)·e1 + v·e2
             each(first.lanes, |lane| {
                 hits[lane] = ShapeHit {
@@ -652,7 +654,8 @@ mod avx2 {
         }
         let second = sheared(shear, [c, c12, vertex(shear, c2)], t_max, rest);
         if second.lanes != 0 {
-            let [t, u, v] = second.finish();
+            let out = second.finish();
+            let [t, u, v] = &out.0;
             // point = c + u·e1 + (u + v)·e2
             each(second.lanes, |lane| {
                 hits[lane] = ShapeHit {

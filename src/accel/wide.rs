@@ -8,6 +8,7 @@
 //! entered leaf reference to a closure (triangle packs for meshes, objects for the scene levels).
 
 use super::build::{BinaryTree, MAX_DEPTH};
+use super::kernels::VectorSpill;
 use super::Aabb;
 use crate::math::Ray;
 use std::mem::MaybeUninit;
@@ -175,7 +176,7 @@ fn hit_children_within(
     node: &WideNode,
     ray: &TraversalRay,
     t_max: f32,
-    entry: &mut [f32; WIDTH],
+    entry: &mut EntryDistances,
 ) -> (u32, u32) {
     let mut near = [[0.0f32; WIDTH]; 3];
     let mut far = [[0.0f32; WIDTH]; 3];
@@ -215,7 +216,7 @@ pub(super) trait NodeKernels {
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
-        entry: &mut [f32; WIDTH],
+        entry: &mut EntryDistances,
     ) -> (u32, u32);
     /// The mask of children entered of [`NodeKernels::hit_children_within`] (the other mask's
     /// compare is dead code once this inlines, and is dropped).
@@ -224,7 +225,7 @@ pub(super) trait NodeKernels {
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
-        entry: &mut [f32; WIDTH],
+        entry: &mut EntryDistances,
     ) -> u32 {
         Self::hit_children_within(node, ray, t_max, entry).0
     }
@@ -243,7 +244,7 @@ impl NodeKernels for Portable {
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
-        entry: &mut [f32; WIDTH],
+        entry: &mut EntryDistances,
     ) -> (u32, u32) {
         hit_children_within(node, ray, t_max, entry)
     }
@@ -268,7 +269,7 @@ pub(super) mod avx2 {
             node: &WideNode,
             ray: &TraversalRay,
             t_max: f32,
-            entry: &mut [f32; WIDTH],
+            entry: &mut EntryDistances,
         ) -> (u32, u32) {
             // SAFETY: `Avx2` kernels are only reached through functions that require AVX2.
             unsafe { hit_children_avx2(node, ray, t_max, entry) }
@@ -286,7 +287,7 @@ pub(super) mod avx2 {
         node: &WideNode,
         ray: &TraversalRay,
         t_max: f32,
-        entry: &mut [f32; WIDTH],
+        entry: &mut EntryDistances,
     ) -> (u32, u32) {
         let plane = |k: usize| _mm256_loadu_ps(node.planes[k].as_ptr());
         let distance = |k: usize, axis: usize| {
@@ -319,6 +320,11 @@ pub(super) mod avx2 {
     }
 }
 
+/// The entry distances of a node's children, as the slab test writes them (one 8-lane store) and
+/// traversal reads them back lane by lane: aligned (see [`VectorSpill`]), so where they fall no
+/// longer depends on the caller's stack frame.
+pub(super) type EntryDistances = VectorSpill<[f32; WIDTH]>;
+
 /// A stack entry: entry distance in the high half (non-negative floats order like their bits), the
 /// child reference in the low half, so sorting entries sorts by distance.
 #[inline(always)]
@@ -329,7 +335,7 @@ pub(super) fn stack_entry(distance: f32, reference: u32) -> u64 {
 /// The slot of the child the sorted stack puts on top among the entered children `mask` (not
 /// empty): the smallest entry distance, ties broken by the smaller child reference.
 #[inline(never)]
-pub(super) fn nearest_slot(node: &WideNode, mask: u32, entry: &[f32; WIDTH]) -> usize {
+pub(super) fn nearest_slot(node: &WideNode, mask: u32, entry: &EntryDistances) -> usize {
     let (mut best, mut best_slot) = (u64::MAX, 0);
     let mut bits = mask;
     while bits != 0 {
@@ -381,7 +387,7 @@ pub(super) fn traverse<K: NodeKernels, const ANY_HIT: bool>(
     let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
     let mut top = 0usize;
     let mut reference = 0u32;
-    let mut entry = [0.0f32; WIDTH];
+    let mut entry = VectorSpill([0.0; WIDTH]);
     'visit: loop {
         if reference & LEAF_BIT == 0 {
             let node = &nodes[reference as usize];
