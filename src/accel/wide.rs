@@ -387,7 +387,7 @@ pub(super) fn traverse<K: NodeKernels, const ANY_HIT: bool>(
     let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
     let mut top = 0usize;
     let mut reference = 0u32;
-    let mut entry = VectorSpill([0.0; WIDTH]);
+    let mut entry = EntryDistances::default();
     'visit: loop {
         if reference & LEAF_BIT == 0 {
             let node = &nodes[reference as usize];
