@@ -75,6 +75,13 @@ def load_hits(path):
     return records["t"], records["triangle"]
 
 
+def mesh_scene(positions, indices):
+    """An Embree scene holding one triangle mesh; its first `run` commits it (the build)."""
+    scene = rtcore_scene.EmbreeScene()
+    mesh_construction.TriangleMesh(scene, positions, indices)
+    return scene
+
+
 def timed(call):
     wall, cpu = time.perf_counter(), time.process_time()
     result = call()
@@ -108,8 +115,7 @@ def trace(scene, origins, directions, query, threads):
 def embree(mesh_path, rays_path, hits_path=None, threads=1, repeat=3):
     positions, indices = load_mesh(mesh_path)
     origins, directions = load_rays(rays_path)
-    scene = rtcore_scene.EmbreeScene()
-    mesh_construction.TriangleMesh(scene, positions, indices)
+    scene = mesh_scene(positions, indices)
     one_o, one_d = origins[:1], directions[:1]
     build_wall, build_cpu, _ = timed(lambda: scene.run(one_o, one_d))
     single = statistics.median(timed(lambda: scene.run(one_o, one_d))[0] for _ in range(5))

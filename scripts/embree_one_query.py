@@ -11,18 +11,14 @@ the build. The query is INTERSECT (rtcIntersect1) or OCCLUDED (rtcOccluded1).
 
 import sys
 
-import embreex.mesh_construction as mesh_construction
-import embreex.rtcore_scene as rtcore_scene
-
-from embree_bench import load_mesh, load_rays
+from embree_bench import load_mesh, load_rays, mesh_scene
 
 
 def main():
     positions, indices = load_mesh(sys.argv[1])
     origins, directions = load_rays(sys.argv[2])
-    scene = rtcore_scene.EmbreeScene()
-    mesh_construction.TriangleMesh(scene, positions, indices)
-    scene.run(origins[:1], directions[:1])  # commits the scene: the build
+    scene = mesh_scene(positions, indices)
+    scene.run(origins[:1], directions[:1])  # the build
     scene.run(origins, directions, query=sys.argv[3])
 
 
